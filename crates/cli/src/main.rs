@@ -1,1 +1,62 @@
-fn main() {}
+//! `touchdown`: rotor-drop severity for active-magnetic-bearing machines.
+//!
+//! A thin binary: each subcommand parses its options and calls the library
+//! crates. Exit status 0 on success, 2 on bad input (a malformed log, an
+//! impossible option), 1 when the system fails (I/O).
+
+mod analyze;
+mod logargs;
+mod plot;
+
+use clap::{Parser, Subcommand};
+use std::process::ExitCode;
+
+#[derive(Parser)]
+#[command(name = "touchdown", version, about = "Rotor-drop severity (Vval) for active-magnetic-bearing machines", long_about = None)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Vval, Vvala and the sliding maximum per bearing of a drop log.
+    Analyze(analyze::AnalyzeArgs),
+    /// Orbit and Vval plots of a drop log (PNG or SVG).
+    #[command(subcommand)]
+    Plot(plot::PlotCommand),
+}
+
+/// An error with the exit status it calls for.
+pub struct Failure {
+    pub status: u8,
+    pub error: anyhow::Error,
+}
+
+impl<E: Into<anyhow::Error>> From<E> for Failure {
+    fn from(e: E) -> Self {
+        let error: anyhow::Error = e.into();
+        let status = match error.downcast_ref::<touchdown_droplog::LogError>() {
+            Some(e) if !e.is_bad_input() => 1,
+            Some(_) => 2,
+            None if error.downcast_ref::<std::io::Error>().is_some() => 1,
+            None => 2,
+        };
+        Failure { status, error }
+    }
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Analyze(args) => analyze::run(&args),
+        Command::Plot(cmd) => plot::run(&cmd),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(f) => {
+            eprintln!("touchdown: error: {:#}", f.error);
+            ExitCode::from(f.status)
+        }
+    }
+}

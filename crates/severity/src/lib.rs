@@ -1,1 +1,77 @@
-//! placeholder
+//! # touchdown-severity: the Vval rotor-drop severity indicator
+//!
+//! Samples `(x_i, y_i)` are the rotor's geometric centre at one backup-bearing
+//! plane, relative to the bearing centre, in metres, at a constant rate `fs`.
+//! `r` is that bearing's radial clearance. The definitions (touchdown
+//! `DESIGN.md`, section 2, normative):
+//!
+//! * segment length `s_i = sqrt((x_{i+1}-x_i)^2 + (y_{i+1}-y_i)^2)`;
+//! * `Dval(k, n) = (1/r) * sum_{i=k}^{k+n-1} s_i` (clearance radii travelled);
+//! * tumbling windows at `k = 0, n, 2n, ...` (complete ones only):
+//!   `Vval(n) = (fs/n) * max_j Dval(j*n, n)` in 1/s;
+//! * `Vvala = (fs/M) * (1/r) * sum_{i=0}^{M-1} s_i` over the `M = N-1` segments
+//!   of an event;
+//! * sliding Vval: after each sample, `fs/(n*r)` times the sum of the last `n`
+//!   segments; running Vvala: Vvala of the samples seen since arming.
+//!
+//! Segment lengths are accumulated as exact fixed-point numbers
+//! ([`FixedRadii`], 2^-64 clearance radius per unit, in a `u128`), so a
+//! sliding sum that adds the newest segment and subtracts the oldest never
+//! drifts: after any number of updates it is bit-for-bit the sum of the
+//! quantised segments in the window, and a tumbling window's Dval is the very
+//! same number as the sliding sum on the sample that completes it.
+//!
+//! Missing samples (a gap in sequence numbers) keep the time base: windows
+//! count sample *slots*; the bridging segment goes in the slot of the sample
+//! that arrived; missing slots have zero length. A gap of more missing slots
+//! than the window resets the sliding window, is reported as a feed
+//! interruption, and its bridging segment is not counted (the motion across it
+//! is unknown). Non-finite or absurd positions are refused with a
+//! [`SampleError`] and never enter a sum.
+//!
+//! Two consumers, two types: [`EventSeverity`] scores a whole logged or
+//! simulated event (tumbling Vval with the list of Dval values, Vvala, the
+//! maximum sliding Vval); [`LiveSeverity`] is the allocation-free per-sample
+//! engine of the live monitor (sliding Vval and running Vvala, O(1)).
+//!
+//! This crate does no I/O and depends on nothing but `std`.
+
+mod error;
+mod event;
+mod fixed;
+mod live;
+mod noise;
+mod segment;
+mod window;
+
+pub use error::{ConfigError, SampleError};
+pub use event::{EventReport, EventSeverity, EventUpdate};
+pub use fixed::{FixedRadii, MAX_POSITION_RADII};
+pub use live::{LiveSeverity, LiveUpdate};
+pub use noise::{noise_floor_per_s, NoiseEstimator};
+pub use segment::{SegmentTracker, Step};
+pub use window::{SlidingWindow, TumblingWindows, MAX_WINDOW};
+
+/// Checks a clearance radius: finite and > 0 metres.
+pub fn check_clearance(clearance_m: f64) -> Result<f64, ConfigError> {
+    if clearance_m.is_finite() && clearance_m > 0.0 {
+        Ok(clearance_m)
+    } else {
+        Err(ConfigError::Clearance(clearance_m))
+    }
+}
+
+/// Checks a sampling rate: finite and > 0 Hz.
+pub fn check_sampling_rate(fs_hz: f64) -> Result<f64, ConfigError> {
+    if fs_hz.is_finite() && fs_hz > 0.0 {
+        Ok(fs_hz)
+    } else {
+        Err(ConfigError::SamplingRate(fs_hz))
+    }
+}
+
+/// Converts a window sum of segment lengths (in clearance radii) into a Vval
+/// figure in 1/s: `fs/n * Dval`.
+pub fn vval_from_dval(dval: f64, window: u64, fs_hz: f64) -> f64 {
+    dval * fs_hz / window as f64
+}

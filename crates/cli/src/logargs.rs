@@ -1,0 +1,83 @@
+//! Options shared by every subcommand that reads a drop log.
+
+use clap::Args;
+use std::path::PathBuf;
+use touchdown_droplog::{AnalyzeOptions, BearingSpec, Clearances, LengthUnit};
+
+#[derive(Args, Debug, Clone)]
+pub struct LogArgs {
+    /// The drop log (CSV with a header row; `-` reads standard input, with --fs).
+    pub log: PathBuf,
+    /// A bearing given explicitly: NAME=XCOL,YCOL (repeatable). Without it,
+    /// bearings are the column pairs <name>_x, <name>_y (optional unit
+    /// suffix _m, _mm or _um).
+    #[arg(long = "bearing", value_name = "NAME=XCOL,YCOL")]
+    pub bearings: Vec<BearingSpec>,
+    /// Radial clearance in metres: NAME=METRES for one bearing (repeatable),
+    /// or METRES for all.
+    #[arg(long = "clearance", value_name = "[NAME=]METRES", required = true)]
+    pub clearances: Vec<String>,
+    /// Unit of position columns that carry no unit suffix.
+    #[arg(long, value_name = "m|mm|um", default_value = "m")]
+    pub length_unit: LengthUnit,
+    /// Sampling rate, Hz (default: inferred from the time column).
+    #[arg(long = "fs", value_name = "HZ")]
+    pub fs_hz: Option<f64>,
+    /// Name of the time column (default `t`; a suffix _ms or _us sets its unit).
+    #[arg(long, value_name = "NAME")]
+    pub time_column: Option<String>,
+    /// The event starts at the first sample with t >= S seconds.
+    #[arg(long = "start", value_name = "S")]
+    pub start_s: Option<f64>,
+    /// The event spans D*fs segments (D*fs+1 samples); default: to the end.
+    #[arg(long = "duration", value_name = "D")]
+    pub duration_s: Option<f64>,
+    /// Window length for Vval, in segments.
+    #[arg(long, value_name = "N", default_value_t = 1000)]
+    pub window: u64,
+    /// Turn bad rows into missing samples (counted and reported) instead of
+    /// stopping at the first.
+    #[arg(long)]
+    pub skip_bad_rows: bool,
+    /// Known sensor noise, standard deviation per axis in metres (default:
+    /// estimated from the lead-in before --start, if there is one).
+    #[arg(long = "noise-sigma", value_name = "METRES")]
+    pub noise_sigma_m: Option<f64>,
+    /// Field delimiter (one character; `tab` for a tab).
+    #[arg(long, value_name = "CHAR", default_value = ",")]
+    pub delimiter: String,
+    /// Parsing threads (0: one per core).
+    #[arg(long, value_name = "N", default_value_t = 0)]
+    pub threads: usize,
+}
+
+impl LogArgs {
+    pub fn options(&self) -> anyhow::Result<AnalyzeOptions> {
+        let mut clearances = Clearances::default();
+        for c in &self.clearances {
+            clearances.add_arg(c).map_err(anyhow::Error::msg)?;
+        }
+        let delimiter = match self.delimiter.as_str() {
+            "tab" | "\\t" | "\t" => b'\t',
+            d if d.len() == 1 && d != "\"" && d != "\n" => d.as_bytes()[0],
+            d => anyhow::bail!("--delimiter {d:?}: must be one ASCII character or `tab`"),
+        };
+        if self.window == 0 {
+            anyhow::bail!("--window 0: a window needs at least one segment");
+        }
+        Ok(AnalyzeOptions {
+            bearings: self.bearings.clone(),
+            clearances,
+            length_unit: self.length_unit,
+            fs_hz: self.fs_hz,
+            time_column: self.time_column.clone(),
+            start_s: self.start_s,
+            duration_s: self.duration_s,
+            window: self.window,
+            skip_bad_rows: self.skip_bad_rows,
+            noise_sigma_m: self.noise_sigma_m,
+            delimiter,
+            threads: self.threads,
+        })
+    }
+}

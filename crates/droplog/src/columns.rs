@@ -1,0 +1,307 @@
+//! Header, column names, bearings and units.
+
+use crate::error::LogError;
+use std::fmt;
+use std::path::Path;
+use std::str::FromStr;
+
+/// Unit of a length column.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum LengthUnit {
+    Metre,
+    Millimetre,
+    Micrometre,
+}
+
+impl LengthUnit {
+    /// Multiply a value in this unit by this to get metres.
+    pub fn to_metres(self) -> f64 {
+        match self {
+            LengthUnit::Metre => 1.0,
+            LengthUnit::Millimetre => 1e-3,
+            LengthUnit::Micrometre => 1e-6,
+        }
+    }
+
+    /// The column-name suffix (`m`, `mm`, `um`).
+    pub fn suffix(self) -> &'static str {
+        match self {
+            LengthUnit::Metre => "m",
+            LengthUnit::Millimetre => "mm",
+            LengthUnit::Micrometre => "um",
+        }
+    }
+
+    fn from_suffix(s: &str) -> Option<Self> {
+        match s.to_ascii_lowercase().as_str() {
+            "m" => Some(LengthUnit::Metre),
+            "mm" => Some(LengthUnit::Millimetre),
+            "um" | "µm" => Some(LengthUnit::Micrometre),
+            _ => None,
+        }
+    }
+}
+
+impl FromStr for LengthUnit {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        LengthUnit::from_suffix(s)
+            .ok_or_else(|| format!("unknown length unit {s:?}: use m, mm or um"))
+    }
+}
+
+impl fmt::Display for LengthUnit {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.suffix())
+    }
+}
+
+/// The header row: column names, trimmed, quotes and a UTF-8 byte-order mark
+/// removed.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Header {
+    pub names: Vec<String>,
+    /// 1-based line number of the header in the file.
+    pub line: u64,
+}
+
+impl Header {
+    pub fn parse(line: &str, delimiter: u8, line_no: u64) -> Header {
+        let line = line.trim_start_matches('\u{feff}');
+        let line = line.trim_end_matches(['\r', '\n']);
+        let names = line
+            .split(delimiter as char)
+            .map(|f| f.trim().trim_matches('"').trim().to_string())
+            .collect();
+        Header {
+            names,
+            line: line_no,
+        }
+    }
+
+    /// Index of the column called `name` (exact match first, then ignoring
+    /// ASCII case).
+    pub fn find(&self, name: &str) -> Option<usize> {
+        self.names
+            .iter()
+            .position(|n| n == name)
+            .or_else(|| self.names.iter().position(|n| n.eq_ignore_ascii_case(name)))
+    }
+
+    /// Number of columns.
+    pub fn len(&self) -> usize {
+        self.names.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.names.is_empty()
+    }
+}
+
+/// A column name with any unit suffix split off: `de_x_um` is (`de_x`, um).
+pub fn split_unit(name: &str) -> (&str, Option<LengthUnit>) {
+    if let Some(pos) = name.rfind('_') {
+        if let Some(unit) = LengthUnit::from_suffix(&name[pos + 1..]) {
+            return (&name[..pos], Some(unit));
+        }
+    }
+    (name, None)
+}
+
+/// Where one bearing's samples are in the log, and how to turn them into
+/// metres.
+#[derive(Debug, Clone, PartialEq)]
+pub struct BearingColumns {
+    pub name: String,
+    pub x: usize,
+    pub y: usize,
+    pub x_unit: LengthUnit,
+    pub y_unit: LengthUnit,
+}
+
+/// An explicit bearing mapping, `NAME=XCOL,YCOL`.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct BearingSpec {
+    pub name: String,
+    pub x_column: String,
+    pub y_column: String,
+}
+
+impl FromStr for BearingSpec {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        let bad = || format!("bearing {s:?} is not NAME=XCOL,YCOL");
+        let (name, cols) = s.split_once('=').ok_or_else(bad)?;
+        let (x, y) = cols.split_once(',').ok_or_else(bad)?;
+        let (name, x, y) = (name.trim(), x.trim(), y.trim());
+        if name.is_empty() || x.is_empty() || y.is_empty() || y.contains(',') {
+            return Err(bad());
+        }
+        Ok(BearingSpec {
+            name: name.to_string(),
+            x_column: x.to_string(),
+            y_column: y.to_string(),
+        })
+    }
+}
+
+/// Finds bearings by the convention `<name>_x`, `<name>_y` (each possibly
+/// with a unit suffix), in the order their x columns appear. Unsuffixed
+/// columns are in `default_unit`. Returns the bearings and notes about
+/// half-pairs that were left out.
+pub fn detect_bearings(
+    header: &Header,
+    default_unit: LengthUnit,
+) -> (Vec<BearingColumns>, Vec<String>) {
+    let axis_of = |name: &str| -> Option<(String, char, LengthUnit)> {
+        let (stem, unit) = split_unit(name);
+        let (base, axis) = stem.split_at(stem.len().checked_sub(2)?);
+        let axis = match axis {
+            "_x" | "_X" => 'x',
+            "_y" | "_Y" => 'y',
+            _ => return None,
+        };
+        (!base.is_empty()).then(|| (base.to_string(), axis, unit.unwrap_or(default_unit)))
+    };
+    let parsed: Vec<_> = header.names.iter().map(|n| axis_of(n)).collect();
+    let mut bearings = vec![];
+    let mut notes = vec![];
+    for (i, p) in parsed.iter().enumerate() {
+        let Some((base, 'x', xu)) = p else { continue };
+        let y = parsed
+            .iter()
+            .position(|q| matches!(q, Some((b, 'y', _)) if b == base));
+        match y {
+            Some(j) => {
+                let yu = parsed[j].as_ref().map(|q| q.2).unwrap_or(default_unit);
+                if !bearings.iter().any(|b: &BearingColumns| &b.name == base) {
+                    bearings.push(BearingColumns {
+                        name: base.clone(),
+                        x: i,
+                        y: j,
+                        x_unit: *xu,
+                        y_unit: yu,
+                    });
+                }
+            }
+            None => notes.push(format!(
+                "column {:?} has no matching {base}_y column; not taken as a bearing",
+                header.names[i]
+            )),
+        }
+    }
+    for (j, p) in parsed.iter().enumerate() {
+        if let Some((base, 'y', _)) = p {
+            if !bearings.iter().any(|b| &b.name == base) {
+                notes.push(format!(
+                    "column {:?} has no matching {base}_x column; not taken as a bearing",
+                    header.names[j]
+                ));
+            }
+        }
+    }
+    (bearings, notes)
+}
+
+/// Resolves explicit bearing mappings against the header.
+pub fn resolve_bearings(
+    path: &Path,
+    header: &Header,
+    specs: &[BearingSpec],
+    default_unit: LengthUnit,
+) -> Result<Vec<BearingColumns>, LogError> {
+    let column = |bearing: &str, col: &str| -> Result<(usize, LengthUnit), LogError> {
+        let i = header.find(col).ok_or_else(|| LogError::Header {
+            path: path.to_path_buf(),
+            line: header.line,
+            message: format!(
+                "bearing {bearing}: no column named {col:?} (columns: {})",
+                header.names.join(", ")
+            ),
+        })?;
+        Ok((i, split_unit(&header.names[i]).1.unwrap_or(default_unit)))
+    };
+    let mut out: Vec<BearingColumns> = vec![];
+    for spec in specs {
+        if out.iter().any(|b| b.name == spec.name) {
+            return Err(LogError::Options(format!(
+                "--bearing {}: named twice",
+                spec.name
+            )));
+        }
+        let (x, x_unit) = column(&spec.name, &spec.x_column)?;
+        let (y, y_unit) = column(&spec.name, &spec.y_column)?;
+        out.push(BearingColumns {
+            name: spec.name.clone(),
+            x,
+            y,
+            x_unit,
+            y_unit,
+        });
+    }
+    Ok(out)
+}
+
+/// Unit of a time column from its suffix: `_s` (or none), `_ms`, `_us`.
+pub fn time_scale(name: &str) -> f64 {
+    match name.rsplit_once('_').map(|(_, s)| s.to_ascii_lowercase()) {
+        Some(s) if s == "ms" => 1e-3,
+        Some(s) if s == "us" || s == "µs" => 1e-6,
+        _ => 1.0,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn header(s: &str) -> Header {
+        Header::parse(s, b',', 1)
+    }
+
+    #[test]
+    fn detects_bearings_with_units_in_any_order() {
+        let h = header("\u{feff}\"t\",nde_y_mm,speed_rpm,de_x_um, de_y_um ,nde_x,temp_x\r\n");
+        let (b, notes) = detect_bearings(&h, LengthUnit::Metre);
+        assert_eq!(b.len(), 2);
+        assert_eq!(b[0].name, "de");
+        assert_eq!((b[0].x, b[0].y), (3, 4));
+        assert_eq!(
+            (b[0].x_unit, b[0].y_unit),
+            (LengthUnit::Micrometre, LengthUnit::Micrometre)
+        );
+        assert_eq!(b[1].name, "nde");
+        assert_eq!((b[1].x, b[1].y), (5, 1));
+        assert_eq!(
+            (b[1].x_unit, b[1].y_unit),
+            (LengthUnit::Metre, LengthUnit::Millimetre)
+        );
+        assert_eq!(notes.len(), 1, "{notes:?}");
+        assert!(notes[0].contains("temp_x"));
+        assert_eq!(h.find("t"), Some(0));
+    }
+
+    #[test]
+    fn explicit_bearings() {
+        let h = header("time,A1,A2,B1,B2");
+        let specs: Vec<BearingSpec> = vec![
+            "left=A1,A2".parse().unwrap(),
+            "right=B1,B2".parse().unwrap(),
+        ];
+        let b = resolve_bearings(Path::new("f.csv"), &h, &specs, LengthUnit::Micrometre).unwrap();
+        assert_eq!(b[1].x, 3);
+        assert_eq!(b[1].x_unit, LengthUnit::Micrometre);
+        let bad: BearingSpec = "left=A1,Q".parse().unwrap();
+        let e = resolve_bearings(Path::new("f.csv"), &h, &[bad], LengthUnit::Metre).unwrap_err();
+        assert!(e.to_string().contains("\"Q\""), "{e}");
+        assert!("x=a".parse::<BearingSpec>().is_err());
+        assert!("=a,b".parse::<BearingSpec>().is_err());
+    }
+
+    #[test]
+    fn time_units() {
+        assert_eq!(time_scale("t"), 1.0);
+        assert_eq!(time_scale("time_ms"), 1e-3);
+        assert_eq!(time_scale("t_us"), 1e-6);
+    }
+}

@@ -1,0 +1,97 @@
+//! Errors of drop-log reading and analysis. Every message names the file,
+//! and where it applies the line and column.
+
+use std::fmt;
+use std::path::PathBuf;
+
+/// What is wrong with one data row.
+#[derive(Debug, Clone, PartialEq)]
+pub enum RowProblem {
+    /// A blank line between data rows.
+    Blank,
+    /// Not as many fields as the header has columns.
+    FieldCount { expected: usize, found: usize },
+    /// A field that does not parse as a number.
+    NotANumber {
+        column: usize,
+        name: String,
+        text: String,
+    },
+    /// A position so far from the bearing that it cannot be the rotor.
+    OutOfRange {
+        column: usize,
+        name: String,
+        value_m: f64,
+        limit_m: f64,
+    },
+    /// NaN or infinite.
+    NonFinite {
+        column: usize,
+        name: String,
+        text: String,
+    },
+}
+
+impl fmt::Display for RowProblem {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            RowProblem::Blank => f.write_str("blank line among the data rows"),
+            RowProblem::FieldCount { expected, found } => {
+                write!(f, "expected {expected} fields as in the header, found {found}")
+            }
+            RowProblem::NotANumber { column, name, text } => {
+                write!(f, "column {column} ({name}): {text:?} is not a number")
+            }
+            RowProblem::OutOfRange {
+                column,
+                name,
+                value_m,
+                limit_m,
+            } => write!(
+                f,
+                "column {column} ({name}): {value_m} m is beyond {limit_m} m (1e6 clearances), not a rotor position"
+            ),
+            RowProblem::NonFinite { column, name, text } => {
+                write!(f, "column {column} ({name}): {text:?} is not a finite number")
+            }
+        }
+    }
+}
+
+/// A drop log that cannot be read or analysed as asked.
+#[derive(Debug, thiserror::Error)]
+pub enum LogError {
+    #[error("{path}: {source}")]
+    Io {
+        path: PathBuf,
+        #[source]
+        source: std::io::Error,
+    },
+    #[error("{path}: the file is empty (no header row)")]
+    Empty { path: PathBuf },
+    #[error("{path}: the header has no data rows after it")]
+    NoData { path: PathBuf },
+    #[error("{path}, line {line} (header): {message}")]
+    Header {
+        path: PathBuf,
+        line: u64,
+        message: String,
+    },
+    #[error("{path}, line {line}: {problem}")]
+    BadRow {
+        path: PathBuf,
+        line: u64,
+        problem: RowProblem,
+    },
+    #[error("{path}: {message}")]
+    Event { path: PathBuf, message: String },
+    #[error("{0}")]
+    Options(String),
+}
+
+impl LogError {
+    /// Whether this is bad input (exit status 2) rather than a failing system.
+    pub fn is_bad_input(&self) -> bool {
+        !matches!(self, LogError::Io { .. })
+    }
+}
