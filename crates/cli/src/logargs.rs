@@ -15,22 +15,27 @@ pub struct LogArgs {
     pub bearings: Vec<BearingSpec>,
     /// Radial clearance in metres: NAME=METRES for one bearing (repeatable),
     /// or METRES for all.
-    #[arg(long = "clearance", value_name = "[NAME=]METRES", required = true)]
+    #[arg(
+        long = "clearance",
+        value_name = "[NAME=]METRES",
+        required = true,
+        allow_negative_numbers = true
+    )]
     pub clearances: Vec<String>,
     /// Unit of position columns that carry no unit suffix.
     #[arg(long, value_name = "m|mm|um", default_value = "m")]
     pub length_unit: LengthUnit,
     /// Sampling rate, Hz (default: inferred from the time column).
-    #[arg(long = "fs", value_name = "HZ")]
+    #[arg(long = "fs", value_name = "HZ", allow_negative_numbers = true)]
     pub fs_hz: Option<f64>,
     /// Name of the time column (default `t`; a suffix _ms or _us sets its unit).
     #[arg(long, value_name = "NAME")]
     pub time_column: Option<String>,
     /// The event starts at the first sample with t >= S seconds.
-    #[arg(long = "start", value_name = "S")]
+    #[arg(long = "start", value_name = "S", allow_negative_numbers = true)]
     pub start_s: Option<f64>,
     /// The event spans D*fs segments (D*fs+1 samples); default: to the end.
-    #[arg(long = "duration", value_name = "D")]
+    #[arg(long = "duration", value_name = "D", allow_negative_numbers = true)]
     pub duration_s: Option<f64>,
     /// Window length for Vval, in segments.
     #[arg(long, value_name = "N", default_value_t = 1000)]
@@ -41,7 +46,11 @@ pub struct LogArgs {
     pub skip_bad_rows: bool,
     /// Known sensor noise, standard deviation per axis in metres (default:
     /// estimated from the lead-in before --start, if there is one).
-    #[arg(long = "noise-sigma", value_name = "METRES")]
+    #[arg(
+        long = "noise-sigma",
+        value_name = "METRES",
+        allow_negative_numbers = true
+    )]
     pub noise_sigma_m: Option<f64>,
     /// Field delimiter (one character; `tab` for a tab).
     #[arg(long, value_name = "CHAR", default_value = ",")]

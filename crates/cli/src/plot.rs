@@ -42,7 +42,7 @@ pub struct VvalArgs {
     #[arg(long, value_name = "FILE")]
     pub out: PathBuf,
     /// Draw a setpoint line at this Vval, 1/s.
-    #[arg(long, value_name = "PER_S")]
+    #[arg(long, value_name = "PER_S", allow_negative_numbers = true)]
     pub setpoint: Option<f64>,
     /// Figure title (default: the log's file name).
     #[arg(long)]

@@ -284,7 +284,7 @@ fn infer_fs(
     let plan = ReadPlan::new(&src.header, opts.delimiter, &[t_col]);
     let mut first: Option<(u64, f64)> = None;
     let mut last: Option<(u64, f64)> = None;
-    for_each_row(src, &plan, 1, |row| {
+    let stats = for_each_row(src, &plan, 1, |row| {
         if let Ok(v) = row.values {
             let t = v[0] * t_scale;
             match first {
@@ -299,6 +299,11 @@ fn infer_fs(
         }
         Ok(Flow::Continue)
     })?;
+    if stats.rows == 0 {
+        return Err(LogError::NoData {
+            path: path.to_path_buf(),
+        });
+    }
     match (first, last) {
         (Some((i0, t0)), Some((i1, t1))) if t1 > t0 => Ok(((i1 - i0) as f64 / (t1 - t0), i1 - i0)),
         (Some(_), Some(_)) => Err(LogError::Event {

@@ -116,55 +116,94 @@ impl ReadPlan {
         self.width
     }
 
-    /// Parses one line (without its `\n`) into `out`.
-    fn parse_line(&self, line: &[u8], out: &mut [f64]) -> Status {
+    /// Parses one line (without its `\n`) into `out`: one pass over the
+    /// bytes, numbers parsed only for the requested fields.
+    #[inline]
+    fn parse_line(&self, line: &[u8], out: &mut [f64]) -> Parsed {
         let line = line.strip_suffix(b"\r").unwrap_or(line);
-        if line.iter().all(u8::is_ascii_whitespace) {
-            return Status::Blank;
+        if line.first().is_none_or(u8::is_ascii_whitespace)
+            && line.iter().all(u8::is_ascii_whitespace)
+        {
+            return Parsed::Blank;
         }
-        let found = memchr::memchr_iter(self.delimiter, line).count() + 1;
-        if found != self.fields {
-            return Status::Bad(RowProblem::FieldCount {
-                expected: self.fields,
-                found,
-            });
-        }
-        let mut start = 0;
-        for (i, slot) in self.slot_of.iter().enumerate() {
-            let end = if i + 1 == self.fields {
-                line.len()
-            } else {
-                start + memchr::memchr(self.delimiter, &line[start..]).unwrap_or(line.len() - start)
+        let n = line.len();
+        let mut field = 0usize;
+        let mut start = 0usize;
+        let mut problem: Option<(usize, usize, usize, bool)> = None;
+        loop {
+            let wanted = self.slot_of.get(field).copied().flatten();
+            // A plain decimal is parsed in the same pass that finds the end
+            // of its field; anything else takes the general path.
+            let quick = wanted
+                .and_then(|_| parse_simple_decimal_prefix(line, start))
+                .filter(|&(_, e)| e == n || line[e] == self.delimiter);
+            let end = match quick {
+                Some((_, e)) => e,
+                None => {
+                    let mut end = start;
+                    while end < n && line[end] != self.delimiter {
+                        end += 1;
+                    }
+                    end
+                }
             };
-            if let Some(k) = *slot {
-                match parse_number(&line[start..end]) {
+            if let Some(k) = wanted {
+                match quick
+                    .map(|(v, _)| v)
+                    .ok_or(())
+                    .or_else(|_| parse_number(&line[start..end]))
+                {
                     Ok(v) => out[k] = v,
                     Err(nan) => {
-                        let text = String::from_utf8_lossy(&line[start..end])
-                            .trim()
-                            .to_string();
-                        let (column, name) = (i + 1, self.names[i].clone());
-                        return Status::Bad(if nan {
-                            RowProblem::NonFinite { column, name, text }
-                        } else {
-                            RowProblem::NotANumber { column, name, text }
-                        });
+                        problem.get_or_insert((field, start, end, nan));
                     }
                 }
             }
+            field += 1;
+            if end >= n {
+                break;
+            }
             start = end + 1;
         }
-        Status::Ok
+        if field != self.fields {
+            return Parsed::Bad(RowProblem::FieldCount {
+                expected: self.fields,
+                found: field,
+            });
+        }
+        match problem {
+            None => Parsed::Ok,
+            Some((i, start, end, nan)) => {
+                let text = String::from_utf8_lossy(&line[start..end])
+                    .trim()
+                    .to_string();
+                let (column, name) = (i + 1, self.names[i].clone());
+                Parsed::Bad(if nan {
+                    RowProblem::NonFinite { column, name, text }
+                } else {
+                    RowProblem::NotANumber { column, name, text }
+                })
+            }
+        }
     }
 }
 
 /// Parses a decimal number, allowing surrounding blanks and quotes.
 /// `Err(true)`: a non-finite number; `Err(false)`: not a number.
-#[inline]
-fn parse_number(field: &[u8]) -> Result<f64, bool> {
+///
+/// Plain decimals of up to 19 significant digits (what acquisition systems
+/// write) take Clinger's exact fast path: the digits as an integer `m`, then
+/// one correctly rounded operation `m * 10^e` or `m / 10^-e`, exact when
+/// `m < 2^53` and `|e| <= 22`. Everything else goes to `fast_float2`
+/// (Eisel-Lemire, correctly rounded).
+#[inline(always)]
+pub fn parse_number(field: &[u8]) -> Result<f64, bool> {
     let mut f = field.trim_ascii();
     if f.len() >= 2 && f[0] == b'"' && f[f.len() - 1] == b'"' {
         f = f[1..f.len() - 1].trim_ascii();
+    }
+    if let Some(v) = parse_simple_decimal(f) {
+        return Ok(v);
     }
     match fast_float2::parse::<f64, _>(f) {
         Ok(v) if v.is_finite() => Ok(v),
@@ -173,11 +212,113 @@ fn parse_number(field: &[u8]) -> Result<f64, bool> {
     }
 }
 
-#[derive(Debug, Clone, PartialEq)]
-enum Status {
+/// Powers of ten exactly representable in `f64`.
+const POW10: [f64; 23] = [
+    1e0, 1e1, 1e2, 1e3, 1e4, 1e5, 1e6, 1e7, 1e8, 1e9, 1e10, 1e11, 1e12, 1e13, 1e14, 1e15, 1e16,
+    1e17, 1e18, 1e19, 1e20, 1e21, 1e22,
+];
+
+/// `[-+]digits[.digits][(e|E)[-+]digits]`, when Clinger's fast path is
+/// exact; `None` sends the text to the general parser.
+#[inline(always)]
+fn parse_simple_decimal(f: &[u8]) -> Option<f64> {
+    parse_simple_decimal_prefix(f, 0).and_then(|(v, end)| (end == f.len()).then_some(v))
+}
+
+/// Parses a plain decimal starting at `f[i]`; returns its value and the
+/// index just past it, or `None` when the text there is not a plain decimal
+/// that Clinger's fast path gives exactly.
+#[inline(always)]
+fn parse_simple_decimal_prefix(f: &[u8], mut i: usize) -> Option<(f64, usize)> {
+    let neg = match *f.get(i)? {
+        b'-' => {
+            i += 1;
+            true
+        }
+        b'+' => {
+            i += 1;
+            false
+        }
+        _ => false,
+    };
+    let mut mantissa = 0u64;
+    let int_start = i;
+    while i < f.len() && f[i].is_ascii_digit() {
+        mantissa = mantissa
+            .wrapping_mul(10)
+            .wrapping_add(u64::from(f[i] - b'0'));
+        i += 1;
+    }
+    let int_digits = i - int_start;
+    let mut frac_digits = 0usize;
+    if i < f.len() && f[i] == b'.' {
+        i += 1;
+        let frac_start = i;
+        while i < f.len() && f[i].is_ascii_digit() {
+            mantissa = mantissa
+                .wrapping_mul(10)
+                .wrapping_add(u64::from(f[i] - b'0'));
+            i += 1;
+        }
+        frac_digits = i - frac_start;
+    }
+    // At most 19 digits cannot overflow u64; longer ones (rare) go the
+    // general way.
+    if int_digits + frac_digits == 0 || int_digits + frac_digits > 19 {
+        return None;
+    }
+    let mut exp10 = -(frac_digits as i32);
+    if i < f.len() && (f[i] == b'e' || f[i] == b'E') {
+        i += 1;
+        let eneg = match *f.get(i)? {
+            b'-' => {
+                i += 1;
+                true
+            }
+            b'+' => {
+                i += 1;
+                false
+            }
+            _ => false,
+        };
+        let start = i;
+        let mut e = 0i32;
+        while i < f.len() && f[i].is_ascii_digit() && i - start < 4 {
+            e = e * 10 + i32::from(f[i] - b'0');
+            i += 1;
+        }
+        if i == start || f.get(i).is_some_and(u8::is_ascii_digit) {
+            return None;
+        }
+        exp10 += if eneg { -e } else { e };
+    }
+    if mantissa >= 1 << 53 {
+        return None;
+    }
+    let m = mantissa as f64;
+    let v = if exp10 >= 0 {
+        *POW10.get(exp10 as usize)? * m
+    } else {
+        m / *POW10.get((-exp10) as usize)?
+    };
+    Some((if neg { -v } else { v }, i))
+}
+
+/// What `parse_line` found.
+enum Parsed {
     Ok,
     Blank,
     Bad(RowProblem),
+}
+
+/// A row's status in a block: small, so a block of rows stays compact; the
+/// rare problems are kept aside.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Status {
+    Ok,
+    Blank,
+    /// Index into the block's `problems`.
+    Bad(u32),
 }
 
 /// One data row as delivered to the caller.
@@ -214,6 +355,7 @@ struct Block {
     raw: Vec<u8>,
     values: Vec<f64>,
     status: Vec<Status>,
+    problems: Vec<RowProblem>,
 }
 
 /// Reads every data row of `source` in order and hands it to `row`, using
@@ -247,6 +389,7 @@ where
             raw: Vec::with_capacity(BLOCK_BYTES + (1 << 16)),
             values: Vec::new(),
             status: Vec::new(),
+            problems: Vec::new(),
         });
     }
     let (work_tx, work_rx) = bounded::<Block>(in_flight);
@@ -348,15 +491,28 @@ fn read_blocks(
 fn parse_blocks(plan: &ReadPlan, work: Receiver<Block>, done: Sender<Block>) {
     let w = plan.width();
     for mut block in work {
-        block.values.clear();
         block.status.clear();
+        block.problems.clear();
         let raw = std::mem::take(&mut block.raw);
         let body = raw.strip_suffix(b"\n").unwrap_or(&raw);
-        for line in body.split(|&b| b == b'\n') {
-            let at = block.values.len();
-            block.values.resize(at + w, 0.0);
-            let status = plan.parse_line(line, &mut block.values[at..]);
+        let mut start = 0;
+        let ends = memchr::memchr_iter(b'\n', body).chain(std::iter::once(body.len()));
+        for (row, end) in ends.enumerate() {
+            if block.values.len() < (row + 1) * w {
+                // Grows to the largest block seen, then is reused.
+                block.values.resize(2 * (row + 1) * w, 0.0);
+            }
+            let out = &mut block.values[row * w..(row + 1) * w];
+            let status = match plan.parse_line(&body[start..end], out) {
+                Parsed::Ok => Status::Ok,
+                Parsed::Blank => Status::Blank,
+                Parsed::Bad(p) => {
+                    block.problems.push(p);
+                    Status::Bad(block.problems.len() as u32 - 1)
+                }
+            };
             block.status.push(status);
+            start = end + 1;
         }
         block.raw = raw;
         if done.send(block).is_err() {
@@ -417,7 +573,7 @@ where
                 blanks.clear();
                 let values = match status {
                     Status::Ok => Ok(&block.values[k * width..(k + 1) * width]),
-                    Status::Bad(p) => Err(p),
+                    Status::Bad(p) => Err(&block.problems[*p as usize]),
                     Status::Blank => unreachable!("handled above"),
                 };
                 let flow = row(Row {
@@ -545,6 +701,93 @@ mod tests {
         .unwrap();
         assert_eq!(seen, 10);
         assert!(!stats.reached_end);
+    }
+
+    #[test]
+    fn fields_with_trailing_junk_or_blanks() {
+        let h = Header::parse("a,b,c", b',', 1);
+        let plan = ReadPlan::new(&h, b',', &[0, 1, 2]);
+        let mut out = [0.0; 3];
+        assert!(matches!(
+            plan.parse_line(b" 5 ,\"6.5\",-7e1", &mut out),
+            Parsed::Ok
+        ));
+        assert_eq!(out, [5.0, 6.5, -70.0]);
+        for (line, col) in [
+            (&b"1.5abc,2,3"[..], 1),
+            (b"1,2e,3", 2),
+            (b"1,2,3.4.5", 3),
+            (b"1,--2,3", 2),
+        ] {
+            match plan.parse_line(line, &mut out) {
+                Parsed::Bad(RowProblem::NotANumber { column, .. }) => assert_eq!(column, col),
+                _ => panic!("{}", String::from_utf8_lossy(line)),
+            }
+        }
+        assert!(matches!(
+            plan.parse_line(b"1,2,1e999", &mut out),
+            Parsed::Bad(RowProblem::NonFinite { column: 3, .. })
+        ));
+        assert!(matches!(
+            plan.parse_line(b"1,x,3,4", &mut out),
+            Parsed::Bad(RowProblem::FieldCount { found: 4, .. })
+        ));
+    }
+
+    #[test]
+    fn numbers_parse_exactly() {
+        let cases = [
+            "0",
+            "-0",
+            "1",
+            "+2.5",
+            "-12.3456",
+            "0.0001",
+            "1.2345e-05",
+            "7E3",
+            "123456789012345678",
+            "1234567890123456789",
+            "0.1",
+            "0.30000000000000004",
+            "9007199254740993",
+            "1e22",
+            "1e23",
+            "1e-300",
+            "2.2250738585072014e-308",
+            "123.456e-7",
+            " 5 ",
+            "\"3.25\"",
+            ".5",
+            "5.",
+            "-.5e1",
+            "0.000000000000000000000000000001234",
+            "00012.5000",
+        ];
+        for c in cases {
+            let want: f64 = c.trim().trim_matches('"').parse().unwrap();
+            assert_eq!(parse_number(c.as_bytes()), Ok(want), "{c}");
+        }
+        for bad in [
+            "", "-", ".", "e5", "1e", "1.2.3", "abc", "1,5", "0x10", "1e+", "+", "-.", "1 2",
+        ] {
+            assert_eq!(parse_number(bad.as_bytes()), Err(false), "{bad:?}");
+        }
+        for nf in ["nan", "NaN", "inf", "-Infinity", "1e400"] {
+            assert_eq!(parse_number(nf.as_bytes()), Err(true), "{nf:?}");
+        }
+    }
+
+    proptest::proptest! {
+        #[test]
+        fn any_float_round_trips(
+            v in proptest::num::f64::NORMAL | proptest::num::f64::SUBNORMAL | proptest::num::f64::ZERO,
+            digits in 0usize..12,
+        ) {
+            for text in [format!("{v}"), format!("{v:e}"), format!("{v:.digits$}"), format!("{v:.digits$e}")] {
+                let want: f64 = text.parse().unwrap();
+                proptest::prop_assert_eq!(parse_number(text.as_bytes()), Ok(want), "{}", text);
+            }
+        }
     }
 
     #[test]
