@@ -1,0 +1,37 @@
+//! touchdown-sim: the rotor-drop simulator.
+//!
+//! This first part holds the levitated machine's linear model:
+//!
+//! - [`rig`]: rig files (TOML) and their validation;
+//! - [`mesh`]: nodes at every section boundary and named plane, refined to a
+//!   maximum element length;
+//! - [`beam`]: the Timoshenko shaft element (shear, rotary inertia,
+//!   gyroscopics) and the DOF sign convention;
+//! - [`disk`]: rigid disks;
+//! - [`assembly`]: global `M`, `K`, `G`, `C` and supported linear systems;
+//! - [`modal`]: undamped free-free modes and damped state-space modes with
+//!   whirl direction;
+//! - [`summary`]: mass properties for `touchdown rig check`;
+//! - [`amb`]: bias-linearised AMB actuator gains from the magnet geometry.
+//!
+//! Conventions: SI units; `z` along the shaft axis; `x`, `y` lateral,
+//! right-handed; nodal DOF `[x, y, theta_x, theta_y]` with `theta_y = dx/dz`
+//! and `theta_x = -dy/dz` for a slender beam (Friswell, Penny, Garvey & Lees,
+//! *Dynamics of Rotating Machines*, 2010); positive spin about `+z`.
+
+pub mod amb;
+pub mod assembly;
+pub mod beam;
+pub mod disk;
+pub mod mesh;
+pub mod modal;
+pub mod rig;
+pub mod summary;
+
+pub use assembly::{Dof, LinearSystem, ModelError, RotorModel};
+pub use modal::{
+    damped_modes, undamped_modes, DampedMode, DampedModes, DampedOptions, ModalError,
+    UndampedModes, Whirl,
+};
+pub use rig::{Rig, RigError};
+pub use summary::RigSummary;

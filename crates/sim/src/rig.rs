@@ -1,0 +1,629 @@
+//! Rig files: the physical system as a TOML document.
+//!
+//! A rig describes the rotor (shaft sections and their materials, rigid
+//! disks), the planes where things act on it (radial AMBs, position sensors,
+//! backup bearings, plain linear bearings, unbalance), gravity, material
+//! damping, the mesh refinement and the output sampling rate.
+//!
+//! Conventions (see also the crate documentation):
+//! - SI units throughout; every key names its unit (`z_m`, `mass_kg`,
+//!   `ip_kg_m2`, `phase_deg`, ...).
+//! - `z` is the axial coordinate along the shaft axis; `x`, `y` are the
+//!   lateral axes, right-handed (`x` cross `y` = `z`). Positive spin is
+//!   about `+z`.
+//! - Unknown keys are refused (`deny_unknown_fields`), so a misspelt key is
+//!   an error, not a silently ignored value.
+//!
+//! [`Rig::from_toml_str`] parses and validates; [`Rig::validate`] refuses
+//! impossible values with a [`RigError::Invalid`] whose message starts with
+//! the key path, e.g. `disks[1].mass_kg: must be > 0, got -1`.
+
+use std::collections::{BTreeMap, BTreeSet};
+use std::path::{Path, PathBuf};
+
+use serde::Deserialize;
+
+/// Why a rig file could not be used.
+#[derive(Debug, thiserror::Error)]
+pub enum RigError {
+    /// The file could not be read.
+    #[error("cannot read rig file {path}: {source}")]
+    Io {
+        /// The file.
+        path: PathBuf,
+        /// The underlying error.
+        source: std::io::Error,
+    },
+    /// The text is not TOML.
+    #[error("rig file is not valid TOML: {0}")]
+    Toml(#[from] toml::de::Error),
+    /// The TOML does not have the shape of a rig: a missing key, an unknown
+    /// key, a wrong type. `key` is the path where it went wrong.
+    #[error("{key}: {reason}")]
+    Shape {
+        /// Key path, e.g. `disks[1]` or `disks[1].mass_kg`.
+        key: String,
+        /// What is wrong (from the TOML deserialiser, names the key).
+        reason: String,
+    },
+    /// A value is impossible. `key` is the path of the offending key, e.g.
+    /// `disks[1].mass_kg`.
+    #[error("{key}: {reason}")]
+    Invalid {
+        /// Key path, e.g. `shaft[0].inner_diameter_m`.
+        key: String,
+        /// What is wrong with it.
+        reason: String,
+    },
+}
+
+impl RigError {
+    fn invalid(key: impl Into<String>, reason: impl Into<String>) -> Self {
+        RigError::Invalid {
+            key: key.into(),
+            reason: reason.into(),
+        }
+    }
+}
+
+/// A whole rig. Construct with [`Rig::from_toml_str`] or [`Rig::from_file`]
+/// (which validate), or build it in code and call [`Rig::validate`].
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Rig {
+    /// Short name of the rig.
+    #[serde(default)]
+    pub name: Option<String>,
+    /// Free text.
+    #[serde(default)]
+    pub description: Option<String>,
+    /// Output sampling rate of simulated signals, Hz.
+    pub fs_hz: f64,
+    /// Gravitational acceleration vector `[x, y, z]`, m/s^2. Default: a
+    /// horizontal machine with `y` up, `[0, -9.81, 0]`.
+    #[serde(default = "default_gravity")]
+    pub gravity_m_s2: [f64; 3],
+    /// Mesh refinement.
+    pub mesh: MeshSpec,
+    /// Proportional (Rayleigh) material damping of the rotor.
+    #[serde(default)]
+    pub material_damping: MaterialDamping,
+    /// Materials by name, referenced by the shaft sections.
+    pub materials: BTreeMap<String, Material>,
+    /// Shaft sections, contiguous, in increasing `z`.
+    pub shaft: Vec<ShaftSection>,
+    /// Rigid disks (impellers, AMB rotor laminations, sleeves...).
+    #[serde(default)]
+    pub disks: Vec<Disk>,
+    /// Radial active magnetic bearing planes.
+    #[serde(default)]
+    pub ambs: Vec<AmbPlane>,
+    /// Position sensor planes.
+    #[serde(default)]
+    pub sensors: Vec<SensorPlane>,
+    /// Backup (touchdown) bearing planes.
+    #[serde(default)]
+    pub backup_bearings: Vec<BackupBearing>,
+    /// Plain linear bearings (spring-dashpot supports to ground).
+    #[serde(default)]
+    pub bearings: Vec<LinearBearing>,
+    /// Unbalance planes.
+    #[serde(default)]
+    pub unbalance: Vec<UnbalancePlane>,
+}
+
+fn default_gravity() -> [f64; 3] {
+    [0.0, -9.81, 0.0]
+}
+
+/// Mesh refinement: the longest finite element allowed.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MeshSpec {
+    /// Maximum element length, m. Every interval between two nodes required by
+    /// the geometry is split into equal elements no longer than this.
+    pub max_element_length_m: f64,
+}
+
+/// Rayleigh damping `C = alpha*M + beta*K` of the free rotor.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MaterialDamping {
+    /// Mass-proportional coefficient `alpha`, 1/s.
+    #[serde(default)]
+    pub alpha_per_s: f64,
+    /// Stiffness-proportional coefficient `beta`, s.
+    #[serde(default)]
+    pub beta_s: f64,
+}
+
+/// An isotropic linear-elastic material. Give exactly one of
+/// `shear_modulus_pa` and `poissons_ratio`.
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Material {
+    /// Density, kg/m^3.
+    pub density_kg_m3: f64,
+    /// Young's modulus, Pa.
+    pub youngs_modulus_pa: f64,
+    /// Shear modulus, Pa.
+    #[serde(default)]
+    pub shear_modulus_pa: Option<f64>,
+    /// Poisson's ratio, dimensionless.
+    #[serde(default)]
+    pub poissons_ratio: Option<f64>,
+}
+
+impl Material {
+    /// Shear modulus `G`, Pa: given, or `E / (2 (1 + nu))`.
+    pub fn shear_modulus(&self) -> f64 {
+        match (self.shear_modulus_pa, self.poissons_ratio) {
+            (Some(g), _) => g,
+            (None, Some(nu)) => self.youngs_modulus_pa / (2.0 * (1.0 + nu)),
+            (None, None) => f64::NAN,
+        }
+    }
+
+    /// Poisson's ratio `nu`: given, or `E / (2 G) - 1`.
+    pub fn poissons_ratio(&self) -> f64 {
+        match (self.poissons_ratio, self.shear_modulus_pa) {
+            (Some(nu), _) => nu,
+            (None, Some(g)) => self.youngs_modulus_pa / (2.0 * g) - 1.0,
+            (None, None) => f64::NAN,
+        }
+    }
+}
+
+/// A uniform shaft section between `z_start_m` and `z_end_m`.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ShaftSection {
+    /// Axial start, m.
+    pub z_start_m: f64,
+    /// Axial end, m.
+    pub z_end_m: f64,
+    /// Outer diameter, m.
+    pub outer_diameter_m: f64,
+    /// Inner (bore) diameter, m; 0 for a solid section.
+    #[serde(default)]
+    pub inner_diameter_m: f64,
+    /// Name of the material in `[materials]`.
+    pub material: String,
+}
+
+/// A rigid disk lumped at one node.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Disk {
+    /// Name of the plane.
+    pub name: String,
+    /// Axial position, m.
+    pub z_m: f64,
+    /// Mass, kg.
+    pub mass_kg: f64,
+    /// Polar moment of inertia (about the spin axis), kg*m^2.
+    pub ip_kg_m2: f64,
+    /// Diametral (transverse) moment of inertia about the disk's centre, kg*m^2.
+    pub id_kg_m2: f64,
+}
+
+/// A radial AMB plane (two perpendicular axes `x`, `y`, each a pair of
+/// opposed electromagnets driven differentially about a bias current).
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct AmbPlane {
+    /// Name of the plane.
+    pub name: String,
+    /// Axial position of the actuator, m.
+    pub z_m: f64,
+    /// Name of the sensor plane the controller reads (may be away from the
+    /// actuator: non-collocated).
+    pub sensor: String,
+    /// Nominal air gap `s0`, m.
+    pub air_gap_m: f64,
+    /// Bias current `i0`, A.
+    pub bias_current_a: f64,
+    /// Pole face area `A_a` of one pole, m^2.
+    pub pole_area_m2: f64,
+    /// Coil turns `N` of one magnet.
+    pub turns: f64,
+    /// Pole half-angle `alpha` (angle between a pole and the magnet's axis), deg.
+    pub pole_half_angle_deg: f64,
+    /// Measured position stiffness `k_s`, N/m, used instead of the value
+    /// derived from the magnet geometry ([`crate::amb::BiasLinearisedGains`]).
+    #[serde(default)]
+    pub position_stiffness_n_m: Option<f64>,
+    /// Measured current gain `k_i`, N/A, used instead of the derived value.
+    #[serde(default)]
+    pub current_gain_n_a: Option<f64>,
+    /// Position set-point `x`, m (relative to the bearing centre).
+    #[serde(default)]
+    pub setpoint_x_m: f64,
+    /// Position set-point `y`, m.
+    #[serde(default)]
+    pub setpoint_y_m: f64,
+    /// Coil current decay time constant after switch-off, s (0 = instant).
+    #[serde(default)]
+    pub coil_current_decay_s: f64,
+    /// The controller of this plane (same gains on both axes).
+    pub controller: PidController,
+}
+
+/// A PID position controller with a filtered derivative, acting on the
+/// sensor signal and commanding the control current.
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PidController {
+    /// Proportional gain, A/m.
+    pub kp_a_m: f64,
+    /// Derivative gain, A*s/m.
+    pub kd_a_s_m: f64,
+    /// Pole of the derivative's first-order filter, rad/s.
+    pub derivative_filter_pole_rad_s: f64,
+    /// Integral gain, A/(m*s).
+    #[serde(default)]
+    pub ki_a_m_s: f64,
+    /// Limit on the magnitude of the control current, A.
+    pub current_limit_a: f64,
+    /// Power amplifier bandwidth (first-order), Hz.
+    pub amplifier_bandwidth_hz: f64,
+}
+
+/// A position sensor plane.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SensorPlane {
+    /// Name of the plane.
+    pub name: String,
+    /// Axial position, m.
+    pub z_m: f64,
+}
+
+/// A backup (touchdown) bearing plane.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct BackupBearing {
+    /// Name of the plane (also the column prefix in drop logs).
+    pub name: String,
+    /// Axial position, m.
+    pub z_m: f64,
+    /// Radial clearance between rotor and the bearing's inner race, m.
+    pub radial_clearance_m: f64,
+}
+
+/// A plain linear bearing: springs and dashpots to ground on `x` and `y`.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LinearBearing {
+    /// Name of the plane.
+    pub name: String,
+    /// Axial position, m.
+    pub z_m: f64,
+    /// Stiffness on `x`, N/m.
+    pub kxx_n_m: f64,
+    /// Stiffness on `y`, N/m.
+    pub kyy_n_m: f64,
+    /// Damping on `x`, N*s/m.
+    #[serde(default)]
+    pub cxx_n_s_m: f64,
+    /// Damping on `y`, N*s/m.
+    #[serde(default)]
+    pub cyy_n_s_m: f64,
+}
+
+/// An unbalance: a mass eccentricity `m*e` at an angle, rotating with the shaft.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct UnbalancePlane {
+    /// Name of the plane (optional).
+    #[serde(default)]
+    pub name: Option<String>,
+    /// Axial position, m.
+    pub z_m: f64,
+    /// Magnitude `m*e`, kg*m.
+    pub magnitude_kg_m: f64,
+    /// Angle of the unbalance from the rotor's `x` axis at zero rotation angle, deg.
+    pub phase_deg: f64,
+}
+
+impl Rig {
+    /// Parses a rig from TOML text and validates it.
+    pub fn from_toml_str(text: &str) -> Result<Rig, RigError> {
+        let de = toml::Deserializer::parse(text)?;
+        let rig: Rig = serde_path_to_error::deserialize(de).map_err(|e| RigError::Shape {
+            key: e.path().to_string(),
+            reason: e.inner().message().to_string(),
+        })?;
+        rig.validate()?;
+        Ok(rig)
+    }
+
+    /// Reads, parses and validates a rig file.
+    pub fn from_file(path: impl AsRef<Path>) -> Result<Rig, RigError> {
+        let path = path.as_ref();
+        let text = std::fs::read_to_string(path).map_err(|source| RigError::Io {
+            path: path.to_path_buf(),
+            source,
+        })?;
+        Rig::from_toml_str(&text)
+    }
+
+    /// Axial extent of the shaft `(z_min, z_max)`, m. Meaningful after validation.
+    pub fn shaft_extent_m(&self) -> (f64, f64) {
+        let start = self.shaft.first().map_or(0.0, |s| s.z_start_m);
+        let end = self.shaft.last().map_or(0.0, |s| s.z_end_m);
+        (start, end)
+    }
+
+    /// The material of a section (after validation it exists).
+    pub fn material_of(&self, section: &ShaftSection) -> Option<&Material> {
+        self.materials.get(&section.material)
+    }
+
+    /// Axial positions of every named plane (disks, AMBs, sensors, backup
+    /// bearings, linear bearings, unbalance), m: each gets a mesh node.
+    pub fn plane_positions_m(&self) -> Vec<f64> {
+        let mut z = Vec::new();
+        z.extend(self.disks.iter().map(|d| d.z_m));
+        z.extend(self.ambs.iter().map(|a| a.z_m));
+        z.extend(self.sensors.iter().map(|s| s.z_m));
+        z.extend(self.backup_bearings.iter().map(|b| b.z_m));
+        z.extend(self.bearings.iter().map(|b| b.z_m));
+        z.extend(self.unbalance.iter().map(|u| u.z_m));
+        z
+    }
+
+    /// Refuses impossible values. The error names the key path.
+    pub fn validate(&self) -> Result<(), RigError> {
+        positive("fs_hz", self.fs_hz)?;
+        for (i, g) in self.gravity_m_s2.iter().enumerate() {
+            finite(&format!("gravity_m_s2[{i}]"), *g)?;
+        }
+        positive("mesh.max_element_length_m", self.mesh.max_element_length_m)?;
+        non_negative(
+            "material_damping.alpha_per_s",
+            self.material_damping.alpha_per_s,
+        )?;
+        non_negative("material_damping.beta_s", self.material_damping.beta_s)?;
+
+        for (name, m) in &self.materials {
+            let key = format!("materials.{name}");
+            positive(&format!("{key}.density_kg_m3"), m.density_kg_m3)?;
+            positive(&format!("{key}.youngs_modulus_pa"), m.youngs_modulus_pa)?;
+            match (m.shear_modulus_pa, m.poissons_ratio) {
+                (Some(g), None) => positive(&format!("{key}.shear_modulus_pa"), g)?,
+                (None, Some(nu)) => {
+                    let k = format!("{key}.poissons_ratio");
+                    finite(&k, nu)?;
+                    if !(nu > -1.0 && nu < 0.5) {
+                        return Err(RigError::invalid(
+                            k,
+                            format!("must be in (-1, 0.5), got {nu}"),
+                        ));
+                    }
+                }
+                (Some(_), Some(_)) => {
+                    return Err(RigError::invalid(
+                        key,
+                        "give shear_modulus_pa or poissons_ratio, not both",
+                    ))
+                }
+                (None, None) => {
+                    return Err(RigError::invalid(
+                        key,
+                        "give shear_modulus_pa or poissons_ratio",
+                    ))
+                }
+            }
+            // A shear modulus implies nu = E/(2G) - 1, which must be physical.
+            let nu = m.poissons_ratio();
+            if !(nu > -1.0 && nu < 0.5) {
+                return Err(RigError::invalid(
+                    format!("{key}.shear_modulus_pa"),
+                    format!("implies Poisson's ratio E/(2G)-1 = {nu}, outside (-1, 0.5)"),
+                ));
+            }
+        }
+
+        if self.shaft.is_empty() {
+            return Err(RigError::invalid("shaft", "at least one section is needed"));
+        }
+        for (i, s) in self.shaft.iter().enumerate() {
+            let key = format!("shaft[{i}]");
+            finite(&format!("{key}.z_start_m"), s.z_start_m)?;
+            finite(&format!("{key}.z_end_m"), s.z_end_m)?;
+            if s.z_end_m <= s.z_start_m {
+                return Err(RigError::invalid(
+                    format!("{key}.z_end_m"),
+                    format!(
+                        "must be > z_start_m ({}), got {} (zero-length or reversed section)",
+                        s.z_start_m, s.z_end_m
+                    ),
+                ));
+            }
+            positive(&format!("{key}.outer_diameter_m"), s.outer_diameter_m)?;
+            non_negative(&format!("{key}.inner_diameter_m"), s.inner_diameter_m)?;
+            if s.inner_diameter_m >= s.outer_diameter_m {
+                return Err(RigError::invalid(
+                    format!("{key}.inner_diameter_m"),
+                    format!(
+                        "must be < outer_diameter_m ({}), got {}",
+                        s.outer_diameter_m, s.inner_diameter_m
+                    ),
+                ));
+            }
+            if !self.materials.contains_key(&s.material) {
+                return Err(RigError::invalid(
+                    format!("{key}.material"),
+                    format!("unknown material {:?}", s.material),
+                ));
+            }
+            if i > 0 {
+                let prev_end = self.shaft[i - 1].z_end_m;
+                if (s.z_start_m - prev_end).abs() > crate::mesh::NODE_TOLERANCE_M {
+                    return Err(RigError::invalid(
+                        format!("{key}.z_start_m"),
+                        format!(
+                            "must equal shaft[{}].z_end_m ({prev_end}): sections are contiguous, got {}",
+                            i - 1,
+                            s.z_start_m
+                        ),
+                    ));
+                }
+            }
+        }
+
+        let extent = self.shaft_extent_m();
+        let mut names = BTreeSet::new();
+        let mut name_check = |key: String, name: &str| -> Result<(), RigError> {
+            if name.is_empty() {
+                return Err(RigError::invalid(key, "must not be empty"));
+            }
+            if !names.insert(name.to_string()) {
+                return Err(RigError::invalid(
+                    key,
+                    format!("plane name {name:?} is used twice"),
+                ));
+            }
+            Ok(())
+        };
+
+        for (i, d) in self.disks.iter().enumerate() {
+            let key = format!("disks[{i}]");
+            name_check(format!("{key}.name"), &d.name)?;
+            on_shaft(&format!("{key}.z_m"), d.z_m, extent)?;
+            positive(&format!("{key}.mass_kg"), d.mass_kg)?;
+            non_negative(&format!("{key}.ip_kg_m2"), d.ip_kg_m2)?;
+            non_negative(&format!("{key}.id_kg_m2"), d.id_kg_m2)?;
+        }
+        for (i, s) in self.sensors.iter().enumerate() {
+            let key = format!("sensors[{i}]");
+            name_check(format!("{key}.name"), &s.name)?;
+            on_shaft(&format!("{key}.z_m"), s.z_m, extent)?;
+        }
+        for (i, a) in self.ambs.iter().enumerate() {
+            let key = format!("ambs[{i}]");
+            name_check(format!("{key}.name"), &a.name)?;
+            on_shaft(&format!("{key}.z_m"), a.z_m, extent)?;
+            if !self.sensors.iter().any(|s| s.name == a.sensor) {
+                return Err(RigError::invalid(
+                    format!("{key}.sensor"),
+                    format!("no sensor plane named {:?}", a.sensor),
+                ));
+            }
+            positive(&format!("{key}.air_gap_m"), a.air_gap_m)?;
+            positive(&format!("{key}.bias_current_a"), a.bias_current_a)?;
+            positive(&format!("{key}.pole_area_m2"), a.pole_area_m2)?;
+            positive(&format!("{key}.turns"), a.turns)?;
+            let k = format!("{key}.pole_half_angle_deg");
+            finite(&k, a.pole_half_angle_deg)?;
+            if !(a.pole_half_angle_deg >= 0.0 && a.pole_half_angle_deg < 90.0) {
+                return Err(RigError::invalid(
+                    k,
+                    format!("must be in [0, 90), got {}", a.pole_half_angle_deg),
+                ));
+            }
+            if let Some(ks) = a.position_stiffness_n_m {
+                non_negative(&format!("{key}.position_stiffness_n_m"), ks)?;
+            }
+            if let Some(ki) = a.current_gain_n_a {
+                positive(&format!("{key}.current_gain_n_a"), ki)?;
+            }
+            for (name, v) in [
+                ("setpoint_x_m", a.setpoint_x_m),
+                ("setpoint_y_m", a.setpoint_y_m),
+            ] {
+                let k = format!("{key}.{name}");
+                finite(&k, v)?;
+                if v.abs() >= a.air_gap_m {
+                    return Err(RigError::invalid(
+                        k,
+                        format!("must be inside the air gap ({} m), got {v}", a.air_gap_m),
+                    ));
+                }
+            }
+            non_negative(
+                &format!("{key}.coil_current_decay_s"),
+                a.coil_current_decay_s,
+            )?;
+            let c = &a.controller;
+            let key = format!("{key}.controller");
+            non_negative(&format!("{key}.kp_a_m"), c.kp_a_m)?;
+            non_negative(&format!("{key}.kd_a_s_m"), c.kd_a_s_m)?;
+            positive(
+                &format!("{key}.derivative_filter_pole_rad_s"),
+                c.derivative_filter_pole_rad_s,
+            )?;
+            non_negative(&format!("{key}.ki_a_m_s"), c.ki_a_m_s)?;
+            positive(&format!("{key}.current_limit_a"), c.current_limit_a)?;
+            positive(
+                &format!("{key}.amplifier_bandwidth_hz"),
+                c.amplifier_bandwidth_hz,
+            )?;
+        }
+        for (i, b) in self.backup_bearings.iter().enumerate() {
+            let key = format!("backup_bearings[{i}]");
+            name_check(format!("{key}.name"), &b.name)?;
+            on_shaft(&format!("{key}.z_m"), b.z_m, extent)?;
+            positive(&format!("{key}.radial_clearance_m"), b.radial_clearance_m)?;
+        }
+        for (i, b) in self.bearings.iter().enumerate() {
+            let key = format!("bearings[{i}]");
+            name_check(format!("{key}.name"), &b.name)?;
+            on_shaft(&format!("{key}.z_m"), b.z_m, extent)?;
+            non_negative(&format!("{key}.kxx_n_m"), b.kxx_n_m)?;
+            non_negative(&format!("{key}.kyy_n_m"), b.kyy_n_m)?;
+            non_negative(&format!("{key}.cxx_n_s_m"), b.cxx_n_s_m)?;
+            non_negative(&format!("{key}.cyy_n_s_m"), b.cyy_n_s_m)?;
+        }
+        for (i, u) in self.unbalance.iter().enumerate() {
+            let key = format!("unbalance[{i}]");
+            if let Some(name) = &u.name {
+                name_check(format!("{key}.name"), name)?;
+            }
+            on_shaft(&format!("{key}.z_m"), u.z_m, extent)?;
+            non_negative(&format!("{key}.magnitude_kg_m"), u.magnitude_kg_m)?;
+            finite(&format!("{key}.phase_deg"), u.phase_deg)?;
+        }
+        Ok(())
+    }
+}
+
+fn finite(key: &str, v: f64) -> Result<(), RigError> {
+    if v.is_finite() {
+        Ok(())
+    } else {
+        Err(RigError::invalid(key, format!("must be finite, got {v}")))
+    }
+}
+
+fn positive(key: &str, v: f64) -> Result<(), RigError> {
+    finite(key, v)?;
+    if v > 0.0 {
+        Ok(())
+    } else {
+        Err(RigError::invalid(key, format!("must be > 0, got {v}")))
+    }
+}
+
+fn non_negative(key: &str, v: f64) -> Result<(), RigError> {
+    finite(key, v)?;
+    if v >= 0.0 {
+        Ok(())
+    } else {
+        Err(RigError::invalid(key, format!("must be >= 0, got {v}")))
+    }
+}
+
+fn on_shaft(key: &str, z: f64, (start, end): (f64, f64)) -> Result<(), RigError> {
+    finite(key, z)?;
+    let tol = crate::mesh::NODE_TOLERANCE_M;
+    if z < start - tol || z > end + tol {
+        Err(RigError::invalid(
+            key,
+            format!("plane is off the shaft [{start}, {end}] m, got {z}"),
+        ))
+    } else {
+        Ok(())
+    }
+}

@@ -1,0 +1,44 @@
+//! Shared helpers for the physics tests.
+#![allow(dead_code)]
+
+use touchdown_sim::Rig;
+
+pub const STEEL_RHO: f64 = 7810.0;
+pub const STEEL_E: f64 = 211e9;
+pub const STEEL_G: f64 = 81.2e9;
+
+/// A uniform steel beam rig, free (no bearings), meshed into `elements` equal elements.
+pub fn uniform_beam(length_m: f64, d_o: f64, d_i: f64, elements: usize) -> Rig {
+    let text = format!(
+        r#"
+fs_hz = 10000.0
+[mesh]
+max_element_length_m = {h}
+[materials.steel]
+density_kg_m3 = {STEEL_RHO}
+youngs_modulus_pa = {STEEL_E}
+shear_modulus_pa = {STEEL_G}
+[[shaft]]
+z_start_m = 0.0
+z_end_m = {length_m}
+outer_diameter_m = {d_o}
+inner_diameter_m = {d_i}
+material = "steel"
+"#,
+        h = length_m / elements as f64
+    );
+    Rig::from_toml_str(&text).expect("uniform beam rig")
+}
+
+/// Relative difference `(a - b) / b`.
+pub fn rel(a: f64, b: f64) -> f64 {
+    (a - b) / b
+}
+
+pub fn default_rig_text() -> String {
+    std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../configs/rigs/default.toml"
+    ))
+    .expect("configs/rigs/default.toml")
+}

@@ -1,0 +1,227 @@
+//! Impossible rig values are refused with a message naming the key.
+
+mod common;
+
+use common::default_rig_text;
+use touchdown_sim::{Rig, RigError};
+
+/// The default rig with one exact text substitution (which must apply once).
+fn mutated(from: &str, to: &str) -> Result<Rig, RigError> {
+    let text = default_rig_text();
+    assert_eq!(
+        text.matches(from).count(),
+        1,
+        "substitution {from:?} is not unique"
+    );
+    Rig::from_toml_str(&text.replacen(from, to, 1))
+}
+
+fn refused(from: &str, to: &str, expected: &str) {
+    match mutated(from, to) {
+        Ok(_) => panic!("{from:?} -> {to:?} was accepted"),
+        Err(e) => {
+            let msg = e.to_string();
+            println!("{to:<40} => {msg}");
+            assert!(
+                msg.contains(expected),
+                "message {msg:?} does not name {expected:?}"
+            );
+        }
+    }
+}
+
+#[test]
+fn the_unmodified_default_rig_is_valid() {
+    assert!(mutated("fs_hz = 10000.0", "fs_hz = 10000.0").is_ok());
+}
+
+#[test]
+fn negative_mass_names_the_disk() {
+    refused(
+        "mass_kg = 3.0",
+        "mass_kg = -1.0",
+        "disks[1].mass_kg: must be > 0, got -1",
+    );
+}
+
+#[test]
+fn negative_inertia_names_the_key() {
+    refused(
+        "ip_kg_m2 = 8.775e-3",
+        "ip_kg_m2 = -8.775e-3",
+        "disks[1].ip_kg_m2: must be >= 0",
+    );
+}
+
+#[test]
+fn plane_off_the_shaft_names_the_plane() {
+    refused(
+        "z_m = 0.63",
+        "z_m = 0.75",
+        "sensors[1].z_m: plane is off the shaft",
+    );
+    refused(
+        "z_m = 0.03",
+        "z_m = -0.01",
+        "backup_bearings[0].z_m: plane is off the shaft",
+    );
+    refused(
+        "z_m = 0.35\nmass_kg",
+        "z_m = 1.35\nmass_kg",
+        "disks[1].z_m: plane is off the shaft",
+    );
+}
+
+#[test]
+fn zero_length_section_is_refused() {
+    refused(
+        "z_end_m = 0.70",
+        "z_end_m = 0.0",
+        "shaft[0].z_end_m: must be > z_start_m",
+    );
+}
+
+#[test]
+fn inner_diameter_not_below_outer_is_refused() {
+    refused(
+        "inner_diameter_m = 0.0",
+        "inner_diameter_m = 0.030",
+        "shaft[0].inner_diameter_m: must be < outer_diameter_m",
+    );
+}
+
+#[test]
+fn non_finite_numbers_are_refused() {
+    refused(
+        "youngs_modulus_pa = 211.0e9",
+        "youngs_modulus_pa = inf",
+        "materials.steel.youngs_modulus_pa: must be finite",
+    );
+    refused(
+        "mass_kg = 3.0",
+        "mass_kg = nan",
+        "disks[1].mass_kg: must be finite",
+    );
+    refused(
+        "phase_deg = 90.0",
+        "phase_deg = -inf",
+        "unbalance[1].phase_deg: must be finite",
+    );
+    refused(
+        "gravity_m_s2 = [0.0, -9.81, 0.0]",
+        "gravity_m_s2 = [0.0, nan, 0.0]",
+        "gravity_m_s2[1]: must be finite",
+    );
+}
+
+#[test]
+fn unknown_keys_are_refused() {
+    refused(
+        "mass_kg = 3.0",
+        "mass_kg = 3.0\ncolour = \"red\"",
+        "disks[1]",
+    );
+    refused(
+        "mass_kg = 3.0",
+        "mass_kg = 3.0\ncolour = \"red\"",
+        "unknown field `colour`",
+    );
+    refused("mass_kg = 3.0", "mass_kg = \"heavy\"", "disks[1].mass_kg");
+    refused(
+        "fs_hz = 10000.0",
+        "fs_hz = 10000.0\nsample_rate_hz = 5.0",
+        "sample_rate_hz",
+    );
+    // In the second AMB's controller (the controller text appears twice).
+    let text = default_rig_text();
+    let at = text.rfind("kp_a_m = 1.277e4\n").unwrap();
+    let text = format!("{}kp = 3\n{}", &text[..at], &text[at..]);
+    let msg = Rig::from_toml_str(&text).unwrap_err().to_string();
+    println!("{msg}");
+    assert!(msg.starts_with("ambs[1].controller"), "{msg}");
+    assert!(msg.contains("unknown field `kp`"), "{msg}");
+}
+
+#[test]
+fn missing_keys_are_refused() {
+    refused("fs_hz = 10000.0\n", "\n", "fs_hz");
+}
+
+#[test]
+fn other_impossible_values_name_their_keys() {
+    refused(
+        "radial_clearance_m = 0.25e-3\n\n[[backup",
+        "radial_clearance_m = 0.0\n\n[[backup",
+        "backup_bearings[0].radial_clearance_m: must be > 0",
+    );
+    refused(
+        "max_element_length_m = 0.02",
+        "max_element_length_m = 0.0",
+        "mesh.max_element_length_m: must be > 0",
+    );
+    refused("fs_hz = 10000.0", "fs_hz = -1.0", "fs_hz: must be > 0");
+    refused(
+        "sensor = \"sensor_right\"",
+        "sensor = \"sensor_middle\"",
+        "ambs[1].sensor: no sensor plane named",
+    );
+    refused(
+        "material = \"steel\"",
+        "material = \"unobtainium\"",
+        "shaft[0].material: unknown material",
+    );
+    refused(
+        "density_kg_m3 = 7810.0",
+        "density_kg_m3 = 0.0",
+        "materials.steel.density_kg_m3: must be > 0",
+    );
+    refused(
+        "shear_modulus_pa = 81.2e9",
+        "shear_modulus_pa = 81.2e9\npoissons_ratio = 0.3",
+        "materials.steel: give shear_modulus_pa or poissons_ratio, not both",
+    );
+    refused(
+        "shear_modulus_pa = 81.2e9",
+        "shear_modulus_pa = 10.0e9",
+        "materials.steel.shear_modulus_pa: implies Poisson's ratio",
+    );
+    refused(
+        "name = \"sensor_right\"",
+        "name = \"sensor_left\"",
+        "sensors[1].name: plane name \"sensor_left\" is used twice",
+    );
+    refused(
+        "magnitude_kg_m = 2.0e-5",
+        "magnitude_kg_m = -2.0e-5",
+        "unbalance[1].magnitude_kg_m: must be >= 0",
+    );
+    refused(
+        "beta_s = 2.0e-6",
+        "beta_s = -1.0",
+        "material_damping.beta_s: must be >= 0",
+    );
+}
+
+#[test]
+fn gap_between_sections_is_refused() {
+    let text = default_rig_text().replacen(
+        "z_end_m = 0.70\nouter_diameter_m = 0.030\ninner_diameter_m = 0.0\nmaterial = \"steel\"\n",
+        "z_end_m = 0.30\nouter_diameter_m = 0.030\ninner_diameter_m = 0.0\nmaterial = \"steel\"\n\n[[shaft]]\nz_start_m = 0.31\nz_end_m = 0.70\nouter_diameter_m = 0.030\nmaterial = \"steel\"\n",
+        1,
+    );
+    let msg = Rig::from_toml_str(&text).unwrap_err().to_string();
+    println!("{msg}");
+    assert!(msg.contains("shaft[1].z_start_m: must equal shaft[0].z_end_m"));
+}
+
+#[test]
+fn linear_bearing_values_are_checked() {
+    let text = default_rig_text()
+        + "\n[[bearings]]\nname = \"b\"\nz_m = 0.2\nkxx_n_m = 1e6\nkyy_n_m = -1e6\n";
+    let msg = Rig::from_toml_str(&text).unwrap_err().to_string();
+    assert!(msg.contains("bearings[0].kyy_n_m: must be >= 0"), "{msg}");
+    let ok = default_rig_text()
+        + "\n[[bearings]]\nname = \"b\"\nz_m = 0.2\nkxx_n_m = 1e6\nkyy_n_m = 2e6\ncxx_n_s_m = 10.0\ncyy_n_s_m = 20.0\n";
+    let rig = Rig::from_toml_str(&ok).unwrap();
+    assert_eq!(rig.bearings[0].kyy_n_m, 2e6);
+}
