@@ -229,3 +229,42 @@ cyy_n_s_m = 300.0
         }
     }
 }
+
+#[test]
+fn free_spinning_rotor_nutates_forward_at_ip_over_id_times_speed() {
+    // Without supports, the tilt equations I_d t'' +- Omega I_p t' = 0 leave
+    // one oscillatory root, the forward nutation at Omega I_p / I_d (the
+    // torque-free symmetric top), checking the shaft's and the disk's
+    // gyroscopic matrices together.
+    let mut rig = rigid_rotor_rig();
+    rig.bearings.clear();
+    let s = RigSummary::of(&rig).unwrap();
+    let model = RotorModel::from_rig(&rig).unwrap();
+    for spin in [300.0, 1000.0, 3000.0] {
+        let options = DampedOptions {
+            max_frequency_hz: Some(2000.0),
+            ..DampedOptions::default()
+        };
+        let result = damped_modes(&model.free(), spin, &options).unwrap();
+        let expected_hz = spin * s.polar_inertia_kg_m2
+            / s.diametral_inertia_cg_kg_m2
+            / (2.0 * std::f64::consts::PI);
+        let nutation = &result.modes[0];
+        println!(
+            "Omega {spin} rad/s: nutation {:.4} Hz, expected {:.4} Hz ({:+.2e} rel), {:?}, zero roots {}",
+            nutation.frequency_hz,
+            expected_hz,
+            rel(nutation.frequency_hz, expected_hz),
+            nutation.whirl,
+            result.zero_roots
+        );
+        assert_eq!(result.zero_roots, 6);
+        // The residual grows as Omega^2: the (very stiff) shaft still bends.
+        assert!(rel(nutation.frequency_hz, expected_hz).abs() < 1e-3);
+        assert_eq!(nutation.whirl, Whirl::Forward);
+        // The stiff shaft's bending modes are far above.
+        assert!(result.modes[1..]
+            .iter()
+            .all(|m| m.frequency_hz > 10.0 * expected_hz));
+    }
+}
