@@ -91,13 +91,14 @@ impl RotorModel {
         let sections: Vec<BeamSection> = rig
             .shaft
             .iter()
-            .map(|s| {
+            .enumerate()
+            .map(|(i, s)| {
                 // Validation guarantees the material exists.
                 let mat = rig
                     .material_of(s)
                     .copied()
                     .ok_or_else(|| RigError::Invalid {
-                        key: "shaft.material".into(),
+                        key: format!("shaft[{i}].material"),
                         reason: format!("unknown material {:?}", s.material),
                     })?;
                 Ok(BeamSection {

@@ -12,6 +12,7 @@
 //! - [`modal`]: undamped free-free modes and damped state-space modes with
 //!   whirl direction;
 //! - [`summary`]: mass properties for `touchdown rig check`;
+//! - [`unbalance`]: steady-state unbalance response (frequency domain);
 //! - [`amb`]: bias-linearised AMB actuator gains from the magnet geometry.
 //!
 //! Conventions: SI units; `z` along the shaft axis; `x`, `y` lateral,
@@ -27,6 +28,7 @@ pub mod mesh;
 pub mod modal;
 pub mod rig;
 pub mod summary;
+pub mod unbalance;
 
 pub use assembly::{Dof, LinearSystem, ModelError, RotorModel};
 pub use modal::{
@@ -35,3 +37,4 @@ pub use modal::{
 };
 pub use rig::{Rig, RigError};
 pub use summary::RigSummary;
+pub use unbalance::{unbalance_response, Orbit, SteadyState, UnbalanceLoad};
