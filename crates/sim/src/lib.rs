@@ -11,6 +11,7 @@
 //! - [`assembly`]: global `M`, `K`, `G`, `C` and supported linear systems;
 //! - [`modal`]: undamped free-free modes and damped state-space modes with
 //!   whirl direction;
+//! - [`reduction`]: modal reduction on free-free modes up to a cut-off;
 //! - [`summary`]: mass properties for `touchdown rig check`;
 //! - [`unbalance`]: steady-state unbalance response (frequency domain);
 //! - [`amb`]: bias-linearised AMB actuator gains from the magnet geometry.
@@ -26,6 +27,7 @@ pub mod beam;
 pub mod disk;
 pub mod mesh;
 pub mod modal;
+pub mod reduction;
 pub mod rig;
 pub mod summary;
 pub mod unbalance;
@@ -35,6 +37,7 @@ pub use modal::{
     damped_modes, undamped_modes, DampedMode, DampedModes, DampedOptions, ModalError,
     UndampedModes, Whirl,
 };
+pub use reduction::{ModalBasis, ReducedSystem};
 pub use rig::{Rig, RigError};
 pub use summary::RigSummary;
 pub use unbalance::{unbalance_response, Orbit, SteadyState, UnbalanceLoad};

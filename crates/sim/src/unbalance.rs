@@ -140,19 +140,20 @@ impl SteadyState {
     }
 }
 
-/// Solves the steady-state unbalance response of `system` at `spin_rad_s`.
-pub fn unbalance_response(
-    system: &LinearSystem,
+/// The complex force vector of the unbalance loads at `spin_rad_s`, on the
+/// DOF `dofs` (see the module docs for the convention).
+pub fn unbalance_force(
+    dofs: &[(usize, Dof)],
     loads: &[UnbalanceLoad],
     spin_rad_s: f64,
-) -> Result<SteadyState, ResponseError> {
-    let n = system.dof_count();
+) -> Result<DVector<C64>, ResponseError> {
+    let row_of = |node, dof| dofs.iter().position(|&d| d == (node, dof));
     let w = spin_rad_s;
-    let mut force = DVector::<C64>::zeros(n);
+    let mut force = DVector::<C64>::zeros(dofs.len());
     for load in loads {
         let f = C64::from_polar(load.magnitude_kg_m * w * w, load.phase_rad);
-        let ix = system.row_of(load.node, Dof::X);
-        let iy = system.row_of(load.node, Dof::Y);
+        let ix = row_of(load.node, Dof::X);
+        let iy = row_of(load.node, Dof::Y);
         if ix.is_none() && iy.is_none() {
             return Err(ResponseError::Constrained(load.node));
         }
@@ -163,17 +164,48 @@ pub fn unbalance_response(
             force[iy] += -C64::i() * f;
         }
     }
+    Ok(force)
+}
+
+/// Solves `(K - W^2 M + i W (C + W G)) Q = F` at `W = spin_rad_s`.
+pub fn solve_harmonic(
+    mass: &DMatrix<f64>,
+    damping: &DMatrix<f64>,
+    gyroscopic: &DMatrix<f64>,
+    stiffness: &DMatrix<f64>,
+    force: &DVector<C64>,
+    spin_rad_s: f64,
+) -> Result<DVector<C64>, ResponseError> {
+    let n = mass.nrows();
+    let w = spin_rad_s;
     let dynamic = DMatrix::<C64>::from_fn(n, n, |r, c| {
         C64::new(
-            system.stiffness[(r, c)] - w * w * system.mass[(r, c)],
-            w * (system.damping[(r, c)] + w * system.gyroscopic[(r, c)]),
+            stiffness[(r, c)] - w * w * mass[(r, c)],
+            w * (damping[(r, c)] + w * gyroscopic[(r, c)]),
         )
     });
-    let amplitudes = dynamic
+    dynamic
         .lu()
-        .solve(&force)
+        .solve(force)
         .filter(|q| q.iter().all(|c| c.re.is_finite() && c.im.is_finite()))
-        .ok_or(ResponseError::Singular(spin_rad_s))?;
+        .ok_or(ResponseError::Singular(spin_rad_s))
+}
+
+/// Solves the steady-state unbalance response of `system` at `spin_rad_s`.
+pub fn unbalance_response(
+    system: &LinearSystem,
+    loads: &[UnbalanceLoad],
+    spin_rad_s: f64,
+) -> Result<SteadyState, ResponseError> {
+    let force = unbalance_force(&system.dofs, loads, spin_rad_s)?;
+    let amplitudes = solve_harmonic(
+        &system.mass,
+        &system.damping,
+        &system.gyroscopic,
+        &system.stiffness,
+        &force,
+        spin_rad_s,
+    )?;
     Ok(SteadyState {
         spin_rad_s,
         amplitudes,
