@@ -18,10 +18,14 @@ pub struct LogArgs {
     #[arg(
         long = "clearance",
         value_name = "[NAME=]METRES",
-        required = true,
+        required_unless_present = "rig",
         allow_negative_numbers = true
     )]
     pub clearances: Vec<String>,
+    /// Take clearances from this rig file's backup bearings (by name);
+    /// --clearance overrides.
+    #[arg(long, value_name = "RIG.toml")]
+    pub rig: Option<PathBuf>,
     /// Unit of position columns that carry no unit suffix.
     #[arg(long, value_name = "m|mm|um", default_value = "m")]
     pub length_unit: LengthUnit,
@@ -65,6 +69,15 @@ impl LogArgs {
         let mut clearances = Clearances::default();
         for c in &self.clearances {
             clearances.add_arg(c).map_err(anyhow::Error::msg)?;
+        }
+        if let Some(rig) = &self.rig {
+            let rig = touchdown_sim::rig::Rig::from_file(rig)
+                .map_err(|e| anyhow::anyhow!("--rig {}: {e}", rig.display()))?;
+            clearances.defaults_m = rig
+                .backup_bearings
+                .iter()
+                .map(|b| (b.name.clone(), b.radial_clearance_m))
+                .collect();
         }
         let delimiter = match self.delimiter.as_str() {
             "tab" | "\\t" | "\t" => b'\t',

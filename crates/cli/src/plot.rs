@@ -58,8 +58,8 @@ pub enum Units {
 }
 
 /// Collects bounded, decimated traces per bearing while the log streams
-/// past: `(t, x, y)` for orbits, `(t, sliding Dval)` for Vval (scaled to
-/// 1/s once the rate is known).
+/// past: `(t, x, y)` for orbits, `(t, sliding Dval)` for Vval once the
+/// window is full (scaled to 1/s once the rate is known).
 #[derive(Default)]
 struct Traces {
     orbit: Vec<StrideDecimator<(f64, f64, f64)>>,
@@ -68,7 +68,7 @@ struct Traces {
 }
 
 impl SampleObserver for Traces {
-    fn sample(&mut self, t_s: f64, bearing: usize, x_m: f64, y_m: f64, sliding_dval: f64) {
+    fn sample(&mut self, t_s: f64, bearing: usize, x_m: f64, y_m: f64, sliding_dval: Option<f64>) {
         if self.want_orbit {
             if bearing == self.orbit.len() {
                 self.orbit.push(StrideDecimator::new(MAX_POINTS));
@@ -78,7 +78,9 @@ impl SampleObserver for Traces {
             if bearing == self.vval.len() {
                 self.vval.push(PeakDecimator::new(MAX_POINTS));
             }
-            self.vval[bearing].push(t_s, sliding_dval);
+            if let Some(d) = sliding_dval {
+                self.vval[bearing].push(t_s, d);
+            }
         }
     }
 }

@@ -449,21 +449,30 @@ fn shipped_log_table_and_plots() {
         env!("CARGO_MANIFEST_DIR"),
         "/../../configs/logs/synthetic-drop.csv"
     );
-    let o = touchdown(&[
-        "analyze",
-        log,
-        "--clearance",
-        "de=250e-6",
-        "--clearance",
-        "nde=200e-6",
-        "--start",
-        "1",
-    ]);
+    let rig = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../configs/rigs/default.toml"
+    );
+    let o = touchdown(&["analyze", log, "--rig", rig, "--start", "1"]);
     assert!(o.status.success(), "{}", stderr(&o));
     let table = String::from_utf8_lossy(&o.stdout);
-    for needle in ["bearing", "Vval(n)", "Vvala", "de", "nde", "10000 Hz"] {
+    for needle in [
+        "bearing", "Vval(n)", "Vvala", "bb_left", "bb_right", "250.0", "10000 Hz",
+    ] {
         assert!(table.contains(needle), "{needle} not in\n{table}");
     }
+    // --clearance overrides the rig, per bearing.
+    let j = json_of(&touchdown(&[
+        "analyze",
+        log,
+        "--rig",
+        rig,
+        "--clearance",
+        "bb_right=5e-4",
+        "--json",
+    ]));
+    assert_eq!(j["bearings"][0]["clearance_m"].as_f64(), Some(0.25e-3));
+    assert_eq!(j["bearings"][1]["clearance_m"].as_f64(), Some(5e-4));
     let dir = tempfile::tempdir().unwrap();
     for (kind, file, extra) in [
         ("orbit", "orbit.png", vec![]),
@@ -476,10 +485,8 @@ fn shipped_log_table_and_plots() {
             "plot",
             kind,
             log,
-            "--clearance",
-            "de=250e-6",
-            "--clearance",
-            "nde=200e-6",
+            "--rig",
+            rig,
             "--out",
             out.to_str().unwrap(),
         ];
@@ -493,9 +500,9 @@ fn shipped_log_table_and_plots() {
         } else {
             let svg = String::from_utf8(bytes).unwrap();
             let labels: &[&str] = if kind == "orbit" {
-                &["x / clearance", "y / clearance", "nde"]
+                &["x / clearance", "y / clearance", "bb_right"]
             } else {
-                &["time (s)", "Vval (1/s)", "nde"]
+                &["time (s)", "Vval (1/s)", "bb_right"]
             };
             for l in labels {
                 assert!(svg.contains(l), "{file}: no {l:?}");
@@ -513,4 +520,11 @@ fn shipped_log_table_and_plots() {
     ]);
     assert_eq!(o.status.code(), Some(2));
     assert!(stderr(&o).contains("x.jpg"));
+    let o = touchdown(&["analyze", log, "--rig", "/nonexistent/rig.toml"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(
+        stderr(&o).contains("/nonexistent/rig.toml"),
+        "{}",
+        stderr(&o)
+    );
 }

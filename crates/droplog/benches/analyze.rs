@@ -36,8 +36,7 @@ fn bench(c: &mut Criterion) {
         bytes as f64 / rows as f64
     );
     let mut clearances = Clearances::default();
-    clearances.add_arg("de=250e-6").expect("clearance");
-    clearances.add_arg("nde=200e-6").expect("clearance");
+    clearances.add_arg("250e-6").expect("clearance");
     let mut group = c.benchmark_group("analyze_100MB");
     group.throughput(Throughput::Bytes(bytes));
     group.sample_size(10);

@@ -11,11 +11,14 @@ use touchdown_severity::{
     noise_floor_per_s, EventReport, EventSeverity, NoiseEstimator, SampleError,
 };
 
-/// Clearance radii: one for all bearings and/or one per bearing (metres).
+/// Clearance radii (metres): one per bearing and/or one for all, given
+/// explicitly, and defaults by bearing name (e.g. from a rig file) used where
+/// nothing explicit applies.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct Clearances {
     pub all_m: Option<f64>,
     pub per_bearing_m: Vec<(String, f64)>,
+    pub defaults_m: Vec<(String, f64)>,
 }
 
 impl Clearances {
@@ -51,11 +54,10 @@ impl Clearances {
     }
 
     fn for_bearing(&self, name: &str) -> Option<f64> {
-        self.per_bearing_m
-            .iter()
-            .find(|(n, _)| n == name)
-            .map(|(_, c)| *c)
+        let find = |list: &[(String, f64)]| list.iter().find(|(n, _)| n == name).map(|(_, c)| *c);
+        find(&self.per_bearing_m)
             .or(self.all_m)
+            .or_else(|| find(&self.defaults_m))
     }
 }
 
@@ -172,8 +174,9 @@ pub struct AnalysisReport {
 /// Sees every accepted sample of the event (for plots).
 pub trait SampleObserver {
     /// Sample of `bearing` (index into the report's bearings) at `t_s`, with
-    /// the sliding window's Dval after it (clearance radii).
-    fn sample(&mut self, t_s: f64, bearing: usize, x_m: f64, y_m: f64, sliding_dval: f64);
+    /// the sliding window's Dval after it (clearance radii) once the window
+    /// spans `n` segments of the event (`None` before).
+    fn sample(&mut self, t_s: f64, bearing: usize, x_m: f64, y_m: f64, sliding_dval: Option<f64>);
 }
 
 /// An observer that ignores everything.
@@ -181,7 +184,7 @@ pub struct NoObserver;
 
 impl SampleObserver for NoObserver {
     #[inline]
-    fn sample(&mut self, _: f64, _: usize, _: f64, _: f64, _: f64) {}
+    fn sample(&mut self, _: f64, _: usize, _: f64, _: f64, _: Option<f64>) {}
 }
 
 /// Intervals of the time column used to infer the sampling rate.
@@ -515,7 +518,13 @@ pub fn analyze(
                     message: format!("line {}: {e}", row.line),
                 }
             })?;
-            observer.sample(t, b, x, y, update.sliding_dval);
+            observer.sample(
+                t,
+                b,
+                x,
+                y,
+                update.window_full.then_some(update.sliding_dval),
+            );
         }
         info.last_line = row.line;
         info.speed_rpm_end = speed_pos.map(|k| v[k]);

@@ -2,7 +2,8 @@
 //! shipped example. Not a simulation: the rotor centre follows a prescribed
 //! path (levitated unbalance orbit, free fall onto the bottom of the
 //! clearance, decaying bounces, then a whirl spinning up along the
-//! clearance), plus seeded Gaussian sensor noise.
+//! clearance), plus seeded Gaussian sensor noise. The default bearings are
+//! those of `configs/rigs/default.toml`.
 
 use crate::columns::LengthUnit;
 use std::f64::consts::PI;
@@ -33,7 +34,7 @@ impl Default for SyntheticDrop {
             lead_in_s: 1.0,
             drop_s: 2.0,
             speed_rpm: 5000.0,
-            bearings: vec![("de".into(), 250e-6), ("nde".into(), 200e-6)],
+            bearings: vec![("bb_left".into(), 250e-6), ("bb_right".into(), 250e-6)],
             noise_sigma_m: 0.5e-6,
             unit: LengthUnit::Micrometre,
             seed: 1,

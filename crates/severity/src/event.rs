@@ -34,6 +34,9 @@ pub struct EventUpdate {
     pub slots: u64,
     /// The sliding window's Dval after this sample (clearance radii).
     pub sliding_dval: f64,
+    /// Whether the sliding window spans `n` slots yet (before that,
+    /// `sliding_dval` covers fewer segments).
+    pub window_full: bool,
     /// The step the sample made (gap information).
     pub step: Step,
 }
@@ -111,6 +114,7 @@ impl EventSeverity {
         Ok(EventUpdate {
             slots: self.slots,
             sliding_dval: sum.to_f64(),
+            window_full: self.sliding.is_full(),
             step,
         })
     }
