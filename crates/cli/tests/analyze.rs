@@ -437,6 +437,38 @@ fn skip_bad_rows_makes_missing_samples() {
         .fold(0.0, f64::max)
         * 10.0;
     assert!(close(b["vval"].as_f64().unwrap(), vval));
+    // An event that ends on bad rows keeps its length: they are missing
+    // samples of it (and --duration stops on them, not past them).
+    let tail = format!("{bad}0.5,x,0\n0.5001,x,0\n");
+    let pt = dir.path().join("tail.csv");
+    std::fs::write(&pt, &tail).unwrap();
+    let j = json_of(&touchdown(&[
+        "analyze",
+        pt.to_str().unwrap(),
+        "--clearance",
+        "1e-3",
+        "--skip-bad-rows",
+        "--json",
+    ]));
+    assert_eq!(j["bearings"][0]["segments"].as_u64(), Some(5001));
+    assert_eq!(j["bearings"][0]["missing_samples"].as_u64(), Some(5));
+    assert_eq!(j["bad_rows_skipped"].as_u64(), Some(5));
+    let j = json_of(&touchdown(&[
+        "analyze",
+        pt.to_str().unwrap(),
+        "--clearance",
+        "1e-3",
+        "--skip-bad-rows",
+        "--duration",
+        "0.5",
+        "--json",
+    ]));
+    assert_eq!(j["bearings"][0]["segments"].as_u64(), Some(5000));
+    assert_eq!(
+        j["bad_rows_skipped"].as_u64(),
+        Some(4),
+        "stopped at the end of the event"
+    );
     // Without the flag: the first bad row stops the run.
     let o = touchdown(&["analyze", pb.to_str().unwrap(), "--clearance", "1e-3"]);
     assert_eq!(o.status.code(), Some(2));

@@ -431,6 +431,7 @@ pub fn analyze(
         speed_rpm_end: None,
     };
     let mut last_t = f64::NAN;
+    let mut last_event_seq = 0u64;
     let skip = opts.skip_bad_rows;
     let stats = for_each_row(src, &plan, opts.threads, |row| {
         let bad = |problem: RowProblem| LogError::BadRow {
@@ -450,9 +451,22 @@ pub fn analyze(
                 baseline.iter_mut().for_each(NoiseEstimator::gap);
                 Ok(Flow::Continue)
             };
+        // Sample number in the event, for rows after its start.
+        let event_seq = match phase {
+            Phase::Event { first_index } => Some(row.index - first_index),
+            Phase::LeadIn => None,
+        };
+        if let Some(seq) = event_seq {
+            last_event_seq = seq;
+        }
+        let at_end = event_seq.is_some() && event_seq == end_segments;
         let v = match row.values {
             Ok(v) => v,
-            Err(p) => return skip_row(p.clone(), &mut baseline),
+            Err(p) => {
+                // A bad row is a missing sample; the event may end on one.
+                let flow = skip_row(p.clone(), &mut baseline)?;
+                return Ok(if at_end { Flow::Stop } else { flow });
+            }
         };
         let t = match t_pos {
             Some(k) => v[k] * t_scale,
@@ -547,7 +561,8 @@ pub fn analyze(
             None => "no readable sample".into(),
         }));
     };
-    let segments = engines.first().map_or(0, |e| e.segments());
+    // Bad rows at the end of the event are missing samples of it too.
+    let segments = last_event_seq;
     info.end_s = last_t;
     info.segments = segments;
     info.samples = segments + 1;
@@ -592,7 +607,7 @@ pub fn analyze(
     let mut bearings = vec![];
     for ((b, engine), est) in lay.bearings.iter().zip(engines).zip(&baseline) {
         let severity = engine
-            .finish(fs)
+            .finish_at(last_event_seq, fs)
             .map_err(|e| LogError::Options(e.to_string()))?;
         let (sigma, source) = match opts.noise_sigma_m {
             Some(s) => (Some(s), Some(NoiseSource::Given)),

@@ -124,8 +124,30 @@ impl EventSeverity {
         self.slots
     }
 
-    /// The figures at sampling rate `fs_hz`.
+    /// The figures at sampling rate `fs_hz`, for an event that ends with the
+    /// last accepted sample.
     pub fn finish(self, fs_hz: f64) -> Result<EventReport, ConfigError> {
+        let last = self.tracker.last_seq().unwrap_or(0);
+        self.finish_at(last, fs_hz)
+    }
+
+    /// The figures for an event that ends at sample `last_seq`, after the
+    /// last accepted sample: the slots in between are missing samples (zero
+    /// length, counted in `segments`, DESIGN section 2). A `last_seq` at or
+    /// before the last accepted sample changes nothing.
+    pub fn finish_at(mut self, last_seq: u64, fs_hz: f64) -> Result<EventReport, ConfigError> {
+        if let Some(seen) = self.tracker.last_seq() {
+            let missing = last_seq.saturating_sub(seen);
+            if missing > 0 {
+                self.tumbling.push_empty(missing);
+                self.slots += missing;
+                self.missing_slots += missing;
+            }
+        }
+        self.report(fs_hz)
+    }
+
+    fn report(self, fs_hz: f64) -> Result<EventReport, ConfigError> {
         let fs = check_sampling_rate(fs_hz)?;
         let n = self.tumbling.window();
         let max = self.tumbling.max();

@@ -253,3 +253,22 @@ fn gaps_keep_the_time_base() {
     assert_eq!(rep.missing_slots, 3);
     assert_eq!(rep.dval, vec![1.0, 0.0, 1.0]);
 }
+
+/// An event that ends after its last sample (the last ones missing) counts
+/// those slots: Vvala averages over them, windows fill with zeros.
+#[test]
+fn event_ending_on_missing_samples() {
+    let mut ev = EventSeverity::new(1.0, 2).unwrap();
+    for seq in 0..=4u64 {
+        ev.push(seq, seq as f64, 0.0).unwrap();
+    }
+    let rep = ev.clone().finish_at(7, 1.0).unwrap();
+    assert_eq!(rep.segments, 7);
+    assert_eq!(rep.missing_slots, 3);
+    assert_eq!(rep.dval, vec![2.0, 2.0, 0.0]);
+    assert!((rep.vvala_per_s.unwrap() - 4.0 / 7.0).abs() < 1e-15);
+    assert_eq!(
+        ev.clone().finish_at(2, 1.0).unwrap(),
+        ev.finish(1.0).unwrap()
+    );
+}
