@@ -5,6 +5,7 @@ use crate::Failure;
 use clap::Args;
 use serde_json::{json, Value};
 use touchdown_droplog::{analyze, AnalysisReport, FsSource, NoObserver, NoiseSource};
+use touchdown_severity::regime::{Regime, RegimeSummary};
 
 #[derive(Args, Debug)]
 pub struct AnalyzeArgs {
@@ -68,6 +69,7 @@ pub fn to_json(r: &AnalysisReport) -> Value {
                     NoiseSource::Given => "given".to_string(),
                     NoiseSource::Baseline { .. } => "lead-in".to_string(),
                 }),
+                "regimes": regimes_json(&b.regimes),
             })
         })
         .collect();
@@ -92,6 +94,23 @@ pub fn to_json(r: &AnalysisReport) -> Value {
         "bad_rows_skipped": r.bad_rows_skipped,
         "warnings": r.warnings,
         "bearings": bearings,
+    })
+}
+
+/// Seconds in each whirl regime, the dominant and the final one, and the
+/// changes of regime.
+fn regimes_json(r: &RegimeSummary) -> Value {
+    let t = &r.times;
+    json!({
+        "rocking_s": t.rocking_s,
+        "bouncing_s": t.bouncing_s,
+        "forward_whirl_s": t.forward_whirl_s,
+        "backward_whirl_s": t.backward_whirl_s,
+        "free_s": t.free_s,
+        "dominant": r.dominant().map(Regime::name),
+        "final": r.last().map(Regime::name),
+        "window_s": r.window_s,
+        "changes": r.changes.iter().map(|(t, g)| json!({"t_s": t, "regime": g.name()})).collect::<Vec<_>>(),
     })
 }
 
@@ -146,6 +165,23 @@ pub fn table(r: &AnalysisReport) -> String {
             s.vval_sliding_max_per_s,
             s.vvala_per_s.unwrap_or(f64::NAN),
             opt(b.noise_floor_per_s, 3),
+        );
+    }
+    out += &format!(
+        "\n  {:<10} {:>9} {:>9} {:>13} {:>14} {:>9}   (seconds per regime; final)\n",
+        "regimes", "rocking", "bouncing", "forward whirl", "backward whirl", "free"
+    );
+    for b in &r.bearings {
+        let t = &b.regimes.times;
+        out += &format!(
+            "  {:<10} {:>9.2} {:>9.2} {:>13.2} {:>14.2} {:>9.2}   {}\n",
+            b.name,
+            t.rocking_s,
+            t.bouncing_s,
+            t.forward_whirl_s,
+            t.backward_whirl_s,
+            t.free_s,
+            b.regimes.last().map_or("-", |g| g.name())
         );
     }
     out += &format!(

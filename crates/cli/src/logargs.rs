@@ -1,6 +1,6 @@
 //! Options shared by every subcommand that reads a drop log.
 
-use clap::Args;
+use clap::{Args, ValueEnum};
 use std::path::PathBuf;
 use touchdown_droplog::{AnalyzeOptions, BearingSpec, Clearances, LengthUnit};
 
@@ -62,6 +62,19 @@ pub struct LogArgs {
     /// Parsing threads (0: one per core).
     #[arg(long, value_name = "N", default_value_t = 0)]
     pub threads: usize,
+    /// Rotor spin direction in the log's x-y axes (sets forward vs backward
+    /// whirl).
+    #[arg(long, value_enum, default_value_t = Spin::Ccw)]
+    pub spin: Spin,
+}
+
+/// Spin direction seen in the x-y plane of the log.
+#[derive(ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Spin {
+    /// Counter-clockwise (from +x towards +y), the convention.
+    Ccw,
+    /// Clockwise.
+    Cw,
 }
 
 impl LogArgs {
@@ -100,6 +113,7 @@ impl LogArgs {
             noise_sigma_m: self.noise_sigma_m,
             delimiter,
             threads: self.threads,
+            spin_sign: if self.spin == Spin::Ccw { 1.0 } else { -1.0 },
         })
     }
 }

@@ -493,6 +493,33 @@ fn shipped_log_table_and_plots() {
     ] {
         assert!(table.contains(needle), "{needle} not in\n{table}");
     }
+    // The synthetic drop bounces, rocks, then whirls forward (CCW spin);
+    // seen with clockwise spin the same orbit is backward whirl.
+    let j = json_of(&touchdown(&[
+        "analyze", log, "--rig", rig, "--start", "1", "--json",
+    ]));
+    let reg = &j["bearings"][0]["regimes"];
+    assert_eq!(reg["dominant"], "forward_whirl", "{reg}");
+    assert_eq!(reg["final"], "forward_whirl");
+    assert!(reg["bouncing_s"].as_f64().unwrap() > 0.0);
+    let total: f64 = [
+        "rocking_s",
+        "bouncing_s",
+        "forward_whirl_s",
+        "backward_whirl_s",
+        "free_s",
+    ]
+    .iter()
+    .map(|k| reg[k].as_f64().unwrap())
+    .sum();
+    assert!(
+        (total - 2.0001).abs() < 1e-9,
+        "regimes cover the event: {total}"
+    );
+    let j = json_of(&touchdown(&[
+        "analyze", log, "--rig", rig, "--start", "1", "--spin", "cw", "--json",
+    ]));
+    assert_eq!(j["bearings"][0]["regimes"]["dominant"], "backward_whirl");
     // --clearance overrides the rig, per bearing.
     let j = json_of(&touchdown(&[
         "analyze",

@@ -1,5 +1,6 @@
 //! Scoring a drop log: select the event, feed every bearing's samples to the
-//! severity engine, estimate the noise floor from the levitated lead-in.
+//! severity engine, estimate the noise floor from the levitated lead-in,
+//! classify the whirl regimes.
 
 use crate::columns::{
     detect_bearings, resolve_bearings, time_scale, BearingColumns, BearingSpec, LengthUnit,
@@ -7,6 +8,7 @@ use crate::columns::{
 use crate::error::{LogError, RowProblem};
 use crate::reader::{for_each_row, Flow, LogSource, ReadPlan};
 use std::path::{Path, PathBuf};
+use touchdown_severity::regime::{RegimeClassifier, RegimeParams, RegimeSummary};
 use touchdown_severity::{
     noise_floor_per_s, EventReport, EventSeverity, NoiseEstimator, SampleError,
 };
@@ -86,6 +88,9 @@ pub struct AnalyzeOptions {
     pub delimiter: u8,
     /// Parsing threads (0: one per core).
     pub threads: usize,
+    /// Rotor spin direction seen from the log's axes: +1 counter-clockwise
+    /// (the convention), -1 clockwise. Sets forward vs backward whirl.
+    pub spin_sign: f64,
 }
 
 impl Default for AnalyzeOptions {
@@ -103,6 +108,7 @@ impl Default for AnalyzeOptions {
             noise_sigma_m: None,
             delimiter: b',',
             threads: 0,
+            spin_sign: 1.0,
         }
     }
 }
@@ -152,6 +158,8 @@ pub struct BearingReport {
     pub noise_source: Option<NoiseSource>,
     /// `fs * sigma * sqrt(pi) / r`, 1/s.
     pub noise_floor_per_s: Option<f64>,
+    /// Time in each whirl regime.
+    pub regimes: RegimeSummary,
 }
 
 /// The whole analysis.
@@ -390,6 +398,15 @@ pub fn analyze(
         .collect::<Result<Vec<_>, _>>()
         .map_err(|e| LogError::Options(e.to_string()))?;
     let mut baseline: Vec<NoiseEstimator> = vec![NoiseEstimator::new(); lay.bearings.len()];
+    let regime_params = RegimeParams {
+        spin_sign: opts.spin_sign,
+        ..RegimeParams::at_rate(fs)
+    };
+    let mut regimes: Vec<RegimeClassifier> = lay
+        .clearances
+        .iter()
+        .map(|&c| RegimeClassifier::new(c, fs, regime_params))
+        .collect();
 
     // Column order delivered by the reader: [t?, speed?, x0, y0, x1, y1, ...].
     let mut cols = vec![];
@@ -465,6 +482,9 @@ pub fn analyze(
             Err(p) => {
                 // A bad row is a missing sample; the event may end on one.
                 let flow = skip_row(p.clone(), &mut baseline)?;
+                if event_seq.is_some() {
+                    regimes.iter_mut().for_each(RegimeClassifier::gap);
+                }
                 return Ok(if at_end { Flow::Stop } else { flow });
             }
         };
@@ -532,6 +552,7 @@ pub fn analyze(
                     message: format!("line {}: {e}", row.line),
                 }
             })?;
+            regimes[b].push(x, y);
             observer.sample(
                 t,
                 b,
@@ -605,7 +626,8 @@ pub fn analyze(
         ));
     }
     let mut bearings = vec![];
-    for ((b, engine), est) in lay.bearings.iter().zip(engines).zip(&baseline) {
+    for (((b, engine), est), regime) in lay.bearings.iter().zip(engines).zip(&baseline).zip(regimes)
+    {
         let severity = engine
             .finish_at(last_event_seq, fs)
             .map_err(|e| LogError::Options(e.to_string()))?;
@@ -634,6 +656,7 @@ pub fn analyze(
             noise_floor_per_s: sigma.map(|s| noise_floor_per_s(s, fs, severity.clearance_m)),
             noise_sigma_m: sigma,
             noise_source: source,
+            regimes: regime.finish(),
             severity,
         });
     }

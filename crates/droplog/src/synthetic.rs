@@ -77,7 +77,7 @@ impl SyntheticDrop {
         // 0.3 * f_rot * (1 - exp(-t/0.4 s)); this is its integral.
         let theta = -PI / 2.0
             + 2.0 * PI * 0.3 * self.speed_rpm / 60.0 * (tb - 0.4 * (1.0 - (-tb / 0.4).exp()));
-        let radius = 0.95 * c - bounce;
+        let radius = 0.99 * c - bounce;
         (radius * theta.cos(), radius * theta.sin())
     }
 

@@ -41,6 +41,7 @@ mod event;
 mod fixed;
 mod live;
 mod noise;
+pub mod regime;
 mod segment;
 mod window;
 
