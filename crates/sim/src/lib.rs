@@ -16,6 +16,11 @@
 //! - [`unbalance`]: steady-state unbalance response (frequency domain);
 //! - [`amb`]: bias-linearised AMB actuator gains from the magnet geometry.
 //!
+//! And the pieces of the drop (issue 4), each a pure force law tested on its
+//! own: [`contact`] (normal force laws, restitution), [`friction`]
+//! (regularised Coulomb, Stribeck), [`surface`] (non-circular surfaces),
+//! [`bearing`] (inner race, contact kinematics, power balance).
+//!
 //! Conventions: SI units; `z` along the shaft axis; `x`, `y` lateral,
 //! right-handed; nodal DOF `[x, y, theta_x, theta_y]` with `theta_y = dx/dz`
 //! and `theta_x = -dy/dz` for a slender beam (Friswell, Penny, Garvey & Lees,
@@ -24,12 +29,16 @@
 pub mod amb;
 pub mod assembly;
 pub mod beam;
+pub mod bearing;
+pub mod contact;
 pub mod disk;
+pub mod friction;
 pub mod mesh;
 pub mod modal;
 pub mod reduction;
 pub mod rig;
 pub mod summary;
+pub mod surface;
 pub mod unbalance;
 
 pub use assembly::{Dof, LinearSystem, ModelError, RotorModel};
