@@ -35,6 +35,7 @@ pub mod disk;
 pub mod friction;
 pub mod mesh;
 pub mod modal;
+pub mod overrides;
 pub mod reduction;
 pub mod rig;
 pub mod summary;
