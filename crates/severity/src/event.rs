@@ -90,7 +90,7 @@ impl EventSeverity {
 
     /// Adds the sample with sequence number `seq` at `(x, y)` metres. A
     /// refused sample changes nothing (a later one bridges the gap).
-    #[inline]
+    #[inline(always)]
     pub fn push(&mut self, seq: u64, x: f64, y: f64) -> Result<EventUpdate, SampleError> {
         let step = self.tracker.push(seq, x, y)?;
         self.tumbling.apply(step);

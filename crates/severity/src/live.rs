@@ -68,7 +68,7 @@ impl LiveSeverity {
     }
 
     /// Adds one sample; a refused sample changes nothing.
-    #[inline]
+    #[inline(always)]
     pub fn push(&mut self, seq: u64, x: f64, y: f64) -> Result<LiveUpdate, SampleError> {
         let step = self.tracker.push(seq, x, y)?;
         let dval = self.sliding.apply(step);

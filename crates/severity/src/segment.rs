@@ -120,7 +120,7 @@ impl SegmentTracker {
 
     /// Accepts the sample with sequence number `seq` at `(x, y)` metres, or
     /// refuses it (state unchanged).
-    #[inline]
+    #[inline(always)]
     pub fn push(&mut self, seq: u64, x: f64, y: f64) -> Result<Step, SampleError> {
         self.check(seq, Axis::X, x)?;
         self.check(seq, Axis::Y, y)?;

@@ -64,7 +64,7 @@ impl SlidingWindow {
     }
 
     /// Puts segment `length` in the next slot; returns the new sum.
-    #[inline]
+    #[inline(always)]
     pub fn push(&mut self, length: FixedRadii) -> FixedRadii {
         let slot = &mut self.ring[self.head];
         let old = *slot;
@@ -99,7 +99,7 @@ impl SlidingWindow {
     }
 
     /// Applies one [`Step`] of a [`crate::SegmentTracker`]; returns the sum.
-    #[inline]
+    #[inline(always)]
     pub fn apply(&mut self, step: Step) -> FixedRadii {
         match step {
             Step::Start => {}
@@ -162,7 +162,7 @@ impl TumblingWindows {
     }
 
     /// Puts segment `length` in the next slot.
-    #[inline]
+    #[inline(always)]
     pub fn push(&mut self, length: FixedRadii) {
         self.current += length;
         self.filled += 1;
@@ -187,7 +187,7 @@ impl TumblingWindows {
     }
 
     /// Applies one [`Step`] of a [`crate::SegmentTracker`].
-    #[inline]
+    #[inline(always)]
     pub fn apply(&mut self, step: Step) {
         match step {
             Step::Start => {}
