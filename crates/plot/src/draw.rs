@@ -68,6 +68,28 @@ pub(crate) fn render<F: Figure>(
 /// The font family of all text (registered by [`register_embedded_font`]).
 pub(crate) const FONT: &str = "sans-serif";
 
+/// Height of the figure title band, px.
+pub(crate) const TITLE_H: u32 = 56;
+
+/// Fills the canvas white, writes `title` centred in the top band and returns
+/// the area below it.
+pub(crate) fn title_band<'a, DB: DrawingBackend>(
+    root: &'a DrawingArea<DB, Shift>,
+    title: &str,
+) -> DrawResult<DrawingArea<DB, Shift>> {
+    root.fill(&WHITE)?;
+    let (title_area, body) = root.split_vertically(TITLE_H);
+    let (w, h) = title_area.dim_in_pixel();
+    title_area.draw_text(
+        title,
+        &TextStyle::from((FONT, 26).into_font())
+            .color(&INK)
+            .pos(Pos::new(HPos::Center, VPos::Center)),
+        (w as i32 / 2, h as i32 / 2),
+    )?;
+    Ok(body)
+}
+
 /// A text style of the embedded font at `size` pixels, anchored at its
 /// left edge and vertical centre.
 pub(crate) fn text(size: f64, color: RGBColor) -> TextStyle<'static> {

@@ -5,11 +5,10 @@ use std::path::{Path, PathBuf};
 
 use plotters::coord::Shift;
 use plotters::prelude::*;
-use plotters::style::text_anchor::{HPos, Pos, VPos};
 
 use crate::draw::{
-    draw_legend, fmt_sig, fmt_tick, fmt_time, render, text, viridis, DrawResult, Figure, Swatch,
-    END_RED, FONT, INK, START_GREEN,
+    draw_legend, fmt_sig, fmt_tick, fmt_time, render, text, title_band, viridis, DrawResult,
+    Figure, Swatch, END_RED, FONT, INK, START_GREEN, TITLE_H,
 };
 use crate::{OrbitTrace, OrbitUnits, OutputFormat, PlotError};
 
@@ -18,7 +17,6 @@ const PANEL_W: u32 = 800;
 /// Height of one bearing panel in pixels.
 const PANEL_H: u32 = 610;
 /// Height of the band holding the overall title.
-const TITLE_H: u32 = 56;
 
 /// Margins and label areas inside a panel, in pixels.
 const MARGIN: i32 = 10;
@@ -257,16 +255,7 @@ struct OrbitFigure<'a> {
 
 impl Figure for OrbitFigure<'_> {
     fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> DrawResult {
-        root.fill(&WHITE)?;
-        let (title_area, body) = root.split_vertically(TITLE_H);
-        let (w, h) = title_area.dim_in_pixel();
-        title_area.draw_text(
-            self.title,
-            &TextStyle::from((FONT, 26).into_font())
-                .color(&INK)
-                .pos(Pos::new(HPos::Center, VPos::Center)),
-            (w as i32 / 2, h as i32 / 2),
-        )?;
+        let body = title_band(root, self.title)?;
         let (cols, rows) = grid(self.panels.len());
         let areas = body.split_evenly((rows as usize, cols as usize));
         for (panel, area) in self.panels.iter().zip(&areas) {

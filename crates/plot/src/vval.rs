@@ -5,11 +5,10 @@ use std::path::Path;
 use plotters::coord::Shift;
 use plotters::element::DashedPathElement;
 use plotters::prelude::*;
-use plotters::style::text_anchor::{HPos, Pos, VPos};
 
 use crate::draw::{
-    draw_legend, fmt_sig, fmt_tick, render, text, DrawResult, Figure, Swatch, FONT, INK,
-    SETPOINT_RED, SLIDING_BLUE, TUMBLING_ORANGE,
+    draw_legend, fmt_sig, fmt_tick, render, text, title_band, DrawResult, Figure, Swatch, FONT,
+    INK, SETPOINT_RED, SLIDING_BLUE, TITLE_H, TUMBLING_ORANGE,
 };
 use crate::orbit::{check_finite, check_len};
 use crate::{OutputFormat, PlotError, VvalTrace};
@@ -19,7 +18,6 @@ const CANVAS_W: u32 = 1200;
 /// Height of one bearing panel in pixels.
 const PANEL_H: u32 = 340;
 /// Height of the band holding the overall title.
-const TITLE_H: u32 = 56;
 
 const MARGIN: i32 = 10;
 const Y_LABEL_AREA: i32 = 80;
@@ -202,16 +200,7 @@ struct VvalFigure<'a> {
 
 impl Figure for VvalFigure<'_> {
     fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> DrawResult {
-        root.fill(&WHITE)?;
-        let (title_area, body) = root.split_vertically(TITLE_H);
-        let (w, h) = title_area.dim_in_pixel();
-        title_area.draw_text(
-            self.title,
-            &TextStyle::from((FONT, 26).into_font())
-                .color(&INK)
-                .pos(Pos::new(HPos::Center, VPos::Center)),
-            (w as i32 / 2, h as i32 / 2),
-        )?;
+        let body = title_band(root, self.title)?;
         let areas = body.split_evenly((self.traces.len(), 1));
         for (trace, area) in self.traces.iter().zip(&areas) {
             self.draw_panel(root, trace, area)?;
