@@ -16,8 +16,6 @@ use crate::{OrbitTrace, OrbitUnits, OutputFormat, PlotError};
 const PANEL_W: u32 = 800;
 /// Height of one bearing panel in pixels.
 const PANEL_H: u32 = 610;
-/// Height of the band holding the overall title.
-
 /// Margins and label areas inside a panel, in pixels.
 const MARGIN: i32 = 10;
 const Y_LABEL_AREA: i32 = 76;

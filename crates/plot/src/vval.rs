@@ -17,8 +17,6 @@ use crate::{OutputFormat, PlotError, VvalTrace};
 const CANVAS_W: u32 = 1200;
 /// Height of one bearing panel in pixels.
 const PANEL_H: u32 = 340;
-/// Height of the band holding the overall title.
-
 const MARGIN: i32 = 10;
 const Y_LABEL_AREA: i32 = 80;
 const X_LABEL_AREA: i32 = 50;
