@@ -73,8 +73,8 @@ pub(crate) const TITLE_H: u32 = 56;
 
 /// Fills the canvas white, writes `title` centred in the top band and returns
 /// the area below it.
-pub(crate) fn title_band<'a, DB: DrawingBackend>(
-    root: &'a DrawingArea<DB, Shift>,
+pub(crate) fn title_band<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
     title: &str,
 ) -> DrawResult<DrawingArea<DB, Shift>> {
     root.fill(&WHITE)?;
