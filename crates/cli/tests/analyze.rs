@@ -238,6 +238,57 @@ fn duration_window_and_explicit_columns() {
     assert_eq!(j2["bearings"][0]["vvala"], b["vvala"]);
 }
 
+/// Quirks of real exports: a delimiter at the end of every line, CRLF line
+/// endings, a byte-order mark, quoted names, tabs, comment lines before the
+/// header, a units row skipped as a bad row.
+#[test]
+fn export_quirks() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut rows = String::new();
+    for i in 0..3000 {
+        let t = i as f64 * 1e-4;
+        writeln!(
+            rows,
+            "{t},{},{},",
+            1e-5 * (t * 200.0).cos(),
+            1e-5 * (t * 200.0).sin()
+        )
+        .unwrap();
+    }
+    let plain = format!("t,a_x,a_y\n{}", rows.replace(",\n", "\n"));
+    let quirky = format!(
+        "\u{feff}# exported by DAQ 3.1\r\n\"t\",\"a_x\",\"a_y\",\r\n{}",
+        rows.replace('\n', "\r\n")
+    );
+    let tabbed = plain.replace(',', "\t");
+    let mut results = vec![];
+    for (name, text, extra) in [
+        ("plain.csv", plain, vec![]),
+        ("quirky.csv", quirky, vec![]),
+        ("tabbed.tsv", tabbed, vec!["--delimiter", "tab"]),
+    ] {
+        let p = dir.path().join(name);
+        std::fs::write(&p, text).unwrap();
+        let mut args = vec![
+            "analyze",
+            p.to_str().unwrap(),
+            "--clearance",
+            "1e-4",
+            "--window",
+            "500",
+            "--json",
+        ];
+        args.extend(extra);
+        let j = json_of(&touchdown(&args));
+        results.push((
+            j["bearings"][0]["vval"].clone(),
+            j["bearings"][0]["vvala"].clone(),
+        ));
+    }
+    assert_eq!(results[0], results[1]);
+    assert_eq!(results[0], results[2]);
+}
+
 #[test]
 fn fs_given_or_inferred_and_jitter_warned() {
     let dir = tempfile::tempdir().unwrap();

@@ -68,11 +68,13 @@ impl LogSource {
             }
         }
         let header = Header::parse(&line, delimiter, line_no);
-        if let Some(i) = header.names.iter().position(|n| n.is_empty()) {
+        // A column with an empty name (e.g. from a delimiter at the end of
+        // every line) is allowed: it cannot be named, so it is never used.
+        if header.names.iter().all(|n| n.is_empty()) {
             return Err(LogError::Header {
                 path: path.to_path_buf(),
                 line: line_no,
-                message: format!("column {} has an empty name", i + 1),
+                message: "the header has no column names".into(),
             });
         }
         Ok(LogSource {
