@@ -1,0 +1,410 @@
+//! The output folder of a study: `manifest.toml` (the study, the rig, the
+//! code version, the shard) and `results.csv` (one row per finished run,
+//! written as soon as the run finishes).
+//!
+//! A second invocation on the same folder skips the runs already in the
+//! table, so an interrupted study resumes; a row torn by a kill mid-write is
+//! dropped and its run done again. Shards' folders are joined by [`merge`],
+//! which checks that every run is there exactly once.
+
+use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
+use std::fs::{File, OpenOptions};
+use std::io::{Read, Seek, SeekFrom, Write};
+use std::path::{Path, PathBuf};
+use toml::Value;
+
+/// Why a results folder cannot be used.
+#[derive(Debug, thiserror::Error)]
+pub enum ResultsError {
+    #[error("{path}: {source}")]
+    Io {
+        path: PathBuf,
+        source: std::io::Error,
+    },
+    #[error("{path}: {message}")]
+    Invalid { path: PathBuf, message: String },
+}
+
+fn io(path: &Path) -> impl FnOnce(std::io::Error) -> ResultsError + '_ {
+    move |source| ResultsError::Io {
+        path: path.to_path_buf(),
+        source,
+    }
+}
+
+/// What produced a results folder.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Manifest {
+    pub study: String,
+    pub fingerprint: String,
+    pub code_version: String,
+    /// `I/N`, or `merged`.
+    pub shard: String,
+    pub runs_total: usize,
+    pub axes: Vec<String>,
+    pub metrics: Vec<String>,
+    pub rig_path: String,
+    pub study_text: String,
+    pub rig_text: String,
+}
+
+impl Manifest {
+    /// The version of this code: crate version and git commit.
+    pub fn code_version() -> String {
+        format!(
+            "touchdown {} ({})",
+            env!("CARGO_PKG_VERSION"),
+            env!("TOUCHDOWN_GIT_COMMIT")
+        )
+    }
+
+    fn read(path: &Path) -> Result<Manifest, ResultsError> {
+        let text = std::fs::read_to_string(path).map_err(io(path))?;
+        toml::from_str(&text).map_err(|e| ResultsError::Invalid {
+            path: path.to_path_buf(),
+            message: format!("not a study manifest: {e}"),
+        })
+    }
+
+    fn write(&self, path: &Path) -> Result<(), ResultsError> {
+        let text = toml::to_string(self).map_err(|e| ResultsError::Invalid {
+            path: path.to_path_buf(),
+            message: e.to_string(),
+        })?;
+        std::fs::write(path, text).map_err(io(path))
+    }
+}
+
+/// Whether a run produced its metrics.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum RunStatus {
+    Ok,
+    Failed,
+}
+
+/// One row of the results table.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RunRecord {
+    pub index: usize,
+    pub point: usize,
+    pub replicate: usize,
+    pub seed: u64,
+    /// Axis values as text, in axis order.
+    pub values: Vec<String>,
+    pub status: RunStatus,
+    /// Why a failed run failed (empty when ok).
+    pub reason: String,
+    /// Metric values in manifest order (NaN where not computed).
+    pub metrics: Vec<f64>,
+}
+
+/// An axis value as it is written in the table.
+pub fn value_text(v: &Value) -> String {
+    match v {
+        Value::Float(f) => format!("{f}"),
+        Value::Integer(i) => format!("{i}"),
+        Value::String(s) => s.clone(),
+        Value::Boolean(b) => format!("{b}"),
+        other => other.to_string(),
+    }
+}
+
+const FIXED: [&str; 4] = ["run", "point", "replicate", "seed"];
+
+fn header(axes: &[String], metrics: &[String]) -> Vec<String> {
+    FIXED
+        .iter()
+        .map(|s| s.to_string())
+        .chain(axes.iter().cloned())
+        .chain(["status".to_string(), "reason".to_string()])
+        .chain(metrics.iter().cloned())
+        .collect()
+}
+
+fn record_fields(r: &RunRecord) -> Vec<String> {
+    let mut f = vec![
+        r.index.to_string(),
+        r.point.to_string(),
+        r.replicate.to_string(),
+        r.seed.to_string(),
+    ];
+    f.extend(r.values.iter().cloned());
+    f.push(match r.status {
+        RunStatus::Ok => "ok".into(),
+        RunStatus::Failed => "failed".into(),
+    });
+    f.push(r.reason.clone());
+    f.extend(r.metrics.iter().map(|m| {
+        if m.is_nan() {
+            String::new()
+        } else {
+            format!("{m}")
+        }
+    }));
+    f
+}
+
+fn csv_line(fields: &[String]) -> Vec<u8> {
+    let mut w = csv::WriterBuilder::new().from_writer(Vec::new());
+    // Writing to a Vec cannot fail.
+    let _ = w.write_record(fields);
+    w.into_inner().unwrap_or_default()
+}
+
+/// Reads a results table; drops a torn last line (no newline) when `repair`.
+fn read_table(path: &Path, repair: bool) -> Result<(Vec<String>, Vec<RunRecord>), ResultsError> {
+    let mut bytes = Vec::new();
+    File::open(path)
+        .and_then(|mut f| f.read_to_end(&mut bytes))
+        .map_err(io(path))?;
+    if !bytes.is_empty() && bytes.last() != Some(&b'\n') {
+        let keep = bytes.iter().rposition(|&b| b == b'\n').map_or(0, |p| p + 1);
+        bytes.truncate(keep);
+        if repair {
+            let f = OpenOptions::new()
+                .write(true)
+                .open(path)
+                .map_err(io(path))?;
+            f.set_len(keep as u64).map_err(io(path))?;
+        }
+    }
+    let bad = |line: u64, message: String| ResultsError::Invalid {
+        path: path.to_path_buf(),
+        message: format!("line {line}: {message}"),
+    };
+    let mut rd = csv::ReaderBuilder::new()
+        .has_headers(true)
+        .from_reader(bytes.as_slice());
+    let head: Vec<String> = rd
+        .headers()
+        .map_err(|e| bad(1, e.to_string()))?
+        .iter()
+        .map(String::from)
+        .collect();
+    let status_col = head
+        .iter()
+        .position(|h| h == "status")
+        .ok_or_else(|| bad(1, "no status column".into()))?;
+    let n_axes = status_col - FIXED.len();
+    let mut out = vec![];
+    for (k, rec) in rd.records().enumerate() {
+        let line = k as u64 + 2;
+        let rec = rec.map_err(|e| bad(line, e.to_string()))?;
+        let num = |i: usize| -> Result<u64, ResultsError> {
+            rec.get(i)
+                .and_then(|s| s.parse().ok())
+                .ok_or_else(|| bad(line, format!("column {} is not a whole number", head[i])))
+        };
+        let metrics = (status_col + 2..rec.len())
+            .map(|i| {
+                let s = rec.get(i).unwrap_or("");
+                if s.is_empty() {
+                    Ok(f64::NAN)
+                } else {
+                    s.parse::<f64>().map_err(|_| {
+                        bad(line, format!("column {}: {s:?} is not a number", head[i]))
+                    })
+                }
+            })
+            .collect::<Result<Vec<_>, _>>()?;
+        out.push(RunRecord {
+            index: num(0)? as usize,
+            point: num(1)? as usize,
+            replicate: num(2)? as usize,
+            seed: num(3)?,
+            values: (0..n_axes)
+                .map(|i| rec.get(FIXED.len() + i).unwrap_or("").to_string())
+                .collect(),
+            status: match rec.get(status_col) {
+                Some("ok") => RunStatus::Ok,
+                Some("failed") => RunStatus::Failed,
+                other => {
+                    return Err(bad(
+                        line,
+                        format!("status {other:?} is neither ok nor failed"),
+                    ))
+                }
+            },
+            reason: rec.get(status_col + 1).unwrap_or("").to_string(),
+            metrics,
+        });
+    }
+    Ok((head, out))
+}
+
+/// The results table of a study output folder, open for appending.
+pub struct ResultsTable {
+    path: PathBuf,
+    file: File,
+    done: BTreeMap<usize, RunStatus>,
+}
+
+impl ResultsTable {
+    /// Opens (or creates) the folder `dir` for the study of `manifest`. A
+    /// folder holding another study's results, or another shard's, is
+    /// refused.
+    pub fn open(dir: &Path, manifest: &Manifest) -> Result<ResultsTable, ResultsError> {
+        std::fs::create_dir_all(dir).map_err(io(dir))?;
+        let mpath = dir.join("manifest.toml");
+        if mpath.exists() {
+            let old = Manifest::read(&mpath)?;
+            let clash = |what: &str, a: &str, b: &str| ResultsError::Invalid {
+                path: mpath.clone(),
+                message: format!(
+                    "this folder holds results of {what} {a}, not {b}: use another --out"
+                ),
+            };
+            if old.fingerprint != manifest.fingerprint {
+                return Err(clash(
+                    "another study or rig",
+                    &old.fingerprint,
+                    &manifest.fingerprint,
+                ));
+            }
+            if old.shard != manifest.shard {
+                return Err(clash("shard", &old.shard, &manifest.shard));
+            }
+            if old.metrics != manifest.metrics {
+                return Err(clash(
+                    "other metrics",
+                    &old.metrics.join(","),
+                    &manifest.metrics.join(","),
+                ));
+            }
+        } else {
+            manifest.write(&mpath)?;
+        }
+        let path = dir.join("results.csv");
+        let mut done = BTreeMap::new();
+        if path.exists() && std::fs::metadata(&path).map_err(io(&path))?.len() > 0 {
+            let (head, records) = read_table(&path, true)?;
+            if head != header(&manifest.axes, &manifest.metrics) {
+                return Err(ResultsError::Invalid {
+                    path,
+                    message: "the table's columns are not this study's".into(),
+                });
+            }
+            for r in records {
+                done.insert(r.index, r.status);
+            }
+        } else {
+            std::fs::write(&path, csv_line(&header(&manifest.axes, &manifest.metrics)))
+                .map_err(io(&path))?;
+        }
+        let mut file = OpenOptions::new()
+            .append(true)
+            .open(&path)
+            .map_err(io(&path))?;
+        file.seek(SeekFrom::End(0)).map_err(io(&path))?;
+        Ok(ResultsTable { path, file, done })
+    }
+
+    /// Runs already in the table.
+    pub fn done(&self) -> &BTreeMap<usize, RunStatus> {
+        &self.done
+    }
+
+    /// Appends one run (one write, then flushed).
+    pub fn append(&mut self, r: &RunRecord) -> Result<(), ResultsError> {
+        let line = csv_line(&record_fields(r));
+        self.file.write_all(&line).map_err(io(&self.path))?;
+        self.file.flush().map_err(io(&self.path))?;
+        self.done.insert(r.index, r.status);
+        Ok(())
+    }
+
+    pub fn path(&self) -> &Path {
+        &self.path
+    }
+}
+
+/// Reads a finished (or partial) results folder.
+pub fn read_results(dir: &Path) -> Result<(Manifest, Vec<RunRecord>), ResultsError> {
+    let manifest = Manifest::read(&dir.join("manifest.toml"))?;
+    let (_, records) = read_table(&dir.join("results.csv"), false)?;
+    Ok((manifest, records))
+}
+
+/// What a merge found.
+#[derive(Debug, Clone, PartialEq)]
+pub struct MergeSummary {
+    pub runs: usize,
+    pub failed: usize,
+}
+
+/// Joins the folders of the shards of one study into `out`: the same study
+/// (fingerprint), every run exactly once. Rows come out in run order.
+pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<MergeSummary, ResultsError> {
+    let first = dirs.first().ok_or_else(|| ResultsError::Invalid {
+        path: out.to_path_buf(),
+        message: "nothing to merge".into(),
+    })?;
+    let mut all: BTreeMap<usize, (RunRecord, PathBuf)> = BTreeMap::new();
+    let mut manifest: Option<Manifest> = None;
+    for d in dirs {
+        let (m, records) = read_results(d)?;
+        if let Some(m0) = &manifest {
+            if m0.fingerprint != m.fingerprint || m0.metrics != m.metrics {
+                return Err(ResultsError::Invalid {
+                    path: d.clone(),
+                    message: format!(
+                        "holds another study than {} ({} vs {})",
+                        first.display(),
+                        m.fingerprint,
+                        m0.fingerprint
+                    ),
+                });
+            }
+        }
+        for r in records {
+            if let Some((_, other)) = all.get(&r.index) {
+                return Err(ResultsError::Invalid {
+                    path: d.clone(),
+                    message: format!("run {} is also in {}", r.index, other.display()),
+                });
+            }
+            all.insert(r.index, (r, d.clone()));
+        }
+        manifest.get_or_insert(m);
+    }
+    let mut m = manifest.ok_or_else(|| ResultsError::Invalid {
+        path: out.to_path_buf(),
+        message: "nothing to merge".into(),
+    })?;
+    let missing: Vec<usize> = (0..m.runs_total).filter(|i| !all.contains_key(i)).collect();
+    if !missing.is_empty() {
+        let show: Vec<String> = missing.iter().take(10).map(usize::to_string).collect();
+        return Err(ResultsError::Invalid {
+            path: out.to_path_buf(),
+            message: format!(
+                "{} of {} runs are missing (runs {}{})",
+                missing.len(),
+                m.runs_total,
+                show.join(", "),
+                if missing.len() > 10 { ", ..." } else { "" }
+            ),
+        });
+    }
+    if let Some(&extra) = all.keys().find(|&&i| i >= m.runs_total) {
+        return Err(ResultsError::Invalid {
+            path: out.to_path_buf(),
+            message: format!("run {extra} is beyond the study's {} runs", m.runs_total),
+        });
+    }
+    std::fs::create_dir_all(out).map_err(io(out))?;
+    m.shard = "merged".into();
+    m.write(&out.join("manifest.toml"))?;
+    let path = out.join("results.csv");
+    let mut bytes = csv_line(&header(&m.axes, &m.metrics));
+    let mut failed = 0;
+    for (r, _) in all.values() {
+        failed += usize::from(r.status == RunStatus::Failed);
+        bytes.extend(csv_line(&record_fields(r)));
+    }
+    std::fs::write(&path, bytes).map_err(io(&path))?;
+    Ok(MergeSummary {
+        runs: all.len(),
+        failed,
+    })
+}

@@ -1,0 +1,300 @@
+//! Study files (`configs/studies/*.toml`).
+//!
+//! ```toml
+//! name = "support stiffness x damping"
+//! rig = "../rigs/default.toml"      # relative to the study file
+//! combine = "grid"                  # or "zip"
+//! replicates = 1                    # runs per grid point, seeded perturbations
+//! seed = 1                          # base seed of the replicates
+//!
+//! [scenario]                        # the drop, as `touchdown simulate` takes it
+//! speed_rpm = 5000.0
+//!
+//! [[axes]]
+//! path = "backup_bearings[*].support_stiffness_n_m"
+//! log = { from = 1e6, to = 1e8, count = 20 }
+//!
+//! [[axes]]
+//! path = "scenario.speed_rpm"
+//! values = [2000.0, 4000.0, 6000.0]
+//! ```
+
+use serde::Deserialize;
+use std::path::{Path, PathBuf};
+use toml::{Table, Value};
+use touchdown_sim::overrides::{apply, rig_with_overrides};
+
+/// A study file that cannot run, with what is wrong.
+#[derive(Debug, thiserror::Error)]
+pub enum StudyError {
+    #[error("cannot read {path}: {source}")]
+    Io {
+        path: PathBuf,
+        source: std::io::Error,
+    },
+    #[error("{path}: {message}")]
+    Invalid { path: PathBuf, message: String },
+}
+
+/// How axes combine.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Default)]
+#[serde(rename_all = "lowercase")]
+pub enum Combine {
+    /// Every combination (the first axis varies slowest).
+    #[default]
+    Grid,
+    /// The i-th values of all axes together (axes of equal length).
+    Zip,
+}
+
+/// A range of values.
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Range {
+    pub from: f64,
+    pub to: f64,
+    pub count: usize,
+}
+
+/// The values of an axis, as written.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct AxisValues {
+    pub path: String,
+    #[serde(default)]
+    pub values: Option<Vec<Value>>,
+    #[serde(default)]
+    pub linear: Option<Range>,
+    #[serde(default)]
+    pub log: Option<Range>,
+}
+
+/// An axis with its values expanded.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Axis {
+    pub path: String,
+    pub values: Vec<Value>,
+    /// Whether the values were a logarithmic range (plots use a log axis).
+    pub logarithmic: bool,
+}
+
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct StudyFile {
+    #[serde(default)]
+    name: Option<String>,
+    rig: PathBuf,
+    #[serde(default)]
+    combine: Combine,
+    #[serde(default = "one")]
+    replicates: usize,
+    #[serde(default)]
+    seed: u64,
+    #[serde(default)]
+    scenario: Table,
+    axes: Vec<AxisValues>,
+}
+
+fn one() -> usize {
+    1
+}
+
+/// A checked study.
+#[derive(Debug, Clone, PartialEq)]
+pub struct StudySpec {
+    pub name: String,
+    /// The study file as read (kept in the manifest).
+    pub text: String,
+    pub rig_path: PathBuf,
+    /// The rig file's text.
+    pub rig_text: String,
+    pub combine: Combine,
+    pub replicates: usize,
+    pub seed: u64,
+    pub scenario: Table,
+    pub axes: Vec<Axis>,
+}
+
+/// The prefix of axis paths into the scenario.
+pub const SCENARIO_PREFIX: &str = "scenario.";
+
+impl Axis {
+    fn expand(a: &AxisValues) -> Result<Axis, String> {
+        let given = [a.values.is_some(), a.linear.is_some(), a.log.is_some()]
+            .iter()
+            .filter(|&&b| b)
+            .count();
+        if given != 1 {
+            return Err(format!(
+                "axis {}: give exactly one of values = [...], linear = {{...}}, log = {{...}}",
+                a.path
+            ));
+        }
+        let range = |r: &Range, log: bool| -> Result<Vec<Value>, String> {
+            if r.count == 0 {
+                return Err(format!("axis {}: count must be >= 1", a.path));
+            }
+            if !(r.from.is_finite() && r.to.is_finite()) {
+                return Err(format!("axis {}: range bounds must be finite", a.path));
+            }
+            if log && !(r.from > 0.0 && r.to > 0.0) {
+                return Err(format!("axis {}: a log range needs bounds > 0", a.path));
+            }
+            let n = r.count;
+            Ok((0..n)
+                .map(|i| {
+                    let u = if n == 1 {
+                        0.0
+                    } else {
+                        i as f64 / (n - 1) as f64
+                    };
+                    let v = if log {
+                        (r.from.ln() + u * (r.to.ln() - r.from.ln())).exp()
+                    } else {
+                        r.from + u * (r.to - r.from)
+                    };
+                    // Exact end points.
+                    let v = if i == 0 {
+                        r.from
+                    } else if i == n - 1 {
+                        r.to
+                    } else {
+                        v
+                    };
+                    Value::Float(v)
+                })
+                .collect())
+        };
+        let (values, logarithmic) = match (&a.values, &a.linear, &a.log) {
+            (Some(v), _, _) => (v.clone(), false),
+            (_, Some(r), _) => (range(r, false)?, false),
+            (_, _, Some(r)) => (range(r, true)?, true),
+            _ => unreachable!("checked above"),
+        };
+        if values.is_empty() {
+            return Err(format!("axis {}: no values", a.path));
+        }
+        Ok(Axis {
+            path: a.path.clone(),
+            values,
+            logarithmic,
+        })
+    }
+
+    /// Whether the axis addresses the scenario (else the rig).
+    pub fn is_scenario(&self) -> bool {
+        self.path.starts_with(SCENARIO_PREFIX)
+    }
+}
+
+impl StudySpec {
+    /// Reads and checks a study file. `check_scenario` validates a scenario
+    /// table (the simulator's rules); every axis value is tried against the
+    /// base rig or scenario, so a study that would fail on one of its runs
+    /// fails here, before anything runs.
+    pub fn from_file(
+        path: &Path,
+        check_scenario: &dyn Fn(&Table) -> Result<(), String>,
+    ) -> Result<StudySpec, StudyError> {
+        let text = std::fs::read_to_string(path).map_err(|source| StudyError::Io {
+            path: path.to_path_buf(),
+            source,
+        })?;
+        let base = path.parent().unwrap_or(Path::new("."));
+        StudySpec::from_str(&text, base, check_scenario).map_err(|message| StudyError::Invalid {
+            path: path.to_path_buf(),
+            message,
+        })
+    }
+
+    /// Parses and checks study text; relative rig paths are relative to
+    /// `base_dir`.
+    pub fn from_str(
+        text: &str,
+        base_dir: &Path,
+        check_scenario: &dyn Fn(&Table) -> Result<(), String>,
+    ) -> Result<StudySpec, String> {
+        let de = toml::Deserializer::parse(text).map_err(|e| e.to_string())?;
+        let file: StudyFile = serde_path_to_error::deserialize(de).map_err(|e| {
+            let path = e.path().to_string();
+            format!("{path}: {}", e.inner().message())
+        })?;
+        let rig_path = if file.rig.is_absolute() {
+            file.rig.clone()
+        } else {
+            base_dir.join(&file.rig)
+        };
+        let rig_text = std::fs::read_to_string(&rig_path).map_err(|e| {
+            format!(
+                "rig = {:?}: cannot read {}: {e}",
+                file.rig,
+                rig_path.display()
+            )
+        })?;
+        rig_with_overrides(&rig_text, &[])
+            .map_err(|e| format!("rig {}: {e}", rig_path.display()))?;
+        check_scenario(&file.scenario).map_err(|e| format!("[scenario]: {e}"))?;
+        if file.axes.is_empty() {
+            return Err("a study needs at least one [[axes]]".into());
+        }
+        if file.replicates == 0 {
+            return Err("replicates must be >= 1".into());
+        }
+        let axes = file
+            .axes
+            .iter()
+            .map(Axis::expand)
+            .collect::<Result<Vec<_>, _>>()?;
+        for (i, a) in axes.iter().enumerate() {
+            if axes[..i].iter().any(|b| b.path == a.path) {
+                return Err(format!("axis {} is given twice", a.path));
+            }
+        }
+        if file.combine == Combine::Zip {
+            let n = axes[0].values.len();
+            if let Some(b) = axes.iter().find(|a| a.values.len() != n) {
+                return Err(format!(
+                    "zipped axes must be of equal length: {} has {n} values, {} has {}",
+                    axes[0].path,
+                    b.path,
+                    b.values.len()
+                ));
+            }
+        }
+        // Try every value of every axis on its own against the base.
+        for a in &axes {
+            for v in &a.values {
+                if let Some(key) = a.path.strip_prefix(SCENARIO_PREFIX) {
+                    let mut sc = file.scenario.clone();
+                    apply(&mut sc, key, v).map_err(|e| format!("axis {}: {e}", a.path))?;
+                    check_scenario(&sc).map_err(|e| format!("axis {} = {v}: {e}", a.path))?;
+                } else {
+                    rig_with_overrides(&rig_text, &[(a.path.clone(), v.clone())])
+                        .map_err(|e| format!("axis {} = {v}: {e}", a.path))?;
+                }
+            }
+        }
+        Ok(StudySpec {
+            name: file.name.clone().unwrap_or_else(|| "study".into()),
+            text: text.to_string(),
+            rig_path,
+            rig_text,
+            combine: file.combine,
+            replicates: file.replicates,
+            seed: file.seed,
+            scenario: file.scenario,
+            axes,
+        })
+    }
+
+    /// A fingerprint of what the study computes (study and rig text), to
+    /// tell results of another study apart (FNV-1a, 64 bit).
+    pub fn fingerprint(&self) -> String {
+        let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+        for b in self.text.bytes().chain([0u8]).chain(self.rig_text.bytes()) {
+            h ^= u64::from(b);
+            h = h.wrapping_mul(0x0100_0000_01b3);
+        }
+        format!("{h:016x}")
+    }
+}
