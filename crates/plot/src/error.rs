@@ -99,6 +99,14 @@ pub enum PlotError {
         /// The setpoint given.
         value: f64,
     },
+    /// Study plot data that cannot be drawn (lengths, no finite values).
+    #[error("{}: {message}", path.display())]
+    BadData {
+        /// The output file.
+        path: PathBuf,
+        /// What is wrong.
+        message: String,
+    },
     /// The embedded font could not be registered with plotters.
     #[error("cannot register the embedded Noto Sans font with plotters: {message}")]
     Font {

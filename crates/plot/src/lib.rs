@@ -1,11 +1,14 @@
 //! Orbit and Vval plots for rotor-drop events, as PNG or SVG files.
 //!
-//! Two figures are provided:
+//! The figures:
 //!
 //! * [`orbit_plot`]: the rotor-centre orbit inside each backup bearing's
 //!   clearance circle, coloured by time, one square panel per bearing;
 //! * [`vval_plot`]: the sliding-window Vval over time with the tumbling
-//!   windows as bars and an optional setpoint, one panel per bearing.
+//!   windows as bars and an optional setpoint, one panel per bearing;
+//! * for parametric studies, [`heatmap_plot`] (a metric over two axes, a
+//!   panel per value of a third, log axes where the sweep is logarithmic)
+//!   and [`line_plot`] (metrics over one axis, replicate spread as bands).
 //!
 //! The output format follows the file extension (`.png` or `.svg`, see
 //! [`OutputFormat::from_path`]). Text is drawn with Noto Sans embedded in the
@@ -48,6 +51,7 @@ mod error;
 mod font;
 mod glyphs;
 mod orbit;
+mod study;
 mod vval;
 
 use std::path::Path;
@@ -55,6 +59,7 @@ use std::path::Path;
 pub use error::PlotError;
 pub use font::register_embedded_font;
 pub use orbit::{orbit_canvas_size, orbit_plot};
+pub use study::{heatmap_plot, line_plot, HeatmapAxes, HeatmapPanel, StudyLine};
 pub use vval::{vval_canvas_size, vval_plot};
 
 /// The file format of a plot, chosen from the output path's extension.
