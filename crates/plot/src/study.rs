@@ -55,7 +55,7 @@ pub struct StudyLine {
 /// Axis numbers: plain in the usual range, `2.5e7` style beyond it.
 fn fmt_num(v: f64) -> String {
     let a = v.abs();
-    if v != 0.0 && (a >= 1e5 || a < 1e-3) {
+    if v != 0.0 && !(1e-3..1e5).contains(&a) {
         let s = format!("{v:.2e}");
         // 1.00e6 -> 1e6, 2.50e7 -> 2.5e7
         match s.split_once('e') {
