@@ -12,11 +12,13 @@
 //! * [`plan`]: the runs of a study in a fixed order, and shards of it;
 //! * [`results`]: the results table in an output folder, written a run at a
 //!   time, resumable, and shard tables merged;
-//! * [`runner`]: runs on all cores with a progress bar.
+//! * [`runner`]: runs on all cores with a progress bar;
+//! * [`figures`]: heat maps and line plots of the results.
 //!
 //! A run's result depends only on its parameters and seed, never on the
 //! shard count or the number of threads.
 
+pub mod figures;
 pub mod plan;
 pub mod results;
 pub mod runner;

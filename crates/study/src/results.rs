@@ -43,6 +43,12 @@ pub struct Manifest {
     pub shard: String,
     pub runs_total: usize,
     pub axes: Vec<String>,
+    /// Whether each axis was a logarithmic range (plots use log axes).
+    #[serde(default)]
+    pub log_axes: Vec<bool>,
+    /// `grid` or `zip`.
+    #[serde(default)]
+    pub combine: String,
     pub metrics: Vec<String>,
     pub rig_path: String,
     pub study_text: String,

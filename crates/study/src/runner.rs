@@ -51,6 +51,11 @@ where
         shard: shard.to_string(),
         runs_total: plan.runs.len(),
         axes: plan.axes.clone(),
+        log_axes: spec.axes.iter().map(|a| a.logarithmic).collect(),
+        combine: match spec.combine {
+            crate::spec::Combine::Grid => "grid".into(),
+            crate::spec::Combine::Zip => "zip".into(),
+        },
         metrics: metric_names.to_vec(),
         rig_path: spec.rig_path.display().to_string(),
         study_text: spec.text.clone(),

@@ -1,0 +1,222 @@
+//! Figures of a finished (or partial) study: heat maps of each metric over
+//! the first two axes, a panel per value of the others (the published
+//! stiffness x damping maps, one per drop speed); line plots over the axis
+//! for one-axis or zipped studies. Replicates give the mean, and their
+//! standard deviation as a band on line plots.
+
+use crate::results::{read_results, Manifest, ResultsError, RunRecord, RunStatus};
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use touchdown_plot::{heatmap_plot, line_plot, HeatmapAxes, HeatmapPanel, PlotError, StudyLine};
+
+/// Why a study cannot be plotted.
+#[derive(Debug, thiserror::Error)]
+pub enum FigureError {
+    #[error(transparent)]
+    Results(#[from] ResultsError),
+    #[error(transparent)]
+    Plot(#[from] PlotError),
+    #[error("{dir}: {message}")]
+    Data { dir: PathBuf, message: String },
+}
+
+/// Mean and standard deviation of one metric over the ok replicates of each
+/// grid point, keyed by the point's axis values.
+type PointStats = BTreeMap<Vec<OrdF64>, (f64, f64)>;
+
+/// An `f64` that sorts (axis values are finite).
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct OrdF64(f64);
+impl Eq for OrdF64 {}
+impl PartialOrd for OrdF64 {
+    fn partial_cmp(&self, other: &Self) -> Option<std::cmp::Ordering> {
+        Some(self.cmp(other))
+    }
+}
+impl Ord for OrdF64 {
+    fn cmp(&self, other: &Self) -> std::cmp::Ordering {
+        self.0.total_cmp(&other.0)
+    }
+}
+
+fn numeric_values(
+    dir: &Path,
+    m: &Manifest,
+    records: &[RunRecord],
+) -> Result<Vec<Vec<OrdF64>>, FigureError> {
+    records
+        .iter()
+        .map(|r| {
+            r.values
+                .iter()
+                .zip(&m.axes)
+                .map(|(v, axis)| {
+                    v.parse::<f64>().map(OrdF64).map_err(|_| FigureError::Data {
+                        dir: dir.to_path_buf(),
+                        message: format!(
+                            "axis {axis} has the value {v:?}, not a number: it cannot be plotted"
+                        ),
+                    })
+                })
+                .collect()
+        })
+        .collect()
+}
+
+fn stats(records: &[RunRecord], values: &[Vec<OrdF64>], metric: usize) -> PointStats {
+    let mut acc: BTreeMap<Vec<OrdF64>, Vec<f64>> = BTreeMap::new();
+    for (r, v) in records.iter().zip(values) {
+        let entry = acc.entry(v.clone()).or_default();
+        let x = r.metrics.get(metric).copied().unwrap_or(f64::NAN);
+        if r.status == RunStatus::Ok && x.is_finite() {
+            entry.push(x);
+        }
+    }
+    acc.into_iter()
+        .map(|(k, xs)| {
+            if xs.is_empty() {
+                return (k, (f64::NAN, f64::NAN));
+            }
+            let n = xs.len() as f64;
+            let mean = xs.iter().sum::<f64>() / n;
+            let var = if xs.len() > 1 {
+                xs.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (n - 1.0)
+            } else {
+                0.0
+            };
+            (k, (mean, var.sqrt()))
+        })
+        .collect()
+}
+
+fn unique(values: &[Vec<OrdF64>], axis: usize) -> Vec<f64> {
+    let mut u: Vec<OrdF64> = values.iter().map(|v| v[axis]).collect();
+    u.sort();
+    u.dedup();
+    u.into_iter().map(|v| v.0).collect()
+}
+
+/// A file name for one metric: `FIG-<metric>.ext`, or `FIG.ext` when only one
+/// figure is drawn.
+fn out_path(out: &Path, metric: &str, single: bool) -> PathBuf {
+    if single {
+        return out.to_path_buf();
+    }
+    let stem = out
+        .file_stem()
+        .map_or("study".into(), |s| s.to_string_lossy().to_string());
+    let ext = out
+        .extension()
+        .map_or("png".into(), |s| s.to_string_lossy().to_string());
+    let safe: String = metric
+        .chars()
+        .map(|c| {
+            if c.is_ascii_alphanumeric() || c == '_' || c == '-' {
+                c
+            } else {
+                '_'
+            }
+        })
+        .collect();
+    out.with_file_name(format!("{stem}-{safe}.{ext}"))
+}
+
+/// Draws the study in `dir`: one figure per metric in `metrics` (all when
+/// empty). Returns the files written.
+pub fn plot_study(dir: &Path, out: &Path, metrics: &[String]) -> Result<Vec<PathBuf>, FigureError> {
+    touchdown_plot::OutputFormat::from_path(out)?;
+    let (m, records) = read_results(dir)?;
+    if records.is_empty() {
+        return Err(FigureError::Data {
+            dir: dir.to_path_buf(),
+            message: "no runs in the results table yet".into(),
+        });
+    }
+    let chosen: Vec<usize> = if metrics.is_empty() {
+        (0..m.metrics.len()).collect()
+    } else {
+        metrics
+            .iter()
+            .map(|name| {
+                m.metrics
+                    .iter()
+                    .position(|x| x == name)
+                    .ok_or_else(|| FigureError::Data {
+                        dir: dir.to_path_buf(),
+                        message: format!("no metric {name:?} (metrics: {})", m.metrics.join(", ")),
+                    })
+            })
+            .collect::<Result<_, _>>()?
+    };
+    let values = numeric_values(dir, &m, &records)?;
+    let log = |a: usize| m.log_axes.get(a).copied().unwrap_or(false);
+    let single = chosen.len() == 1;
+    let mut written = vec![];
+    let line_mode = m.axes.len() == 1 || m.combine == "zip";
+    for &k in &chosen {
+        let name = &m.metrics[k];
+        let st = stats(&records, &values, k);
+        let path = out_path(out, name, single);
+        let title = format!("{}: {name}", m.study);
+        if line_mode {
+            let xs = unique(&values, 0);
+            let mut y = vec![f64::NAN; xs.len()];
+            let mut e = vec![0.0; xs.len()];
+            for (key, (mean, sd)) in &st {
+                if let Some(i) = xs.iter().position(|&x| x == key[0].0) {
+                    y[i] = *mean;
+                    e[i] = if sd.is_finite() { *sd } else { 0.0 };
+                }
+            }
+            let spread = e.iter().any(|&s| s > 0.0).then_some(e);
+            let series = [StudyLine {
+                label: name.clone(),
+                y,
+                spread,
+            }];
+            line_plot(&path, &title, &m.axes[0], &xs, log(0), name, &series)?;
+        } else {
+            let xs = unique(&values, 0);
+            let ys = unique(&values, 1);
+            // Panels: every combination of the remaining axes' values.
+            let mut panels: BTreeMap<Vec<OrdF64>, Vec<Vec<f64>>> = BTreeMap::new();
+            for (key, (mean, _)) in &st {
+                let z = panels
+                    .entry(key[2..].to_vec())
+                    .or_insert_with(|| vec![vec![f64::NAN; xs.len()]; ys.len()]);
+                let ix = xs.iter().position(|&x| x == key[0].0);
+                let iy = ys.iter().position(|&y| y == key[1].0);
+                if let (Some(ix), Some(iy)) = (ix, iy) {
+                    z[iy][ix] = *mean;
+                }
+            }
+            let panels: Vec<HeatmapPanel> = panels
+                .into_iter()
+                .map(|(rest, z)| HeatmapPanel {
+                    title: if rest.is_empty() {
+                        name.clone()
+                    } else {
+                        rest.iter()
+                            .zip(&m.axes[2..])
+                            .map(|(v, a)| format!("{a} = {}", v.0))
+                            .collect::<Vec<_>>()
+                            .join(", ")
+                    },
+                    z,
+                })
+                .collect();
+            let axes = HeatmapAxes {
+                x_label: m.axes[0].clone(),
+                x_values: xs,
+                x_log: log(0),
+                y_label: m.axes[1].clone(),
+                y_values: ys,
+                y_log: log(1),
+                z_label: name.clone(),
+            };
+            heatmap_plot(&path, &title, &axes, &panels)?;
+        }
+        written.push(path);
+    }
+    Ok(written)
+}
