@@ -7,6 +7,7 @@
 mod analyze;
 mod logargs;
 mod plot;
+mod study;
 
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
@@ -25,6 +26,9 @@ enum Command {
     /// Orbit and Vval plots of a drop log (PNG or SVG).
     #[command(subcommand)]
     Plot(plot::PlotCommand),
+    /// Parametric studies: merge shards, plot results.
+    #[command(subcommand)]
+    Study(study::StudyCommand),
 }
 
 /// An error with the exit status it calls for.
@@ -36,10 +40,13 @@ pub struct Failure {
 impl<E: Into<anyhow::Error>> From<E> for Failure {
     fn from(e: E) -> Self {
         let error: anyhow::Error = e.into();
+        use touchdown_study::results::ResultsError;
+        let results_io = |e: &ResultsError| matches!(e, ResultsError::Io { .. });
         let status = match error.downcast_ref::<touchdown_droplog::LogError>() {
             Some(e) if !e.is_bad_input() => 1,
             Some(_) => 2,
             None if error.downcast_ref::<std::io::Error>().is_some() => 1,
+            None if error.downcast_ref::<ResultsError>().is_some_and(results_io) => 1,
             None => 2,
         };
         Failure { status, error }
@@ -51,6 +58,7 @@ fn main() -> ExitCode {
     let result = match cli.command {
         Command::Analyze(args) => analyze::run(&args),
         Command::Plot(cmd) => plot::run(&cmd),
+        Command::Study(cmd) => study::run(&cmd),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
