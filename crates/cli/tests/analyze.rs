@@ -365,7 +365,7 @@ fn bad_input_is_refused_with_its_place() {
         (
             "missing column",
             format!("t,a_x,b_y\n{good_rows}"),
-            vec!["line 1 (header)", "no bearing columns"],
+            vec!["line 1 (header)", "no matching a_y column", "--bearing"],
         ),
         ("empty", String::new(), vec!["empty"]),
         ("header only", "t,a_x,a_y\n".into(), vec!["no data rows"]),

@@ -56,7 +56,13 @@ impl Clearances {
     }
 
     fn for_bearing(&self, name: &str) -> Option<f64> {
-        let find = |list: &[(String, f64)]| list.iter().find(|(n, _)| n == name).map(|(_, c)| *c);
+        // Exact name first, then ignoring ASCII case (`DE` and `de`).
+        let find = |list: &[(String, f64)]| {
+            list.iter()
+                .find(|(n, _)| n == name)
+                .or_else(|| list.iter().find(|(n, _)| n.eq_ignore_ascii_case(name)))
+                .map(|(_, c)| *c)
+        };
         find(&self.per_bearing_m)
             .or(self.all_m)
             .or_else(|| find(&self.defaults_m))
@@ -236,6 +242,12 @@ fn layout(src: &LogSource, opts: &AnalyzeOptions) -> Result<Layout, LogError> {
     }
     let (bearings, notes) = if opts.bearings.is_empty() {
         let (b, notes) = detect_bearings(header, opts.length_unit);
+        // A lone <name>_x or <name>_y is a missing column, not a detail.
+        if let Some(n) = notes.first() {
+            return Err(header_err(format!(
+                "{n}; name the bearings with --bearing NAME=XCOL,YCOL to use other columns"
+            )));
+        }
         if b.is_empty() {
             return Err(header_err(format!(
                 "no bearing columns found: expected pairs <name>_x, <name>_y (optionally with _m, _mm \
@@ -250,8 +262,42 @@ fn layout(src: &LogSource, opts: &AnalyzeOptions) -> Result<Layout, LogError> {
             vec![],
         )
     };
+    // Every column used must be unambiguous.
+    let mut used: Vec<(usize, &str)> = vec![];
+    if let Some((c, _)) = t_col {
+        used.push((c, "the time column"));
+    }
+    for b in &bearings {
+        if b.x == b.y {
+            return Err(header_err(format!(
+                "bearing {}: x and y are the same column {:?}",
+                b.name, header.names[b.x]
+            )));
+        }
+        used.push((b.x, "a position column"));
+        used.push((b.y, "a position column"));
+    }
+    for (c, what) in &used {
+        let name = &header.names[*c];
+        let same: Vec<usize> = header
+            .names
+            .iter()
+            .enumerate()
+            .filter(|(_, n)| n.eq_ignore_ascii_case(name))
+            .map(|(i, _)| i + 1)
+            .collect();
+        if same.len() > 1 {
+            return Err(header_err(format!(
+                "{what}, {name:?}, is ambiguous: columns {} have that name",
+                same.iter()
+                    .map(usize::to_string)
+                    .collect::<Vec<_>>()
+                    .join(" and ")
+            )));
+        }
+    }
     for (name, _) in &opts.clearances.per_bearing_m {
-        if !bearings.iter().any(|b| &b.name == name) {
+        if !bearings.iter().any(|b| b.name.eq_ignore_ascii_case(name)) {
             return Err(LogError::Options(format!(
                 "--clearance {name}=...: the log has no bearing {name:?} (bearings: {})",
                 bearings
@@ -282,60 +328,226 @@ fn layout(src: &LogSource, opts: &AnalyzeOptions) -> Result<Layout, LogError> {
     })
 }
 
-/// Infers the sampling rate from the first intervals of the time column:
-/// `fs = (i_k - i_0) / (t_k - t_0)` over row indices `i` (so skipped rows
-/// keep their slots).
+/// Streaming least-squares fit of `t = t0 + slot / fs` (Welford-style
+/// centred sums, stable for long logs): the sampling rate as the inverse
+/// slope, from every sample rather than two end points, so that jitter and
+/// rounded timestamps average out.
+#[derive(Debug, Clone, Copy, Default)]
+struct RateFit {
+    /// The first point: sums are of offsets from it, which keeps them small.
+    origin: Option<(u64, f64)>,
+    n: f64,
+    mean_k: f64,
+    mean_t: f64,
+    s_kk: f64,
+    s_kt: f64,
+}
+
+impl RateFit {
+    fn push(&mut self, slot: u64, t: f64) {
+        let (k0, t0) = *self.origin.get_or_insert((slot, t));
+        let (k, t) = (slot.wrapping_sub(k0) as i64 as f64, t - t0);
+        self.n += 1.0;
+        let dk = k - self.mean_k;
+        self.mean_k += dk / self.n;
+        let dt = t - self.mean_t;
+        self.mean_t += dt / self.n;
+        self.s_kk += dk * (k - self.mean_k);
+        self.s_kt += dk * (t - self.mean_t);
+    }
+
+    /// Samples in the fit.
+    fn samples(&self) -> u64 {
+        self.n as u64
+    }
+
+    /// `1 / slope`, Hz, when the fit is defined and increasing.
+    fn rate(&self) -> Option<f64> {
+        let slope = self.s_kt / self.s_kk;
+        (self.n >= 2.0 && slope.is_finite() && slope > 0.0).then(|| 1.0 / slope)
+    }
+}
+
+/// Infers the sampling rate from the first [`FS_PROBE_INTERVALS`] intervals
+/// of the time column: the median interval places each row in its sample
+/// slot (rows missing from the log leave gaps, as do rows that cannot be
+/// read), then a least-squares fit of time against slot gives the rate. The
+/// main pass refines it over the whole event.
 fn infer_fs(
     path: &Path,
     opts: &AnalyzeOptions,
     t_col: usize,
     t_scale: f64,
-) -> Result<(f64, u64), LogError> {
+) -> Result<f64, LogError> {
     let src = LogSource::open(path, opts.delimiter)?;
     let plan = ReadPlan::new(&src.header, opts.delimiter, &[t_col]);
-    let mut first: Option<(u64, f64)> = None;
-    let mut last: Option<(u64, f64)> = None;
+    let mut times: Vec<f64> = Vec::new();
+    let mut first_bad: Option<(u64, RowProblem)> = None;
     let stats = for_each_row(src, &plan, 1, |row| {
-        if let Ok(v) = row.values {
-            let t = v[0] * t_scale;
-            match first {
-                None => first = Some((row.index, t)),
-                Some((i0, _)) => {
-                    last = Some((row.index, t));
-                    if row.index - i0 >= FS_PROBE_INTERVALS {
-                        return Ok(Flow::Stop);
-                    }
-                }
+        match row.values {
+            Ok(v) => times.push(v[0] * t_scale),
+            Err(p) => {
+                first_bad.get_or_insert((row.line, p.clone()));
             }
         }
-        Ok(Flow::Continue)
+        Ok(if times.len() as u64 > FS_PROBE_INTERVALS {
+            Flow::Stop
+        } else {
+            Flow::Continue
+        })
     })?;
     if stats.rows == 0 {
         return Err(LogError::NoData {
             path: path.to_path_buf(),
         });
     }
-    match (first, last) {
-        (Some((i0, t0)), Some((i1, t1))) if t1 > t0 => Ok(((i1 - i0) as f64 / (t1 - t0), i1 - i0)),
-        (Some(_), Some(_)) => Err(LogError::Event {
+    if times.len() < 2 {
+        return Err(match first_bad {
+            // The rows are unreadable: say where and why.
+            Some((line, problem)) if !opts.skip_bad_rows || times.is_empty() => LogError::BadRow {
+                path: path.to_path_buf(),
+                line,
+                problem,
+            },
+            _ => LogError::Event {
+                path: path.to_path_buf(),
+                message: "fewer than two readable rows: cannot infer the sampling rate from the time column; give --fs"
+                    .into(),
+            },
+        });
+    }
+    let mut dts: Vec<f64> = times.windows(2).map(|w| w[1] - w[0]).collect();
+    dts.sort_by(f64::total_cmp);
+    let median = dts[dts.len() / 2];
+    if median.is_nan() || median <= 0.0 {
+        return Err(LogError::Event {
             path: path.to_path_buf(),
             message: "the time column does not increase: cannot infer the sampling rate; give --fs"
                 .into(),
-        }),
-        _ => Err(LogError::Event {
-            path: path.to_path_buf(),
-            message:
-                "fewer than two readable rows: cannot infer the sampling rate from the time column"
-                    .into(),
-        }),
+        });
+    }
+    let mut fit = RateFit::default();
+    let mut slot = 0u64;
+    fit.push(0, times[0]);
+    for w in times.windows(2) {
+        slot += ((w[1] - w[0]) / median).round().max(1.0) as u64;
+        fit.push(slot, w[1]);
+    }
+    fit.rate().ok_or_else(|| LogError::Event {
+        path: path.to_path_buf(),
+        message: "the time column does not increase: cannot infer the sampling rate; give --fs"
+            .into(),
+    })
+}
+
+/// Which sample slot each row holds. With a time column the slot follows
+/// the timestamps: a row `dt` after the previous one is `round(dt * fs)`
+/// slots on, so rows missing from the log become missing samples (DESIGN
+/// section 2) instead of shifting the time base. Without one, a row's slot
+/// is its row index (bad rows included).
+struct TimeBase {
+    fs_hz: f64,
+    use_t: bool,
+    prev: Option<(u64, f64)>,
+    fit: RateFit,
+    jitter_count: u64,
+    jitter_max: f64,
+    jitter_max_abs_s: f64,
+    missing_from_log: u64,
+    largest_gap: (u64, u64),
+    not_increasing: Option<(u64, u64)>,
+}
+
+impl TimeBase {
+    fn new(fs_hz: f64, use_t: bool) -> Self {
+        TimeBase {
+            fs_hz,
+            use_t,
+            prev: None,
+            fit: RateFit::default(),
+            jitter_count: 0,
+            jitter_max: 0.0,
+            jitter_max_abs_s: 0.0,
+            missing_from_log: 0,
+            largest_gap: (0, 0),
+            not_increasing: None,
+        }
+    }
+
+    /// The slot of a readable row at time `t` (row `index`, file `line`).
+    fn slot(&mut self, index: u64, t: f64, line: u64) -> u64 {
+        if !self.use_t {
+            return index;
+        }
+        let slot = match self.prev {
+            None => 0,
+            Some((ps, pt)) => {
+                let steps = (t - pt) * self.fs_hz;
+                let inc = steps.round();
+                if inc < 1.0 {
+                    let count = self.not_increasing.map_or(0, |(_, n)| n) + 1;
+                    let first = self.not_increasing.map_or(line, |(l, _)| l);
+                    self.not_increasing = Some((first, count));
+                    ps + 1
+                } else {
+                    let inc = inc as u64;
+                    if inc == 1 {
+                        let dev = (steps - 1.0).abs();
+                        if dev > JITTER_LIMIT {
+                            self.jitter_count += 1;
+                            self.jitter_max = self.jitter_max.max(dev);
+                            self.jitter_max_abs_s = self.jitter_max_abs_s.max(dev / self.fs_hz);
+                        }
+                    } else {
+                        self.missing_from_log += inc - 1;
+                        if inc - 1 > self.largest_gap.0 {
+                            self.largest_gap = (inc - 1, line);
+                        }
+                    }
+                    ps + inc
+                }
+            }
+        };
+        self.prev = Some((slot, t));
+        self.fit.push(slot, t);
+        slot
     }
 }
 
 enum Phase {
     /// Before the event: the lead-in.
     LeadIn,
-    /// In the event, which started at data row `first_index`.
-    Event { first_index: u64 },
+    /// In the event, which started at slot `first_slot`.
+    Event { first_slot: u64 },
+}
+
+/// The shortest decimal (at most 9 significant digits) within 2e-9 of a
+/// fitted rate: timestamps written with a few decimals (or rounded to the
+/// microsecond) fit their nominal rate to within about 1e-10, and the
+/// nominal rate is what the log was taken at. A rate that is not close to a
+/// short decimal is kept as fitted.
+fn snap_rate(fs: f64) -> f64 {
+    if !(fs.is_finite() && fs > 0.0) {
+        return fs;
+    }
+    let magnitude = fs.log10().floor() as i32;
+    for digits in 1..=9 {
+        let scale = 10f64.powi(digits - 1 - magnitude);
+        let candidate = (fs * scale).round() / scale;
+        if (candidate / fs - 1.0).abs() <= 2e-9 {
+            return candidate;
+        }
+    }
+    fs
+}
+
+/// A number for messages: plain in the everyday range, else `1.2e-300`.
+fn num(v: f64) -> String {
+    if v != 0.0 && !(1e-4..1e6).contains(&v.abs()) {
+        format!("{v:e}")
+    } else {
+        format!("{v}")
+    }
 }
 
 /// Analyses the log at `path` (`-`: standard input, when `fs` is given).
@@ -353,41 +565,57 @@ pub fn analyze(
     };
     if let Some(fs) = opts.fs_hz {
         if !(fs.is_finite() && fs > 0.0) {
-            return Err(LogError::Options(format!("--fs {fs}: must be > 0 Hz")));
+            return Err(LogError::Options(format!(
+                "--fs {}: must be > 0 Hz",
+                num(fs)
+            )));
         }
     }
     if let Some(s) = opts.noise_sigma_m {
         if !(s.is_finite() && s >= 0.0) {
             return Err(LogError::Options(format!(
-                "--noise-sigma {s}: must be >= 0 m"
+                "--noise-sigma {}: must be >= 0 m",
+                num(s)
             )));
         }
     }
-    let (fs, fs_source) = match (opts.fs_hz, lay.t_col) {
-        (Some(fs), _) => (fs, FsSource::Given),
+    if let Some(s) = opts.start_s {
+        if !s.is_finite() {
+            return Err(LogError::Options(format!(
+                "--start {s}: must be a finite time in s"
+            )));
+        }
+    }
+    let fs_probe = match (opts.fs_hz, lay.t_col) {
+        (Some(fs), _) => fs,
         (None, Some((c, scale))) => {
             if path == Path::new("-") {
                 return Err(LogError::Options(
                     "reading standard input: give --fs (the rate cannot be inferred without reading twice)".into(),
                 ));
             }
-            let (fs, intervals) = infer_fs(path, opts, c, scale)?;
-            (fs, FsSource::TimeColumn { intervals })
+            infer_fs(path, opts, c, scale)?
         }
         (None, None) => unreachable!("layout() requires a time column or --fs"),
     };
-    let dt = 1.0 / fs;
+    let dt = 1.0 / fs_probe;
     let end_segments = match opts.duration_s {
-        Some(d) if d.is_finite() && d > 0.0 => Some((d * fs).round() as u64),
-        Some(d) => return Err(LogError::Options(format!("--duration {d}: must be > 0 s"))),
+        Some(d) if d.is_finite() && d > 0.0 => Some((d * fs_probe).round() as u64),
+        Some(d) => {
+            return Err(LogError::Options(format!(
+                "--duration {}: must be > 0 s",
+                num(d)
+            )))
+        }
         None => None,
     };
     if let Some(m) = end_segments {
         if m < opts.window {
             return Err(event_err(format!(
-                "the window of {} segments is longer than the event ({m} segments = --duration {} s at {fs} Hz)",
+                "the window of {} segments is longer than the event ({m} segments = --duration {} s at {} Hz)",
                 opts.window,
-                opts.duration_s.unwrap_or(0.0)
+                opts.duration_s.unwrap_or(0.0),
+                num(fs_probe)
             )));
         }
     }
@@ -400,15 +628,16 @@ pub fn analyze(
     let mut baseline: Vec<NoiseEstimator> = vec![NoiseEstimator::new(); lay.bearings.len()];
     let regime_params = RegimeParams {
         spin_sign: opts.spin_sign,
-        ..RegimeParams::at_rate(fs)
+        ..RegimeParams::at_rate(fs_probe)
     };
     let mut regimes: Vec<RegimeClassifier> = lay
         .clearances
         .iter()
-        .map(|&c| RegimeClassifier::new(c, fs, regime_params))
+        .map(|&c| RegimeClassifier::new(c, fs_probe, regime_params))
         .collect();
 
     // Column order delivered by the reader: [t?, speed?, x0, y0, x1, y1, ...].
+    // The speed is context: a field that does not parse is NaN, not a bad row.
     let mut cols = vec![];
     let t_pos = lay.t_col.map(|(c, _)| {
         cols.push(c);
@@ -429,14 +658,16 @@ pub fn analyze(
             (b.x_unit.to_metres(), b.y_unit.to_metres())
         })
         .collect();
-    let plan = ReadPlan::new(&src.header, opts.delimiter, &cols);
+    let lenient: Vec<usize> = lay.speed_col.into_iter().collect();
+    let plan = ReadPlan::with_lenient(&src.header, opts.delimiter, &cols, &lenient);
     let names = src.header.names.clone();
+    let speed_of = |v: &[f64]| speed_pos.map(|k| v[k]).filter(|s| s.is_finite());
 
+    let mut time = TimeBase::new(fs_probe, t_pos.is_some());
     let mut phase = Phase::LeadIn;
     let mut skipped = 0u64;
     let mut skipped_lines = vec![];
-    let mut prev_t: Option<(u64, f64)> = None;
-    let (mut jitter_count, mut jitter_max) = (0u64, 0.0f64);
+    let mut first_problem: Option<String> = None;
     let mut info = EventInfo {
         start_s: 0.0,
         end_s: 0.0,
@@ -448,71 +679,75 @@ pub fn analyze(
         speed_rpm_end: None,
     };
     let mut last_t = f64::NAN;
-    let mut last_event_seq = 0u64;
+    // Last sample slot of the event: the last accepted sample, or later when
+    // the event ends on rows that could not be read.
+    let mut last_good_seq: Option<u64> = None;
+    let mut trailing_bad = 0u64;
+    let mut max_eccentricity = 0.0f64;
+    let mut prev_lead_in_slot: Option<u64> = None;
     let skip = opts.skip_bad_rows;
     let stats = for_each_row(src, &plan, opts.threads, |row| {
-        let bad = |problem: RowProblem| LogError::BadRow {
-            path: path.to_path_buf(),
-            line: row.line,
-            problem,
-        };
-        let mut skip_row =
-            |problem: RowProblem, baseline: &mut [NoiseEstimator]| -> Result<Flow, LogError> {
-                if !skip {
-                    return Err(bad(problem));
-                }
-                skipped += 1;
-                if skipped_lines.len() < 10 {
-                    skipped_lines.push(row.line);
-                }
+        // A row that cannot be used: an error, or with --skip-bad-rows a
+        // missing sample.
+        let mut refuse = |problem: RowProblem, in_event: bool| -> Result<(), LogError> {
+            if !skip {
+                return Err(LogError::BadRow {
+                    path: path.to_path_buf(),
+                    line: row.line,
+                    problem,
+                });
+            }
+            skipped += 1;
+            if skipped_lines.len() < 10 {
+                skipped_lines.push(row.line);
+            }
+            first_problem.get_or_insert_with(|| format!("line {}: {problem}", row.line));
+            if !in_event {
                 baseline.iter_mut().for_each(NoiseEstimator::gap);
-                Ok(Flow::Continue)
-            };
-        // Sample number in the event, for rows after its start.
-        let event_seq = match phase {
-            Phase::Event { first_index } => Some(row.index - first_index),
-            Phase::LeadIn => None,
+            }
+            Ok(())
         };
-        if let Some(seq) = event_seq {
-            last_event_seq = seq;
-        }
-        let at_end = event_seq.is_some() && event_seq == end_segments;
         let v = match row.values {
             Ok(v) => v,
             Err(p) => {
-                // A bad row is a missing sample; the event may end on one.
-                let flow = skip_row(p.clone(), &mut baseline)?;
-                if event_seq.is_some() {
-                    regimes.iter_mut().for_each(RegimeClassifier::gap);
+                let in_event = matches!(phase, Phase::Event { .. });
+                refuse(p.clone(), in_event)?;
+                if let Phase::Event { first_slot } = phase {
+                    // Without a time column the row's slot is its index;
+                    // with one, the next readable row's time places the gap,
+                    // and bad rows after the last readable one extend the
+                    // event a slot each.
+                    let last = last_good_seq.unwrap_or(0);
+                    trailing_bad = if time.use_t {
+                        trailing_bad + 1
+                    } else {
+                        row.index - first_slot - last
+                    };
+                    if end_segments.is_some_and(|m| last + trailing_bad >= m) {
+                        return Ok(Flow::Stop);
+                    }
                 }
-                return Ok(if at_end { Flow::Stop } else { flow });
+                return Ok(Flow::Continue);
             }
         };
         let t = match t_pos {
             Some(k) => v[k] * t_scale,
             None => row.index as f64 * dt,
         };
-        if t_pos.is_some() {
-            if let Some((pi, pt)) = prev_t {
-                if row.index == pi + 1 {
-                    let dev = ((t - pt) * fs - 1.0).abs();
-                    if dev > JITTER_LIMIT {
-                        jitter_count += 1;
-                        jitter_max = jitter_max.max(dev);
-                    }
-                }
-            }
-            prev_t = Some((row.index, t));
-        }
+        let slot = time.slot(row.index, t, row.line);
+        last_t = t;
         if let Phase::LeadIn = phase {
             if opts.start_s.is_none_or(|s| t >= s) {
-                phase = Phase::Event {
-                    first_index: row.index,
-                };
+                phase = Phase::Event { first_slot: slot };
                 info.start_s = t;
                 info.first_line = row.line;
-                info.speed_rpm_start = speed_pos.map(|k| v[k]);
+                info.speed_rpm_start = speed_of(v);
             } else {
+                // A gap in the lead-in restarts the noise differences.
+                if prev_lead_in_slot.is_some_and(|p| slot != p + 1) {
+                    baseline.iter_mut().for_each(NoiseEstimator::gap);
+                }
+                prev_lead_in_slot = Some(slot);
                 for (b, est) in baseline.iter_mut().enumerate() {
                     let (sx, sy) = scales[b];
                     est.push(v[first_xy + 2 * b] * sx, v[first_xy + 2 * b + 1] * sy);
@@ -520,39 +755,59 @@ pub fn analyze(
                 return Ok(Flow::Continue);
             }
         }
-        let Phase::Event { first_index } = phase else {
+        let Phase::Event { first_slot } = phase else {
             unreachable!("lead-in handled above")
         };
-        let seq = row.index - first_index;
+        let seq = slot - first_slot;
+        if let Some(m) = end_segments {
+            if seq > m {
+                // A gap in the log runs past the end of the event.
+                trailing_bad = m - last_good_seq.map_or(0, |s| s);
+                return Ok(Flow::Stop);
+            }
+        }
         // Check the whole row first, so a refused row changes no bearing.
         for (b, &(sx, sy)) in scales.iter().enumerate() {
             let (x, y) = (v[first_xy + 2 * b] * sx, v[first_xy + 2 * b + 1] * sy);
             let limit = touchdown_severity::MAX_POSITION_RADII * lay.clearances[b];
             for (val, col) in [(x, lay.bearings[b].x), (y, lay.bearings[b].y)] {
                 if val.abs() > limit {
-                    return skip_row(
+                    refuse(
                         RowProblem::OutOfRange {
                             column: col + 1,
                             name: names[col].clone(),
                             value_m: val,
                             limit_m: limit,
                         },
-                        &mut baseline,
-                    );
+                        true,
+                    )?;
+                    trailing_bad = seq - last_good_seq.map_or(0, |s| s);
+                    return Ok(if end_segments == Some(seq) {
+                        Flow::Stop
+                    } else {
+                        Flow::Continue
+                    });
                 }
             }
         }
+        let missing = match last_good_seq {
+            Some(p) => seq - p - 1,
+            None => seq,
+        };
         for (b, engine) in engines.iter_mut().enumerate() {
             let (sx, sy) = scales[b];
             let (x, y) = (v[first_xy + 2 * b] * sx, v[first_xy + 2 * b + 1] * sy);
-            let update = engine.push(seq, x, y).map_err(|e: SampleError| {
-                // Only a time-order problem can remain after the checks above.
-                LogError::Event {
+            let update = engine
+                .push(seq, x, y)
+                .map_err(|e: SampleError| LogError::Event {
                     path: path.to_path_buf(),
                     message: format!("line {}: {e}", row.line),
-                }
-            })?;
+                })?;
+            if missing > 0 {
+                regimes[b].gaps(missing);
+            }
             regimes[b].push(x, y);
+            max_eccentricity = max_eccentricity.max((x * x + y * y).sqrt() / lay.clearances[b]);
             observer.sample(
                 t,
                 b,
@@ -561,9 +816,11 @@ pub fn analyze(
                 update.window_full.then_some(update.sliding_dval),
             );
         }
+        last_good_seq = Some(seq);
+        trailing_bad = 0;
         info.last_line = row.line;
-        info.speed_rpm_end = speed_pos.map(|k| v[k]);
-        last_t = t;
+        info.end_s = t;
+        info.speed_rpm_end = speed_of(v).or(info.speed_rpm_end);
         if end_segments == Some(seq) {
             return Ok(Flow::Stop);
         }
@@ -576,22 +833,42 @@ pub fn analyze(
     }
     let Phase::Event { .. } = phase else {
         return Err(event_err(match opts.start_s {
-            Some(s) => {
-                format!("no sample with t >= {s} s (--start); the log ends at t = {last_t:.6} s")
+            Some(s) if last_t.is_finite() => {
+                format!("no sample with t >= {s} s (--start); the log ends at t = {last_t} s")
             }
+            Some(s) => format!("no readable sample with t >= {s} s (--start)"),
             None => "no readable sample".into(),
         }));
     };
-    // Bad rows at the end of the event are missing samples of it too.
-    let segments = last_event_seq;
-    info.end_s = last_t;
+    let segments = last_good_seq.map_or(0, |s| s) + trailing_bad;
     info.segments = segments;
     info.samples = segments + 1;
+    // The rate: given, or the least-squares fit over every sample read.
+    let (fs, fs_source) = match opts.fs_hz {
+        Some(fs) => {
+            if let Some(fit) = time.fit.rate() {
+                if time.fit.samples() > 100 && (fit / fs - 1.0).abs() > 1e-3 {
+                    warnings.push(format!(
+                        "the time column fits {} Hz, not the given --fs {} Hz",
+                        num(fit),
+                        num(fs)
+                    ));
+                }
+            }
+            (fs, FsSource::Given)
+        }
+        None => (
+            snap_rate(time.fit.rate().unwrap_or(fs_probe)),
+            FsSource::TimeColumn {
+                intervals: time.fit.samples().saturating_sub(1),
+            },
+        ),
+    };
     if let Some(m) = end_segments {
         if segments < m {
             return Err(event_err(format!(
                 "the log ends {:.6} s into the event (line {}), before --duration {} s ({m} segments)",
-                segments as f64 * dt,
+                segments as f64 / fs,
                 info.last_line,
                 opts.duration_s.unwrap_or(0.0)
             )));
@@ -599,37 +876,63 @@ pub fn analyze(
     }
     if segments < opts.window {
         return Err(event_err(format!(
-            "the window of {} segments is longer than the event ({segments} segments, {:.6} s at {fs} Hz)",
+            "the window of {} segments is longer than the event ({segments} segments, {:.6} s at {} Hz)",
             opts.window,
-            segments as f64 * dt
+            segments as f64 / fs,
+            num(fs)
         )));
     }
-    if jitter_count > 0 {
-        let what = match fs_source {
-            FsSource::Given => format!("the given --fs {fs} Hz"),
-            FsSource::TimeColumn { .. } => format!("the inferred {fs:.6} Hz"),
+    if time.jitter_count > 0 {
+        let rounding = if time.jitter_max_abs_s <= 1.0e-6 * (1.0 + 1e-9) {
+            "; all within 1 us: the timestamps look rounded"
+        } else {
+            ""
         };
         warnings.push(format!(
-            "time column spacing jitters: {jitter_count} intervals differ from 1/fs of {what} by more than 1 % \
-             (worst {:.1} %)",
-            jitter_max * 100.0
+            "time column spacing jitters: {} intervals differ from 1/fs ({} Hz) by more than 1 % (worst {:.1} %){rounding}",
+            time.jitter_count,
+            num(fs),
+            time.jitter_max * 100.0
+        ));
+    }
+    if time.missing_from_log > 0 {
+        warnings.push(format!(
+            "{} samples are missing from the log (gaps in t; the largest, {} samples, before line {}): \
+             counted as missing samples, the time base kept",
+            time.missing_from_log, time.largest_gap.0, time.largest_gap.1
+        ));
+    }
+    if let Some((line, count)) = time.not_increasing {
+        warnings.push(format!(
+            "t does not increase at {count} rows (first at line {line}): each taken as the next sample"
         ));
     }
     if skipped > 0 {
         warnings.push(format!(
-            "{skipped} bad rows skipped as missing samples (first at lines {})",
+            "{skipped} bad rows skipped as missing samples (lines {}{}); the first: {}",
             skipped_lines
                 .iter()
                 .map(u64::to_string)
                 .collect::<Vec<_>>()
-                .join(", ")
+                .join(", "),
+            if skipped > 10 { ", ..." } else { "" },
+            first_problem.unwrap_or_default()
+        ));
+    }
+    if max_eccentricity > 5.0 {
+        warnings.push(format!(
+            "the rotor centre reaches {} clearances from the bearing centre: check the length unit \
+             (--length-unit, column suffixes) and the clearances",
+            num(max_eccentricity)
         ));
     }
     let mut bearings = vec![];
-    for (((b, engine), est), regime) in lay.bearings.iter().zip(engines).zip(&baseline).zip(regimes)
+    for (((b, engine), est), mut regime) in
+        lay.bearings.iter().zip(engines).zip(&baseline).zip(regimes)
     {
+        regime.gaps(trailing_bad);
         let severity = engine
-            .finish_at(last_event_seq, fs)
+            .finish_at(segments, fs)
             .map_err(|e| LogError::Options(e.to_string()))?;
         let (sigma, source) = match opts.noise_sigma_m {
             Some(s) => (Some(s), Some(NoiseSource::Given)),
@@ -637,7 +940,7 @@ pub fn analyze(
                 Some(s) => (
                     Some(s),
                     Some(NoiseSource::Baseline {
-                        samples: est.count() + 2,
+                        samples: est.samples(),
                     }),
                 ),
                 None => (None, None),
@@ -671,4 +974,29 @@ pub fn analyze(
         bad_row_lines: skipped_lines,
         warnings,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn rates_snap_only_when_close_to_a_short_decimal() {
+        assert_eq!(snap_rate(25_599.999_992), 25_600.0);
+        assert_eq!(snap_rate(10_000.000_000_000_7), 10_000.0);
+        assert_eq!(snap_rate(9_999.997_35), 9_999.997_35);
+        assert_eq!(snap_rate(5_120.000_000_001), 5_120.0);
+        let odd = 10_000.0 * (1.0 + 3e-8);
+        assert_eq!(snap_rate(odd), odd);
+    }
+
+    #[test]
+    fn the_fit_is_stable_for_long_logs() {
+        let mut f = RateFit::default();
+        for k in 0..2_000_000u64 {
+            f.push(k + 10_000_000, 1_000.0 + k as f64 / 25_600.0);
+        }
+        let err = (f.rate().unwrap() / 25_600.0 - 1.0).abs();
+        assert!(err < 1e-11, "{err:e}");
+    }
 }

@@ -93,6 +93,9 @@ pub struct ReadPlan {
     fields: usize,
     /// For each field of a row, its position in the delivered values.
     slot_of: Vec<Option<usize>>,
+    /// Per delivered value: a field that does not parse is NaN, not a bad
+    /// row (context columns such as the speed).
+    lenient: Vec<bool>,
     width: usize,
     names: Vec<String>,
 }
@@ -100,6 +103,18 @@ pub struct ReadPlan {
 impl ReadPlan {
     /// Parse `columns` (header indices) of every row of `header`.
     pub fn new(header: &Header, delimiter: u8, columns: &[usize]) -> ReadPlan {
+        Self::with_lenient(header, delimiter, columns, &[])
+    }
+
+    /// As [`ReadPlan::new`], but the columns in `lenient` (header indices,
+    /// also in `columns`) give NaN where they do not parse instead of making
+    /// the row bad.
+    pub fn with_lenient(
+        header: &Header,
+        delimiter: u8,
+        columns: &[usize],
+        lenient: &[usize],
+    ) -> ReadPlan {
         let mut slot_of = vec![None; header.len()];
         for (k, &c) in columns.iter().enumerate() {
             slot_of[c] = Some(k);
@@ -108,6 +123,7 @@ impl ReadPlan {
             delimiter,
             fields: header.len(),
             slot_of,
+            lenient: columns.iter().map(|c| lenient.contains(c)).collect(),
             width: columns.len(),
             names: header.names.clone(),
         }
@@ -156,6 +172,7 @@ impl ReadPlan {
                     .or_else(|_| parse_number(&line[start..end]))
                 {
                     Ok(v) => out[k] = v,
+                    Err(_) if self.lenient[k] => out[k] = f64::NAN,
                     Err(nan) => {
                         problem.get_or_insert((field, start, end, nan));
                     }

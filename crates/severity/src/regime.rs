@@ -191,10 +191,20 @@ impl RegimeClassifier {
 
     /// A missing sample: angle unwrapping restarts, time goes on.
     pub fn gap(&mut self) {
+        self.gaps(1);
+    }
+
+    /// `k` missing samples, in O(1 + k / window).
+    pub fn gaps(&mut self, mut k: u64) {
         self.prev_angle = None;
-        self.samples += 1;
-        if self.samples == self.params.window {
-            self.close_window();
+        while k > 0 {
+            let room = self.params.window - self.samples;
+            let take = room.min(k);
+            self.samples += take;
+            k -= take;
+            if self.samples == self.params.window {
+                self.close_window();
+            }
         }
     }
 
@@ -366,6 +376,26 @@ mod tests {
             vec![(0.0, Regime::Bouncing), (0.5, Regime::Free)]
         );
         assert_eq!(s.last(), Some(Regime::Free));
+    }
+
+    #[test]
+    fn gaps_keep_time() {
+        let mut c = RegimeClassifier::new(R, FS, RegimeParams::at_rate(FS));
+        c.gaps(1250);
+        for i in 0..250 {
+            let a = TAU * 30.0 * i as f64 / FS;
+            c.push(R * a.cos(), R * a.sin());
+        }
+        let s = c.finish();
+        assert!((s.times.free_s - 0.1).abs() < 1e-12, "{:?}", s.times);
+        assert!(
+            (s.times.get(Regime::Free)
+                + s.times.get(Regime::Rocking)
+                + s.times.get(Regime::ForwardWhirl)
+                - 0.15)
+                .abs()
+                < 1e-12
+        );
     }
 
     #[test]
