@@ -49,7 +49,7 @@ impl fmt::Display for RowProblem {
                 limit_m,
             } => write!(
                 f,
-                "column {column} ({name}): {value_m} m is beyond {limit_m} m (1e6 clearances), not a rotor position"
+                "column {column} ({name}): {value_m:e} m is beyond {limit_m:e} m (1e6 clearances), not a rotor position"
             ),
             RowProblem::NonFinite { column, name, text } => {
                 write!(f, "column {column} ({name}): {text:?} is not a finite number")
@@ -61,11 +61,11 @@ impl fmt::Display for RowProblem {
 /// A drop log that cannot be read or analysed as asked.
 #[derive(Debug, thiserror::Error)]
 pub enum LogError {
-    #[error("{path}: {source}")]
+    /// Reading failed (the message is in the text, not repeated as a cause).
+    #[error("{path}: {error}")]
     Io {
         path: PathBuf,
-        #[source]
-        source: std::io::Error,
+        error: std::io::Error,
     },
     #[error("{path}: the file is empty (no header row)")]
     Empty { path: PathBuf },

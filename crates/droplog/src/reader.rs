@@ -31,9 +31,9 @@ impl LogSource {
     /// Opens `path` (`-` for standard input) and reads its header: the first
     /// line that is neither blank nor a `#` comment.
     pub fn open(path: &Path, delimiter: u8) -> Result<LogSource, LogError> {
-        let io = |source| LogError::Io {
+        let io = |error| LogError::Io {
             path: path.to_path_buf(),
-            source,
+            error,
         };
         let inner: Box<dyn Read + Send> = if path == Path::new("-") {
             Box::new(std::io::stdin())
@@ -445,7 +445,7 @@ where
     stats.reached_end = matches!(result, Ok(true));
     result?;
     if let Some(e) = read_error.lock().ok().and_then(|mut s| s.take()) {
-        return Err(LogError::Io { path, source: e });
+        return Err(LogError::Io { path, error: e });
     }
     Ok(stats)
 }

@@ -27,10 +27,10 @@ use touchdown_sim::overrides::{apply, rig_with_overrides};
 /// A study file that cannot run, with what is wrong.
 #[derive(Debug, thiserror::Error)]
 pub enum StudyError {
-    #[error("cannot read {path}: {source}")]
+    #[error("cannot read {path}: {error}")]
     Io {
         path: PathBuf,
-        source: std::io::Error,
+        error: std::io::Error,
     },
     #[error("{path}: {message}")]
     Invalid { path: PathBuf, message: String },
@@ -196,9 +196,9 @@ impl StudySpec {
         path: &Path,
         check_scenario: &dyn Fn(&Table) -> Result<(), String>,
     ) -> Result<StudySpec, StudyError> {
-        let text = std::fs::read_to_string(path).map_err(|source| StudyError::Io {
+        let text = std::fs::read_to_string(path).map_err(|error| StudyError::Io {
             path: path.to_path_buf(),
-            source,
+            error,
         })?;
         let base = path.parent().unwrap_or(Path::new("."));
         StudySpec::from_str(&text, base, check_scenario).map_err(|message| StudyError::Invalid {
