@@ -1,0 +1,522 @@
+//! # touchdown-feed: the live path's messages and services over iceoryx2
+//!
+//! DESIGN section 4. Every message is `#[repr(C)]`, fixed size and free of
+//! pointers, so iceoryx2 can hand it from one process to another in shared
+//! memory without copying or serialising. Each message type carries a
+//! `#[type_name("touchdown::<Type>/v<N>")]`: iceoryx2 compares the type name
+//! *and* size and alignment of the payload when a service is opened, so a
+//! peer built with another layout fails to connect
+//! ([`FeedError::IncompatibleMessage`], naming both sides) instead of
+//! misreading bytes. Whoever changes a message's layout bumps its version in
+//! [`msg`].
+//!
+//! ## Services
+//!
+//! | default name | pattern | direction | what |
+//! | --- | --- | --- | --- |
+//! | `touchdown/samples` | publish-subscribe [`Sample`] | replay/DAQ -> monitor, viewers | one message per acquisition instant |
+//! | `touchdown/wake` | event | sample and command publishers -> monitor | "a sample (id 1) / a command (id 2) was sent" |
+//! | `touchdown/alerts` | publish-subscribe [`Alert`] | monitor -> controller, loggers | alarm transitions with their details |
+//! | `touchdown/relevitate` | event | monitor -> AMB controller | the wake-up to re-levitate (id 1) |
+//! | `touchdown/status` | publish-subscribe [`Status`] | monitor -> dashboards, `monitor status` | periodic state |
+//! | `touchdown/commands` | publish-subscribe [`Command`] | `monitor reset` etc. -> monitor | reset, arm, inhibit |
+//!
+//! [`ServiceNames`] holds them; [`ServiceNames::with_prefix`] moves the whole
+//! set (tests use a unique prefix each so they run in parallel).
+//!
+//! ## Why an extra "wake" event
+//!
+//! An iceoryx2 subscriber cannot block on its own: it can only poll. A
+//! protection monitor that busy-polls burns a core for nothing at 10 kHz, so
+//! every sample publisher notifies the `wake` event right after each send,
+//! and the monitor blocks in a `WaitSet` (epoll) on its listener. That costs a
+//! syscall per sample on each side (about 20 us round trip on a 2-core
+//! machine) and almost no CPU between samples. A busy-poll mode can be built
+//! on the same services (poll `receive()`); it trades a core for ~5 us.
+//!
+//! ## QoS, one function per service
+//!
+//! iceoryx2 treats the QoS given on open as a minimum requirement, so the
+//! two sides must ask for the same. Each service here has exactly one
+//! `open_*` function that both sides call, with the QoS in one place.
+//!
+//! Samples: safe overflow *off*, a 1024-sample subscriber buffer (0.1 s at
+//! 10 kHz). The publisher picks its back-pressure: a paced source
+//! ([`Backpressure::Discard`]) never blocks its clock: a sample that finds a
+//! full buffer is dropped, which the monitor sees as a sequence gap and
+//! counts (DESIGN section 2); an unpaced source
+//! ([`Backpressure::Block`]) waits until the subscriber has room, so nothing
+//! is lost. With safe overflow on, the *oldest* sample would be overwritten
+//! instead; also a gap, but the publisher could never be lossless.
+//!
+//! ## Dead peers
+//!
+//! A peer that exits cleanly is seen at once (its notifier-dropped event,
+//! [`event_id::PEER_DROPPED`]). A peer killed with SIGKILL leaves its
+//! node, ports and shared memory behind; iceoryx2 notices only when some
+//! process runs dead-node clean-up ([`cleanup_dead_nodes`]): then listeners
+//! get [`event_id::PEER_DEAD`] and the resources are removed. The monitor
+//! runs it at start (so a restart after `kill -9` just works) and on its
+//! watchdog tick; independently, its feed watchdog reports a feed lost when
+//! no sample arrives in time, dead peer or not.
+
+pub mod msg;
+
+pub use msg::{
+    alert_kind, bearing_flags, command_kind, figure, level, sample_flags, status_flags, Alert,
+    BearingStatus, Command, Sample, Status, MAX_PLANES, NAME_LEN,
+};
+
+use iceoryx2::node::CleanupState;
+use iceoryx2::port::publisher::Publisher;
+use iceoryx2::port::update_connections::UpdateConnections;
+use iceoryx2::prelude::*;
+use iceoryx2::service::port_factory::{event as ev, publish_subscribe as ps};
+use std::time::Duration;
+
+/// The iceoryx2 service flavour used throughout: inter-process, ports not
+/// `Send` (each port lives on the thread that made it).
+pub type Ipc = ipc::Service;
+/// A publish-subscribe service of payload `T`.
+pub type PubSub<T> = ps::PortFactory<Ipc, T, ()>;
+/// An event service.
+pub type Event = ev::PortFactory<Ipc>;
+
+/// Ids of the events this crate's event services carry.
+pub mod event_id {
+    /// `wake`: a sample was sent on `samples`.
+    pub const SAMPLE: usize = 1;
+    /// `wake`: a command was sent on `commands`.
+    pub const COMMAND: usize = 2;
+    /// `relevitate`: re-levitate now (the alert message has the details).
+    pub const RELEVITATE: usize = 1;
+    /// Any event service: a notifier was dropped (its process exited cleanly
+    /// or closed the port).
+    pub const PEER_DROPPED: usize = 254;
+    /// Any event service: a notifier's process died (seen after dead-node
+    /// clean-up).
+    pub const PEER_DEAD: usize = 255;
+    /// Largest id in use.
+    pub const MAX: usize = 255;
+}
+
+/// Subscriber buffer of the sample service: 0.1 s at 10 kHz.
+pub const SAMPLE_BUFFER: usize = 1024;
+/// Alerts kept for late-joining subscribers.
+pub const ALERT_HISTORY: usize = 16;
+
+/// An error of the live path's IPC.
+#[derive(Debug, thiserror::Error)]
+pub enum FeedError {
+    #[error("invalid iceoryx2 service name {name:?}: {reason}")]
+    ServiceName { name: String, reason: String },
+    #[error("invalid iceoryx2 node name {name:?}")]
+    NodeName { name: String },
+    #[error("cannot create the iceoryx2 node: {0}")]
+    Node(String),
+    #[error(
+        "service {service:?} exists with another message type or layout than this program's \
+         {expected} ({size} bytes): the peer runs a different touchdown version (or another \
+         program uses the name). Run the same touchdown version on both sides, or choose \
+         other service names"
+    )]
+    IncompatibleMessage {
+        service: String,
+        expected: &'static str,
+        size: usize,
+    },
+    #[error(
+        "service {service:?} exists with incompatible settings (QoS): {detail}. The peer runs \
+         a different touchdown version, or another program uses the name"
+    )]
+    IncompatibleService { service: String, detail: String },
+    #[error("cannot open service {service:?}: {detail}")]
+    Open { service: String, detail: String },
+    #[error("cannot create a {port} on service {service:?}: {detail}")]
+    Port {
+        service: String,
+        port: &'static str,
+        detail: String,
+    },
+    #[error("{what} on service {service:?} failed: {detail}")]
+    Io {
+        service: String,
+        what: &'static str,
+        detail: String,
+    },
+}
+
+/// The names of the live path's services.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct ServiceNames {
+    pub samples: String,
+    pub wake: String,
+    pub alerts: String,
+    pub relevitate: String,
+    pub status: String,
+    pub commands: String,
+}
+
+/// Prefix of the default service names.
+pub const DEFAULT_PREFIX: &str = "touchdown";
+
+impl Default for ServiceNames {
+    fn default() -> Self {
+        ServiceNames::with_prefix(DEFAULT_PREFIX)
+    }
+}
+
+impl ServiceNames {
+    /// `<prefix>/samples`, `<prefix>/wake`, ... .
+    pub fn with_prefix(prefix: &str) -> Self {
+        let p = prefix.trim_end_matches('/');
+        ServiceNames {
+            samples: format!("{p}/samples"),
+            wake: format!("{p}/wake"),
+            alerts: format!("{p}/alerts"),
+            relevitate: format!("{p}/relevitate"),
+            status: format!("{p}/status"),
+            commands: format!("{p}/commands"),
+        }
+    }
+}
+
+fn service_name(name: &str) -> Result<ServiceName, FeedError> {
+    ServiceName::new(name).map_err(|e| FeedError::ServiceName {
+        name: name.into(),
+        reason: format!("{e:?}"),
+    })
+}
+
+/// Creates an iceoryx2 node named `name`. `handle_signals`: whether
+/// iceoryx2's WaitSets report SIGINT/SIGTERM (the monitor wants that; a
+/// busy loop handles signals itself).
+pub fn node(name: &str, handle_signals: bool) -> Result<Node<Ipc>, FeedError> {
+    let node_name = NodeName::new(name).map_err(|_| FeedError::NodeName { name: name.into() })?;
+    NodeBuilder::new()
+        .name(&node_name)
+        .signal_handling_mode(if handle_signals {
+            SignalHandlingMode::HandleTerminationRequests
+        } else {
+            SignalHandlingMode::Disabled
+        })
+        .create::<Ipc>()
+        .map_err(|e| FeedError::Node(format!("{e:?}")))
+}
+
+/// Removes what dead nodes (processes killed without clean-up) left: their
+/// ports in every service and their shared memory. Returns `(removed,
+/// failed)`; a failure is a node of another user or one being cleaned by
+/// another process.
+pub fn cleanup_dead_nodes(node: &Node<Ipc>) -> (u64, u64) {
+    let CleanupState {
+        cleanups,
+        failed_cleanups,
+    } = node.try_cleanup_dead_nodes();
+    (cleanups, failed_cleanups)
+}
+
+/// Lowers iceoryx2's own logging to errors unless `IOX2_LOG_LEVEL` says
+/// otherwise (it warns about a missing config file on every start).
+pub fn quiet_iceoryx2_logs() {
+    set_log_level_from_env_or(LogLevel::Error);
+}
+
+fn pubsub_error<E: std::fmt::Debug>(
+    service: &str,
+    expected: &'static str,
+    size: usize,
+    e: E,
+) -> FeedError {
+    let detail = format!("{e:?}");
+    if detail.contains("IncompatibleTypes") {
+        FeedError::IncompatibleMessage {
+            service: service.into(),
+            expected,
+            size,
+        }
+    } else if detail.contains("Incompatible") || detail.contains("DoesNotSupport") {
+        FeedError::IncompatibleService {
+            service: service.into(),
+            detail,
+        }
+    } else {
+        FeedError::Open {
+            service: service.into(),
+            detail,
+        }
+    }
+}
+
+macro_rules! open_pubsub {
+    ($node:expr, $name:expr, $ty:ty, $tyname:expr, |$b:ident| $qos:expr) => {{
+        let name = $name;
+        let $b = $node
+            .service_builder(&service_name(name)?)
+            .publish_subscribe::<$ty>();
+        $qos.open_or_create()
+            .map_err(|e| pubsub_error(name, $tyname, std::mem::size_of::<$ty>(), e))
+    }};
+}
+
+/// The `samples` service (both sides): safe overflow off (the publisher
+/// chooses [`Backpressure`]), [`SAMPLE_BUFFER`] samples per subscriber, no
+/// history (a sample is only worth something in time), up to 4 publishers
+/// (a replay dies and its successor starts before the dead one is cleaned up)
+/// and 8 subscribers (the monitor and viewers).
+pub fn open_samples(node: &Node<Ipc>, name: &str) -> Result<PubSub<Sample>, FeedError> {
+    open_pubsub!(node, name, Sample, msg::SAMPLE_TYPE, |b| b
+        .enable_safe_overflow(false)
+        .subscriber_max_buffer_size(SAMPLE_BUFFER)
+        .subscriber_max_borrowed_samples(4)
+        .history_size(0)
+        .max_publishers(4)
+        .max_subscribers(8)
+        .max_nodes(16))
+}
+
+/// The `alerts` service (both sides): safe overflow on (a slow logger never
+/// holds up the monitor; it loses the oldest alerts instead), history of
+/// [`ALERT_HISTORY`] alerts for a late-joining logger.
+pub fn open_alerts(node: &Node<Ipc>, name: &str) -> Result<PubSub<Alert>, FeedError> {
+    open_pubsub!(node, name, Alert, msg::ALERT_TYPE, |b| b
+        .enable_safe_overflow(true)
+        .subscriber_max_buffer_size(64)
+        .history_size(ALERT_HISTORY)
+        .max_publishers(2)
+        .max_subscribers(16)
+        .max_nodes(32))
+}
+
+/// The `status` service (both sides): safe overflow on, history 1, so a
+/// `monitor status` that joins late gets the latest status at once.
+pub fn open_status(node: &Node<Ipc>, name: &str) -> Result<PubSub<Status>, FeedError> {
+    open_pubsub!(node, name, Status, msg::STATUS_TYPE, |b| b
+        .enable_safe_overflow(true)
+        .subscriber_max_buffer_size(4)
+        .history_size(1)
+        .max_publishers(2)
+        .max_subscribers(16)
+        .max_nodes(32))
+}
+
+/// The `commands` service (both sides): a handful of commands in flight, no
+/// history (a reset sent before the monitor started must not clear a latch
+/// set later).
+pub fn open_commands(node: &Node<Ipc>, name: &str) -> Result<PubSub<Command>, FeedError> {
+    open_pubsub!(node, name, Command, msg::COMMAND_TYPE, |b| b
+        .enable_safe_overflow(true)
+        .subscriber_max_buffer_size(16)
+        .history_size(0)
+        .max_publishers(16)
+        .max_subscribers(4)
+        .max_nodes(32))
+}
+
+fn open_event(node: &Node<Ipc>, name: &str) -> Result<Event, FeedError> {
+    node.service_builder(&service_name(name)?)
+        .event()
+        .event_id_max_value(event_id::MAX)
+        .notifier_dropped_event(EventId::new(event_id::PEER_DROPPED))
+        .notifier_dead_event(EventId::new(event_id::PEER_DEAD))
+        .max_notifiers(16)
+        .max_listeners(8)
+        .max_nodes(32)
+        .open_or_create()
+        .map_err(|e| {
+            let detail = format!("{e:?}");
+            if detail.contains("Incompatible") || detail.contains("DoesNotSupport") {
+                FeedError::IncompatibleService {
+                    service: name.into(),
+                    detail,
+                }
+            } else {
+                FeedError::Open {
+                    service: name.into(),
+                    detail,
+                }
+            }
+        })
+}
+
+/// The `wake` event service (both sides): publishers of samples and
+/// commands notify it after each send; the monitor blocks on it.
+pub fn open_wake(node: &Node<Ipc>, name: &str) -> Result<Event, FeedError> {
+    open_event(node, name)
+}
+
+/// The `relevitate` event service (both sides). A controller waiting on it
+/// also gets [`event_id::PEER_DEAD`] / [`event_id::PEER_DROPPED`] when its
+/// monitor dies or exits: a protection channel that went away.
+pub fn open_relevitate(node: &Node<Ipc>, name: &str) -> Result<Event, FeedError> {
+    open_event(node, name)
+}
+
+/// What a sample publisher does when a subscriber's buffer is full.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Backpressure {
+    /// Drop the sample for that subscriber (it sees a sequence gap); never
+    /// block. For paced sources and real acquisition.
+    Discard,
+    /// Wait until the subscriber has room: lossless, but a stuck subscriber
+    /// stalls the publisher. For unpaced replay and benchmarks.
+    Block,
+}
+
+/// The sending side of the sample feed: a publisher plus the wake notifier.
+pub struct SamplePublisher {
+    publisher: Publisher<Ipc, Sample, ()>,
+    notifier: iceoryx2::port::notifier::Notifier<Ipc>,
+    service: String,
+    // Keep the factories alive as long as the ports.
+    _samples: PubSub<Sample>,
+    _wake: Event,
+}
+
+impl SamplePublisher {
+    /// Opens (or creates) the sample and wake services and a publisher and
+    /// notifier on them.
+    pub fn new(
+        node: &Node<Ipc>,
+        names: &ServiceNames,
+        backpressure: Backpressure,
+    ) -> Result<Self, FeedError> {
+        let samples = open_samples(node, &names.samples)?;
+        let wake = open_wake(node, &names.wake)?;
+        let publisher = samples
+            .publisher_builder()
+            .backpressure_strategy(match backpressure {
+                Backpressure::Discard => BackpressureStrategy::DiscardData,
+                Backpressure::Block => BackpressureStrategy::RetryUntilDelivered,
+            })
+            .create()
+            .map_err(|e| FeedError::Port {
+                service: names.samples.clone(),
+                port: "publisher",
+                detail: format!("{e:?}"),
+            })?;
+        let notifier = wake
+            .notifier_builder()
+            .default_event_id(EventId::new(event_id::SAMPLE))
+            .create()
+            .map_err(|e| FeedError::Port {
+                service: names.wake.clone(),
+                port: "notifier",
+                detail: format!("{e:?}"),
+            })?;
+        Ok(SamplePublisher {
+            publisher,
+            notifier,
+            service: names.samples.clone(),
+            _samples: samples,
+            _wake: wake,
+        })
+    }
+
+    /// Subscribers connected to the sample service right now.
+    pub fn subscribers(&self) -> usize {
+        self._samples.dynamic_config().number_of_subscribers()
+    }
+
+    /// Connects to subscribers that appeared since the last send.
+    pub fn update_connections(&self) -> Result<(), FeedError> {
+        self.publisher
+            .update_connections()
+            .map_err(|e| FeedError::Io {
+                service: self.service.clone(),
+                what: "connection update",
+                detail: format!("{e:?}"),
+            })
+    }
+
+    /// Sends one sample (its `sent_ns` is set to the monotonic clock just
+    /// before the send) and notifies the wake event. Returns the number of
+    /// subscribers it reached. Allocation-free.
+    #[inline]
+    pub fn send(&self, mut sample: Sample) -> Result<usize, FeedError> {
+        sample.sent_ns = monotonic_ns();
+        let delivered = self
+            .publisher
+            .send_copy(sample)
+            .map_err(|e| FeedError::Io {
+                service: self.service.clone(),
+                what: "send",
+                detail: format!("{e:?}"),
+            })?;
+        self.notifier.notify().map_err(|e| FeedError::Io {
+            service: self.service.clone(),
+            what: "wake notification",
+            detail: format!("{e:?}"),
+        })?;
+        Ok(delivered)
+    }
+}
+
+/// Sends a command to a running monitor: publish on `commands`, then wake
+/// it. Returns the number of monitors reached (0: none running). Waits up to
+/// `connect` for a monitor's subscriber to be connected.
+pub fn send_command(
+    node: &Node<Ipc>,
+    names: &ServiceNames,
+    command: Command,
+    connect: Duration,
+) -> Result<usize, FeedError> {
+    let commands = open_commands(node, &names.commands)?;
+    let wake = open_wake(node, &names.wake)?;
+    let publisher = commands
+        .publisher_builder()
+        .create()
+        .map_err(|e| FeedError::Port {
+            service: names.commands.clone(),
+            port: "publisher",
+            detail: format!("{e:?}"),
+        })?;
+    let notifier = wake
+        .notifier_builder()
+        .default_event_id(EventId::new(event_id::COMMAND))
+        .create()
+        .map_err(|e| FeedError::Port {
+            service: names.wake.clone(),
+            port: "notifier",
+            detail: format!("{e:?}"),
+        })?;
+    let io = |what, e: String| FeedError::Io {
+        service: names.commands.clone(),
+        what,
+        detail: e,
+    };
+    let start = std::time::Instant::now();
+    while commands.dynamic_config().number_of_subscribers() == 0 && start.elapsed() < connect {
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    // The monitor's side of a new connection exists once it has polled the
+    // subscriber (it does on every wake and tick); give it one tick.
+    publisher
+        .update_connections()
+        .map_err(|e| io("connection update", format!("{e:?}")))?;
+    std::thread::sleep(Duration::from_millis(50));
+    let delivered = publisher
+        .send_copy(command)
+        .map_err(|e| io("send", format!("{e:?}")))?;
+    notifier
+        .notify()
+        .map_err(|e| io("wake notification", format!("{e:?}")))?;
+    Ok(delivered)
+}
+
+/// CLOCK_MONOTONIC in nanoseconds: one clock for every process on the
+/// machine, so a sample's `sent_ns` and the receiver's clock compare.
+#[inline]
+pub fn monotonic_ns() -> u64 {
+    let mut ts = libc::timespec {
+        tv_sec: 0,
+        tv_nsec: 0,
+    };
+    // SAFETY: clock_gettime writes the timespec we pass; CLOCK_MONOTONIC
+    // always exists on Linux.
+    unsafe { libc::clock_gettime(libc::CLOCK_MONOTONIC, &mut ts) };
+    ts.tv_sec as u64 * 1_000_000_000 + ts.tv_nsec as u64
+}
+
+#[cfg(test)]
+mod tests;

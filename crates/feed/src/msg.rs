@@ -1,0 +1,361 @@
+//! The messages. All `#[repr(C)]`, fixed size, no pointers, no padding that
+//! could carry garbage (fields are ordered 8-byte first, and every struct
+//! spells out its padding), `Copy`.
+//!
+//! **Versioning:** the `type_name` of each message ends in `/v<N>`. Change
+//! any field, its type, its order or a constant such as [`MAX_PLANES`] and
+//! you must bump `N`: an old peer then fails to open the service with
+//! [`crate::FeedError::IncompatibleMessage`] (iceoryx2 also compares size and
+//! alignment, so a forgotten bump that changes the size still fails safely).
+
+use iceoryx2::prelude::ZeroCopySend;
+
+/// Bearing planes a sample can carry.
+pub const MAX_PLANES: usize = 4;
+/// Bytes of a bearing name (UTF-8, zero padded).
+pub const NAME_LEN: usize = 16;
+
+pub(crate) const SAMPLE_TYPE: &str = "touchdown::Sample/v1";
+pub(crate) const ALERT_TYPE: &str = "touchdown::Alert/v1";
+pub(crate) const STATUS_TYPE: &str = "touchdown::Status/v1";
+pub(crate) const COMMAND_TYPE: &str = "touchdown::Command/v1";
+
+/// Bits of [`Sample::flags`].
+pub mod sample_flags {
+    /// The AMBs are on (levitating). Its falling edge is the drop, which can
+    /// arm the monitor.
+    pub const AMB_ON: u32 = 1;
+}
+
+/// One acquisition instant.
+#[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
+#[repr(C)]
+#[type_name("touchdown::Sample/v1")]
+pub struct Sample {
+    /// Sequence number: +1 per acquisition instant; a jump is missing samples.
+    pub seq: u64,
+    /// Acquisition time in the source's time base, seconds.
+    pub t_s: f64,
+    /// CLOCK_MONOTONIC at send, ns (set by [`crate::SamplePublisher::send`]);
+    /// for latency measurement only.
+    pub sent_ns: u64,
+    /// Rotor speed, rpm (NaN: unknown).
+    pub speed_rpm: f64,
+    /// [`sample_flags`].
+    pub flags: u32,
+    /// Planes in use, `0..=MAX_PLANES`.
+    pub planes: u32,
+    /// `(x, y)` of the rotor's geometric centre per plane, relative to the
+    /// backup bearing's centre, metres.
+    pub xy_m: [[f64; 2]; MAX_PLANES],
+}
+
+impl Sample {
+    /// An all-zero sample with `planes` planes.
+    pub fn new(seq: u64, t_s: f64, speed_rpm: f64, amb_on: bool, planes: u32) -> Self {
+        Sample {
+            seq,
+            t_s,
+            sent_ns: 0,
+            speed_rpm,
+            flags: if amb_on { sample_flags::AMB_ON } else { 0 },
+            planes,
+            xy_m: [[0.0; 2]; MAX_PLANES],
+        }
+    }
+
+    pub fn amb_on(&self) -> bool {
+        self.flags & sample_flags::AMB_ON != 0
+    }
+}
+
+/// Which figure an alert is about.
+pub mod figure {
+    /// Sliding-window Vval, 1/s.
+    pub const VVAL: u32 = 1;
+    /// Running Vvala since arming, 1/s.
+    pub const VVALA: u32 = 2;
+    /// The channel (sensor/feed) of the bearing, not a figure.
+    pub const CHANNEL: u32 = 3;
+    /// The feed as a whole (watchdog).
+    pub const FEED: u32 = 4;
+
+    pub fn name(f: u32) -> &'static str {
+        match f {
+            VVAL => "vval",
+            VVALA => "vvala",
+            CHANNEL => "channel",
+            FEED => "feed",
+            _ => "?",
+        }
+    }
+}
+
+/// Alarm levels.
+pub mod level {
+    pub const NONE: u32 = 0;
+    /// The alert (warning) setpoint.
+    pub const ALERT: u32 = 1;
+    /// The danger setpoint: its voted trip raises relevitate.
+    pub const DANGER: u32 = 2;
+
+    pub fn name(l: u32) -> &'static str {
+        match l {
+            NONE => "none",
+            ALERT => "alert",
+            DANGER => "danger",
+            _ => "?",
+        }
+    }
+}
+
+/// What an [`Alert`] reports.
+pub mod alert_kind {
+    /// A setpoint was exceeded (after its delay).
+    pub const RAISED: u32 = 1;
+    /// A non-latching alarm cleared (below setpoint minus hysteresis).
+    pub const CLEARED: u32 = 2;
+    /// The voted danger trip: relevitate was notified on this sample.
+    pub const RELEVITATE: u32 = 3;
+    /// A channel became not OK (`fault` tells why).
+    pub const CHANNEL_FAULT: u32 = 4;
+    /// A channel is OK again.
+    pub const CHANNEL_OK: u32 = 5;
+    /// The feed watchdog expired: no sample in time.
+    pub const FEED_LOST: u32 = 6;
+    /// Samples arrive again.
+    pub const FEED_RESTORED: u32 = 7;
+    /// Latches were reset by command.
+    pub const RESET: u32 = 8;
+    /// Arming state or inhibit changed.
+    pub const ARMED: u32 = 9;
+    pub const DISARMED: u32 = 10;
+    pub const INHIBITED: u32 = 11;
+    pub const UNINHIBITED: u32 = 12;
+
+    pub fn name(k: u32) -> &'static str {
+        match k {
+            RAISED => "raised",
+            CLEARED => "cleared",
+            RELEVITATE => "relevitate",
+            CHANNEL_FAULT => "channel-fault",
+            CHANNEL_OK => "channel-ok",
+            FEED_LOST => "feed-lost",
+            FEED_RESTORED => "feed-restored",
+            RESET => "reset",
+            ARMED => "armed",
+            DISARMED => "disarmed",
+            INHIBITED => "inhibited",
+            UNINHIBITED => "uninhibited",
+            _ => "?",
+        }
+    }
+}
+
+/// An alarm transition.
+#[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
+#[repr(C)]
+#[type_name("touchdown::Alert/v1")]
+pub struct Alert {
+    /// Sequence number of the sample that caused it (for feed-lost: the last
+    /// sample received).
+    pub seq: u64,
+    /// That sample's acquisition time, s.
+    pub t_s: f64,
+    /// That sample's `sent_ns` (latency measurement).
+    pub sample_sent_ns: u64,
+    /// The figure's value, 1/s (channel faults: the offending coordinate, m).
+    pub value: f64,
+    /// The setpoint it was compared with, 1/s.
+    pub setpoint: f64,
+    /// The window of the figure, segments (Vvala: segments since arming).
+    pub window: u64,
+    /// Bearing index in the monitor config (`u32::MAX`: not a bearing).
+    pub bearing: u32,
+    /// [`figure`].
+    pub figure: u32,
+    /// [`level`].
+    pub level: u32,
+    /// [`alert_kind`].
+    pub kind: u32,
+    /// Channel fault bits ([`bearing_flags`] `FAULT_*`) for channel alerts.
+    pub fault: u32,
+    /// 1 if this is the first-out alarm since the last reset.
+    pub first_out: u32,
+    /// The first-out alarm since the last reset: bearing, figure, level
+    /// (`u32::MAX`, 0, 0: none yet).
+    pub first_out_bearing: u32,
+    pub first_out_figure: u32,
+    pub first_out_level: u32,
+    pub _pad: u32,
+    /// Name of `bearing`, UTF-8, zero padded.
+    pub bearing_name: [u8; NAME_LEN],
+}
+
+/// Bits of [`BearingStatus::flags`].
+pub mod bearing_flags {
+    pub const VVAL_ALERT: u32 = 1 << 0;
+    pub const VVAL_DANGER: u32 = 1 << 1;
+    pub const VVALA_ALERT: u32 = 1 << 2;
+    pub const VVALA_DANGER: u32 = 1 << 3;
+    /// The channel is OK (no fault bit set).
+    pub const CHANNEL_OK: u32 = 1 << 4;
+    /// The sliding window spans `n` slots.
+    pub const WINDOW_FULL: u32 = 1 << 5;
+    /// Fault: NaN or infinite coordinate.
+    pub const FAULT_NON_FINITE: u32 = 1 << 8;
+    /// Fault: coordinate beyond the configured multiple of the clearance.
+    pub const FAULT_RANGE: u32 = 1 << 9;
+    /// Fault: the sensor is flat-lined (identical samples for too long).
+    pub const FAULT_FLATLINE: u32 = 1 << 10;
+    /// Fault: feed interruption (gap longer than the window) or lost feed.
+    pub const FAULT_FEED: u32 = 1 << 11;
+    /// Fault: the plane is not in the samples (`planes` too small).
+    pub const FAULT_MISSING_PLANE: u32 = 1 << 12;
+    pub const FAULT_MASK: u32 = 0xff << 8;
+}
+
+/// One bearing's part of the status.
+#[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
+#[repr(C)]
+pub struct BearingStatus {
+    /// Sliding Vval, 1/s.
+    pub vval_per_s: f64,
+    /// Running Vvala since arming, 1/s.
+    pub vvala_per_s: f64,
+    /// Largest sliding Vval since arming, 1/s.
+    pub vval_max_per_s: f64,
+    /// Samples refused as faulty.
+    pub faults: u64,
+    /// Missing sample slots (sequence gaps).
+    pub missing: u64,
+    /// Gaps longer than the window.
+    pub interruptions: u64,
+    /// [`bearing_flags`].
+    pub flags: u32,
+    pub _pad: u32,
+    pub name: [u8; NAME_LEN],
+}
+
+/// Bits of [`Status::flags`].
+pub mod status_flags {
+    /// Samples arrive within the watchdog time.
+    pub const FEED_OK: u32 = 1 << 0;
+    pub const ARMED: u32 = 1 << 1;
+    /// Inhibit (bypass): alarms are evaluated and reported, relevitate is
+    /// not raised.
+    pub const INHIBITED: u32 = 1 << 2;
+    /// The voted danger trip is active (latched or not yet cleared).
+    pub const TRIPPED: u32 = 1 << 3;
+    /// Alarms latch until reset.
+    pub const LATCHING: u32 = 1 << 4;
+    /// Channel faults raise relevitate (fail-safe).
+    pub const FAIL_SAFE: u32 = 1 << 5;
+}
+
+/// The monitor's periodic state.
+#[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
+#[repr(C)]
+#[type_name("touchdown::Status/v1")]
+pub struct Status {
+    /// Status messages sent by this monitor (+1 each).
+    pub count: u64,
+    /// CLOCK_MONOTONIC at send, ns.
+    pub sent_ns: u64,
+    /// Seconds since the monitor started.
+    pub uptime_s: f64,
+    /// Last sample received: sequence number and acquisition time.
+    pub last_seq: u64,
+    pub last_t_s: f64,
+    /// Samples received.
+    pub received: u64,
+    /// Missing sample slots (sequence gaps), over the whole feed.
+    pub missing: u64,
+    /// Samples with at least one faulty channel.
+    pub faults: u64,
+    /// Alert-level raises, danger-level raises, relevitate trips, resets.
+    pub alerts: u64,
+    pub dangers: u64,
+    pub trips: u64,
+    pub resets: u64,
+    /// Feed-lost episodes.
+    pub feed_losses: u64,
+    /// Samples whose Vval lost to a full capture queue or log queue.
+    pub dropped_log_events: u64,
+    /// [`status_flags`].
+    pub flags: u32,
+    /// Bearings configured (entries of `bearing` in use).
+    pub bearings: u32,
+    /// First-out since the last reset (`u32::MAX`: none).
+    pub first_out_bearing: u32,
+    pub first_out_figure: u32,
+    pub first_out_level: u32,
+    /// Process id of the monitor.
+    pub pid: u32,
+    pub bearing: [BearingStatus; MAX_PLANES],
+}
+
+/// What a [`Command`] asks.
+pub mod command_kind {
+    /// Clear latched alarms and the trip (only those no longer above their
+    /// setpoints stay clear) and the first-out.
+    pub const RESET: u32 = 1;
+    /// Arm (for `arming = "command"`): restart running Vvala.
+    pub const ARM: u32 = 2;
+    pub const DISARM: u32 = 3;
+    /// Inhibit (bypass) relevitate; reported in status and alerts.
+    pub const INHIBIT: u32 = 4;
+    pub const UNINHIBIT: u32 = 5;
+
+    pub fn parse(s: &str) -> Option<u32> {
+        Some(match s {
+            "reset" => RESET,
+            "arm" => ARM,
+            "disarm" => DISARM,
+            "inhibit" => INHIBIT,
+            "uninhibit" => UNINHIBIT,
+            _ => return None,
+        })
+    }
+}
+
+/// A request to a running monitor.
+#[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
+#[repr(C)]
+#[type_name("touchdown::Command/v1")]
+pub struct Command {
+    /// Caller-chosen id, echoed in the event log.
+    pub nonce: u64,
+    /// [`command_kind`].
+    pub kind: u32,
+    pub _pad: u32,
+}
+
+/// `name` as a zero-padded fixed-size field (cut at a char boundary).
+pub fn name_field(name: &str) -> [u8; NAME_LEN] {
+    let mut out = [0u8; NAME_LEN];
+    let mut end = name.len().min(NAME_LEN);
+    while !name.is_char_boundary(end) {
+        end -= 1;
+    }
+    out[..end].copy_from_slice(&name.as_bytes()[..end]);
+    out
+}
+
+/// The text of a zero-padded name field.
+pub fn name_str(field: &[u8; NAME_LEN]) -> &str {
+    let end = field.iter().position(|&b| b == 0).unwrap_or(NAME_LEN);
+    std::str::from_utf8(&field[..end]).unwrap_or("?")
+}
+
+impl Alert {
+    pub fn bearing_name(&self) -> &str {
+        name_str(&self.bearing_name)
+    }
+}
+
+impl BearingStatus {
+    pub fn name(&self) -> &str {
+        name_str(&self.name)
+    }
+}

@@ -1,0 +1,153 @@
+use super::*;
+use iceoryx2::prelude::ZeroCopySend;
+
+fn unique(tag: &str) -> ServiceNames {
+    ServiceNames::with_prefix(&format!("touchdown-test/feed-{tag}-{}", std::process::id()))
+}
+
+#[test]
+fn sizes_are_fixed_and_pointer_free() {
+    assert_eq!(std::mem::size_of::<Sample>(), 40 + 16 * MAX_PLANES);
+    assert_eq!(std::mem::align_of::<Sample>(), 8);
+    assert_eq!(std::mem::size_of::<Command>(), 16);
+    // SAFETY: type_name only reads a constant.
+    assert_eq!(unsafe { Sample::type_name() }, msg::SAMPLE_TYPE);
+    assert_eq!(unsafe { Alert::type_name() }, msg::ALERT_TYPE);
+    assert_eq!(unsafe { Status::type_name() }, msg::STATUS_TYPE);
+    assert_eq!(unsafe { Command::type_name() }, msg::COMMAND_TYPE);
+}
+
+#[test]
+fn names_default_and_prefix() {
+    let d = ServiceNames::default();
+    assert_eq!(d.samples, "touchdown/samples");
+    assert_eq!(d.relevitate, "touchdown/relevitate");
+    assert_eq!(ServiceNames::with_prefix("rig7/").alerts, "rig7/alerts");
+    assert_eq!(
+        msg::name_str(&msg::name_field("drive-end-bearing-x")),
+        "drive-end-bearin"
+    );
+    assert_eq!(msg::name_str(&msg::name_field("de")), "de");
+}
+
+#[test]
+fn sample_round_trip_with_wake() {
+    quiet_iceoryx2_logs();
+    let names = unique("rt");
+    let node = node("feed-test", false).unwrap();
+    let samples = open_samples(&node, &names.samples).unwrap();
+    let wake = open_wake(&node, &names.wake).unwrap();
+    let sub = samples.subscriber_builder().create().unwrap();
+    let listener = wake.listener_builder().create().unwrap();
+    assert!(sub.receive().unwrap().is_none()); // connects the subscriber side
+    let publisher = SamplePublisher::new(&node, &names, Backpressure::Block).unwrap();
+    let mut s = Sample::new(7, 0.5, 5000.0, true, 2);
+    s.xy_m[1] = [1e-5, -2e-5];
+    assert_eq!(publisher.send(s).unwrap(), 1);
+    let mut ids = vec![];
+    listener
+        .timed_wait(|e| ids.push(e.id.as_value()), Duration::from_secs(2))
+        .unwrap();
+    assert_eq!(ids, vec![event_id::SAMPLE]);
+    let got = *sub.receive().unwrap().expect("a sample");
+    assert_eq!(got.seq, 7);
+    assert_eq!(got.xy_m[1], [1e-5, -2e-5]);
+    assert!(got.amb_on());
+    assert!(got.sent_ns > 0 && got.sent_ns <= monotonic_ns());
+}
+
+/// A peer of an older layout: another version in the type name.
+#[derive(Debug, Clone, Copy, ZeroCopySend)]
+#[repr(C)]
+#[type_name("touchdown::Sample/v0")]
+struct SampleV0 {
+    seq: u64,
+    x: f64,
+    y: f64,
+}
+
+/// A peer that forgot to bump the version but changed the layout.
+#[derive(Debug, Clone, Copy, ZeroCopySend)]
+#[repr(C)]
+#[type_name("touchdown::Sample/v1")]
+struct SampleSameNameOtherLayout {
+    seq: u64,
+    xy: [[f64; 2]; 8],
+}
+
+#[test]
+fn an_old_peer_fails_to_connect_with_a_clear_message() {
+    quiet_iceoryx2_logs();
+    let names = unique("ver");
+    let node = node("feed-test-ver", false).unwrap();
+    let old = node
+        .service_builder(&names.samples.as_str().try_into().unwrap())
+        .publish_subscribe::<SampleV0>()
+        .enable_safe_overflow(false)
+        .subscriber_max_buffer_size(SAMPLE_BUFFER)
+        .open_or_create()
+        .unwrap();
+    let err = open_samples(&node, &names.samples).expect_err("must fail");
+    assert!(
+        matches!(err, FeedError::IncompatibleMessage { .. }),
+        "{err:?}"
+    );
+    let text = err.to_string();
+    assert!(text.contains("touchdown::Sample/v1"), "{text}");
+    assert!(text.contains("different touchdown version"), "{text}");
+    drop(old);
+
+    let names = unique("layout");
+    let other = node
+        .service_builder(&names.samples.as_str().try_into().unwrap())
+        .publish_subscribe::<SampleSameNameOtherLayout>()
+        .open_or_create()
+        .unwrap();
+    let err = open_samples(&node, &names.samples).expect_err("must fail");
+    assert!(
+        matches!(err, FeedError::IncompatibleMessage { .. }),
+        "{err:?}"
+    );
+    drop(other);
+}
+
+#[test]
+fn both_sides_get_the_same_qos() {
+    quiet_iceoryx2_logs();
+    let names = unique("qos");
+    let a = node("feed-test-a", false).unwrap();
+    let b = node("feed-test-b", false).unwrap();
+    let s1 = open_samples(&a, &names.samples).unwrap();
+    let s2 = open_samples(&b, &names.samples).unwrap();
+    assert_eq!(
+        s1.static_config().subscriber_max_buffer_size(),
+        s2.static_config().subscriber_max_buffer_size()
+    );
+    assert!(open_alerts(&a, &names.alerts).is_ok() && open_alerts(&b, &names.alerts).is_ok());
+    assert!(open_status(&a, &names.status).is_ok() && open_status(&b, &names.status).is_ok());
+    assert!(open_relevitate(&a, &names.relevitate).is_ok());
+    assert!(open_relevitate(&b, &names.relevitate).is_ok());
+    // A service made with less than we need refuses to open.
+    let weak = a
+        .service_builder(
+            &names
+                .status
+                .replace("status", "weak")
+                .as_str()
+                .try_into()
+                .unwrap(),
+        )
+        .publish_subscribe::<Sample>()
+        .enable_safe_overflow(false)
+        .subscriber_max_buffer_size(2)
+        .create()
+        .unwrap();
+    let err = open_samples(&b, &names.status.replace("status", "weak"))
+        .err()
+        .unwrap();
+    assert!(
+        matches!(err, FeedError::IncompatibleService { .. }),
+        "{err:?}"
+    );
+    drop(weak);
+}
