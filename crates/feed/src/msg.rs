@@ -355,7 +355,48 @@ impl Alert {
 }
 
 impl BearingStatus {
+    pub const ZERO: BearingStatus = BearingStatus {
+        vval_per_s: 0.0,
+        vvala_per_s: 0.0,
+        vval_max_per_s: 0.0,
+        faults: 0,
+        missing: 0,
+        interruptions: 0,
+        flags: 0,
+        _pad: 0,
+        name: [0; NAME_LEN],
+    };
+
     pub fn name(&self) -> &str {
         name_str(&self.name)
+    }
+}
+
+impl Status {
+    /// All counters zero, no bearings.
+    pub fn zeroed() -> Self {
+        Status {
+            count: 0,
+            sent_ns: 0,
+            uptime_s: 0.0,
+            last_seq: 0,
+            last_t_s: 0.0,
+            received: 0,
+            missing: 0,
+            faults: 0,
+            alerts: 0,
+            dangers: 0,
+            trips: 0,
+            resets: 0,
+            feed_losses: 0,
+            dropped_log_events: 0,
+            flags: 0,
+            bearings: 0,
+            first_out_bearing: u32::MAX,
+            first_out_figure: 0,
+            first_out_level: 0,
+            pid: 0,
+            bearing: [BearingStatus::ZERO; MAX_PLANES],
+        }
     }
 }

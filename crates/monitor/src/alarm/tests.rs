@@ -1,0 +1,492 @@
+use super::*;
+use crate::config::MonitorConfig;
+use std::path::Path;
+use touchdown_feed::command_kind as ck;
+
+const FS: f64 = 10_000.0;
+const R: f64 = 1e-3;
+const N: u64 = 100;
+
+fn cfg(bearings: usize, extra_setpoints: &str, alarm: &str, channel: &str) -> MonitorConfig {
+    let mut t = format!("fs_hz = {FS}\nwindow_samples = {N}\n");
+    for b in 0..bearings {
+        t += &format!("[[bearing]]\nname = \"b{b}\"\nplane = {b}\nclearance_m = {R}\n");
+    }
+    t += &format!("[setpoints.vval]\n{extra_setpoints}\n[alarm]\n{alarm}\n[channel]\n{channel}\n");
+    MonitorConfig::from_toml(&t, Path::new("test.toml")).unwrap()
+}
+
+/// A growing spiral: the sliding Vval rises steadily with the sample index.
+fn spiral(i: u64) -> [f64; 2] {
+    let a = 0.002 * R * (1.0 + i as f64 / 200.0);
+    let w = 0.3 * i as f64;
+    [a * w.cos(), a * w.sin()]
+}
+
+fn sample(seq: u64, planes: &[[f64; 2]]) -> Sample {
+    let mut s = Sample::new(seq, seq as f64 / FS, 5000.0, false, planes.len() as u32);
+    for (p, xy) in planes.iter().enumerate() {
+        s.xy_m[p] = *xy;
+    }
+    s
+}
+
+/// The first sample at which the offline sliding Vval reaches `setpoint`.
+fn offline_first_crossing(setpoint: f64, upto: u64, f: impl Fn(u64) -> [f64; 2]) -> Option<u64> {
+    let mut live = LiveSeverity::new(R, N, FS).unwrap();
+    let thr = live.vval_threshold(setpoint);
+    (0..upto).find(|&i| {
+        let [x, y] = f(i);
+        live.push(i, x, y).unwrap().dval >= thr
+    })
+}
+
+fn run(
+    logic: &mut AlarmLogic,
+    upto: u64,
+    f: impl Fn(u64) -> Vec<[f64; 2]>,
+) -> Vec<(u64, AlarmEvent)> {
+    let mut all = vec![];
+    for i in 0..upto {
+        let out = logic.on_sample(&sample(i, &f(i)), i * 100_000);
+        all.extend(out.events().iter().map(|e| (i, *e)));
+    }
+    all
+}
+
+fn trips(ev: &[(u64, AlarmEvent)]) -> Vec<u64> {
+    ev.iter()
+        .filter(|(_, e)| e.kind == alert_kind::RELEVITATE)
+        .map(|(i, _)| *i)
+        .collect()
+}
+
+#[test]
+fn trips_on_exactly_the_offline_crossing_sample() {
+    let sp = 40.0;
+    let expect = offline_first_crossing(sp, 5000, spiral).expect("the spiral crosses");
+    assert!(expect > N, "crossing after the window filled: {expect}");
+    let mut logic = AlarmLogic::new(&cfg(1, &format!("danger_per_s = {sp}"), "", "")).unwrap();
+    let ev = run(&mut logic, 5000, |i| vec![spiral(i)]);
+    assert_eq!(trips(&ev), vec![expect]);
+    let (_, trip) = ev
+        .iter()
+        .find(|(_, e)| e.kind == alert_kind::RELEVITATE)
+        .unwrap();
+    assert_eq!(
+        (trip.bearing, trip.figure, trip.level),
+        (0, figure::VVAL, level::DANGER)
+    );
+    assert!(trip.value >= sp && trip.value < sp * 1.01, "{}", trip.value);
+    assert_eq!(logic.first_out(), Some((0, figure::VVAL, level::DANGER)));
+}
+
+#[test]
+fn below_the_setpoints_nothing_is_raised() {
+    let mut logic =
+        AlarmLogic::new(&cfg(1, "alert_per_s = 900\ndanger_per_s = 1000", "", "")).unwrap();
+    let ev = run(&mut logic, 3000, |i| vec![spiral(i)]);
+    assert!(ev.is_empty(), "{ev:?}");
+    assert!(!logic.is_tripped());
+}
+
+#[test]
+fn alert_comes_before_danger_and_is_first_out() {
+    let mut logic =
+        AlarmLogic::new(&cfg(1, "alert_per_s = 20\ndanger_per_s = 40", "", "")).unwrap();
+    let ev = run(&mut logic, 5000, |i| vec![spiral(i)]);
+    let alert = offline_first_crossing(20.0, 5000, spiral).unwrap();
+    let raised: Vec<_> = ev
+        .iter()
+        .filter(|(_, e)| e.kind == alert_kind::RAISED)
+        .map(|(i, e)| (*i, e.level, e.first_out))
+        .collect();
+    assert_eq!(raised[0], (alert, level::ALERT, true));
+    assert_eq!(raised[1].1, level::DANGER);
+    assert!(!raised[1].2);
+}
+
+#[test]
+fn a_delay_of_d_samples_delays_the_trip_by_exactly_d() {
+    let base = offline_first_crossing(40.0, 5000, spiral).unwrap();
+    for d in [1u32, 7, 250] {
+        let mut logic = AlarmLogic::new(&cfg(
+            1,
+            &format!("danger_per_s = 40\ndelay_samples = {d}"),
+            "",
+            "",
+        ))
+        .unwrap();
+        let ev = run(&mut logic, 5000, |i| vec![spiral(i)]);
+        assert_eq!(trips(&ev), vec![base + d as u64], "delay {d}");
+    }
+}
+
+#[test]
+fn a_short_excursion_does_not_outlast_the_delay() {
+    // Constant fast circle for 5 samples' worth above the setpoint only.
+    let mut logic =
+        AlarmLogic::new(&cfg(1, "danger_per_s = 40\ndelay_samples = 10", "", "")).unwrap();
+    let step = |i: u64| -> [f64; 2] {
+        // moving 0.01 R per sample = 100 /s once the window is full, for
+        // samples 200..205 only; otherwise still.
+        let moving = (200..205).contains(&i);
+        [
+            if moving {
+                0.01 * R * (i - 199) as f64
+            } else if i >= 205 {
+                0.05 * R
+            } else {
+                0.0
+            },
+            0.0,
+        ]
+    };
+    let ev = run(&mut logic, 400, |i| vec![step(i)]);
+    assert!(trips(&ev).is_empty(), "{ev:?}");
+}
+
+/// Circular motion at a constant speed: Vval = fs * 2a sin(w/2) / R.
+fn circle(i: u64, vval: f64) -> [f64; 2] {
+    let w = 0.2f64;
+    let a = vval * R / (FS * 2.0 * (w / 2.0).sin());
+    [a * (w * i as f64).cos(), a * (w * i as f64).sin()]
+}
+
+#[test]
+fn latching_holds_until_reset_and_reset_needs_the_condition_gone() {
+    let mut logic = AlarmLogic::new(&cfg(1, "danger_per_s = 40", "latching = true", "")).unwrap();
+    // 60 /s for 500 samples, then 10 /s.
+    let f = |i: u64| circle(i, if i < 500 { 60.0 } else { 10.0 });
+    for i in 0..300 {
+        logic.on_sample(&sample(i, &[f(i)]), 0);
+    }
+    assert!(logic.is_tripped());
+    // Reset while still above: stays tripped (the trip re-forms at once, but
+    // relevitate is raised again only because the condition still holds).
+    let out = logic.on_command(ck::RESET);
+    assert!(!out.relevitate, "a standing trip is not raised again");
+    assert!(out.events().iter().all(|e| e.kind != alert_kind::CLEARED));
+    assert!(logic.is_tripped());
+    for i in 300..2000 {
+        logic.on_sample(&sample(i, &[f(i)]), 0);
+    }
+    assert!(logic.is_tripped(), "latched long after the motion calmed");
+    let out = logic.on_command(ck::RESET);
+    assert!(!out.relevitate);
+    assert!(!logic.is_tripped());
+    assert_eq!(logic.first_out(), None);
+}
+
+#[test]
+fn hysteresis_clears_where_it_should() {
+    let sp = 40.0;
+    let hyst = 5.0;
+    let mut logic = AlarmLogic::new(&cfg(
+        1,
+        &format!("danger_per_s = {sp}\nhysteresis_per_s = {hyst}"),
+        "latching = false",
+        "",
+    ))
+    .unwrap();
+    // Up the spiral, then shrink back down it (Vval falls steadily).
+    let f = |i: u64| {
+        if i < 3000 {
+            spiral(i)
+        } else {
+            spiral(6000 - i)
+        }
+    };
+    let mut live = LiveSeverity::new(R, N, FS).unwrap();
+    let (set, clear) = (live.vval_threshold(sp), live.vval_threshold(sp - hyst));
+    let (mut want_trip, mut want_clear, mut on) = (None, None, false);
+    for i in 0..6000 {
+        let [x, y] = f(i);
+        let d = live.push(i, x, y).unwrap().dval;
+        if !on && d >= set {
+            on = true;
+            want_trip.get_or_insert(i);
+        } else if on && d < clear {
+            on = false;
+            want_clear.get_or_insert(i);
+        }
+    }
+    let ev = run(&mut logic, 6000, |i| vec![f(i)]);
+    let cleared: Vec<u64> = ev
+        .iter()
+        .filter(|(_, e)| e.kind == alert_kind::CLEARED && e.bearing == NO_BEARING)
+        .map(|(i, _)| *i)
+        .collect();
+    assert_eq!(trips(&ev), vec![want_trip.unwrap()]);
+    assert_eq!(cleared, vec![want_clear.unwrap()]);
+    // Between setpoint and setpoint - hysteresis it does not clear.
+    let (t, c) = (want_trip.unwrap(), want_clear.unwrap());
+    assert!(
+        c > 6000 - t,
+        "cleared only below the hysteresis band: {t} {c}"
+    );
+}
+
+#[test]
+fn two_of_two_voting_needs_both_bearings() {
+    let c = cfg(2, "danger_per_s = 40", "votes = 2", "");
+    let mut logic = AlarmLogic::new(&c).unwrap();
+    let ev = run(&mut logic, 3000, |i| vec![circle(i, 60.0), circle(i, 10.0)]);
+    assert!(trips(&ev).is_empty());
+    assert!(ev
+        .iter()
+        .any(|(_, e)| e.kind == alert_kind::RAISED && e.bearing == 0));
+    let mut logic = AlarmLogic::new(&c).unwrap();
+    let ev = run(&mut logic, 3000, |i| {
+        vec![
+            circle(i, 60.0),
+            circle(i, if i < 1500 { 10.0 } else { 60.0 }),
+        ]
+    });
+    let t = trips(&ev);
+    assert_eq!(t.len(), 1);
+    assert!(t[0] > 1500, "{t:?}");
+    // 1 of 2 (any one) trips on the first bearing.
+    let mut logic = AlarmLogic::new(&cfg(2, "danger_per_s = 40", "votes = 1", "")).unwrap();
+    let ev = run(&mut logic, 3000, |i| vec![circle(i, 60.0), circle(i, 10.0)]);
+    assert_eq!(trips(&ev).len(), 1);
+}
+
+fn faulty(kind: &str, i: u64) -> [f64; 2] {
+    match kind {
+        "nan" if i >= 500 => [f64::NAN, 0.0],
+        "range" if i >= 500 => [4.0 * R, 0.0],
+        "flat" if i >= 500 => [0.1 * R, 0.2 * R],
+        _ => circle(i, 10.0),
+    }
+}
+
+#[test]
+fn faulty_channels_are_not_ok_reported_and_do_not_trip() {
+    for kind in ["nan", "range", "flat"] {
+        let mut logic =
+            AlarmLogic::new(&cfg(1, "danger_per_s = 40", "", "flatline_samples = 100")).unwrap();
+        let ev = run(&mut logic, 2000, |i| vec![faulty(kind, i)]);
+        assert!(trips(&ev).is_empty(), "{kind}: {ev:?}");
+        let fault = ev
+            .iter()
+            .find(|(_, e)| e.kind == alert_kind::CHANNEL_FAULT)
+            .unwrap_or_else(|| panic!("{kind}: no fault reported"));
+        let (want_at, bit) = match kind {
+            "nan" => (500, bf::FAULT_NON_FINITE),
+            "range" => (500, bf::FAULT_RANGE),
+            _ => (600, bf::FAULT_FLATLINE),
+        };
+        assert_eq!(fault.0, want_at, "{kind}");
+        assert_eq!(fault.1.fault, bit, "{kind}");
+        assert_ne!(logic.channel_fault(0), 0);
+        let mut st = status_zero();
+        logic.fill_status(&mut st);
+        assert_eq!(st.bearing[0].flags & bf::CHANNEL_OK, 0);
+    }
+}
+
+#[test]
+fn fail_safe_trips_on_a_fault() {
+    for kind in ["nan", "range", "flat"] {
+        let mut logic = AlarmLogic::new(&cfg(
+            1,
+            "danger_per_s = 40",
+            "fault_action = \"relevitate\"",
+            "flatline_samples = 100",
+        ))
+        .unwrap();
+        let ev = run(&mut logic, 2000, |i| vec![faulty(kind, i)]);
+        let t = trips(&ev);
+        assert_eq!(t, vec![if kind == "flat" { 600 } else { 500 }], "{kind}");
+        let trip = ev
+            .iter()
+            .find(|(_, e)| e.kind == alert_kind::RELEVITATE)
+            .unwrap()
+            .1;
+        assert_eq!(trip.figure, figure::CHANNEL);
+    }
+}
+
+#[test]
+fn a_channel_recovers_after_good_samples_and_the_gap_is_bridged() {
+    let mut logic =
+        AlarmLogic::new(&cfg(1, "danger_per_s = 40", "", "ok_after_samples = 5")).unwrap();
+    let f = |i: u64| {
+        if i == 300 {
+            [f64::NAN, 0.0]
+        } else {
+            circle(i, 10.0)
+        }
+    };
+    let ev = run(&mut logic, 400, |i| vec![f(i)]);
+    let ok: Vec<u64> = ev
+        .iter()
+        .filter(|(_, e)| e.kind == alert_kind::CHANNEL_OK)
+        .map(|(i, _)| *i)
+        .collect();
+    assert_eq!(ok, vec![305]);
+    // The refused sample is a missing slot bridged by the next one.
+    let mut st = status_zero();
+    logic.fill_status(&mut st);
+    assert_eq!(st.bearing[0].missing, 1);
+    assert_eq!(st.bearing[0].faults, 1);
+}
+
+#[test]
+fn sequence_gaps_are_counted_and_long_ones_interrupt() {
+    let mut logic = AlarmLogic::new(&cfg(1, "danger_per_s = 40", "", "")).unwrap();
+    let mut events = vec![];
+    let seqs: Vec<u64> = (0..200).chain(203..300).chain(300 + N + 5..700).collect();
+    for &q in &seqs {
+        let out = logic.on_sample(&sample(q, &[circle(q, 10.0)]), 0);
+        events.extend(out.events().iter().map(|e| (q, *e)));
+    }
+    let mut st = status_zero();
+    logic.fill_status(&mut st);
+    assert_eq!(st.missing, 3 + N + 5);
+    assert_eq!(st.bearing[0].interruptions, 1);
+    let fault = events
+        .iter()
+        .find(|(_, e)| e.kind == alert_kind::CHANNEL_FAULT)
+        .unwrap();
+    assert_eq!((fault.0, fault.1.fault), (300 + N + 5, bf::FAULT_FEED));
+    let ok = events
+        .iter()
+        .find(|(_, e)| e.kind == alert_kind::CHANNEL_OK)
+        .unwrap();
+    assert_eq!(
+        ok.0,
+        300 + N + 5 + N - 1,
+        "not OK until the window refilled"
+    );
+}
+
+#[test]
+fn watchdog_reports_feed_lost_and_restored() {
+    let mut logic = AlarmLogic::new(&cfg(1, "danger_per_s = 40", "", "watchdog_ms = 20")).unwrap();
+    assert!(
+        logic.on_tick(1_000_000_000).is_empty(),
+        "no feed yet: nothing lost"
+    );
+    logic.on_sample(&sample(0, &[[0.0, 0.0]]), 1_000_000_000);
+    assert!(logic.on_tick(1_019_000_000).is_empty());
+    let out = logic.on_tick(1_021_000_000);
+    assert!(out.events().iter().any(|e| e.kind == alert_kind::FEED_LOST));
+    assert!(!out.relevitate);
+    assert!(logic.is_feed_lost());
+    assert!(logic.on_tick(1_100_000_000).is_empty(), "reported once");
+    // A new publisher starting again at 0: a new epoch.
+    let out = logic.on_sample(&sample(0, &[[0.0, 0.0]]), 1_200_000_000);
+    assert!(out
+        .events()
+        .iter()
+        .any(|e| e.kind == alert_kind::FEED_RESTORED));
+    assert!(out
+        .events()
+        .iter()
+        .any(|e| e.kind == alert_kind::CHANNEL_OK));
+    assert!(!logic.is_feed_lost());
+
+    let mut logic = AlarmLogic::new(&cfg(
+        1,
+        "danger_per_s = 40",
+        "fault_action = \"relevitate\"",
+        "watchdog_ms = 20",
+    ))
+    .unwrap();
+    logic.on_sample(&sample(0, &[[0.0, 0.0]]), 0);
+    let out = logic.on_tick(30_000_000);
+    assert!(out.relevitate, "fail-safe: a lost feed trips");
+    assert_eq!(out.trip().unwrap().figure, figure::FEED);
+}
+
+#[test]
+fn arming_on_amb_off_and_by_command() {
+    let mut logic =
+        AlarmLogic::new(&cfg(1, "danger_per_s = 40", "arming = \"amb-off\"", "")).unwrap();
+    assert!(!logic.is_armed());
+    let mut trips_at = vec![];
+    for i in 0..3000u64 {
+        let mut s = sample(i, &[circle(i, 60.0)]);
+        s.flags = if i < 1000 {
+            touchdown_feed::sample_flags::AMB_ON
+        } else {
+            0
+        };
+        let out = logic.on_sample(&s, 0);
+        if out.relevitate {
+            trips_at.push(i);
+        }
+    }
+    // Armed at 1000; the window restarts there and fills with 60 /s motion:
+    // the threshold 40/60 of the way into it.
+    assert_eq!(trips_at.len(), 1);
+    let t = trips_at[0];
+    assert!((1000 + 2 * N / 3..=1000 + N).contains(&t), "{t}");
+
+    let mut logic =
+        AlarmLogic::new(&cfg(1, "danger_per_s = 40", "arming = \"command\"", "")).unwrap();
+    let ev = run(&mut logic, 1000, |i| vec![circle(i, 60.0)]);
+    assert!(trips(&ev).is_empty(), "not armed");
+    let out = logic.on_command(ck::ARM);
+    assert!(out.events().iter().any(|e| e.kind == alert_kind::ARMED));
+    let mut hit = None;
+    for i in 1000..2000 {
+        if logic
+            .on_sample(&sample(i, &[circle(i, 60.0)]), 0)
+            .relevitate
+        {
+            hit.get_or_insert(i);
+        }
+    }
+    assert!(hit.is_some());
+}
+
+#[test]
+fn inhibit_reports_the_trip_but_does_not_relevitate() {
+    let mut logic = AlarmLogic::new(&cfg(1, "danger_per_s = 40", "inhibit = true", "")).unwrap();
+    let ev = run(&mut logic, 2000, |i| vec![circle(i, 60.0)]);
+    assert!(trips(&ev).is_empty());
+    assert!(ev.iter().any(|(_, e)| e.kind == TRIP_INHIBITED));
+    assert!(logic.is_tripped());
+    let mut st = status_zero();
+    logic.fill_status(&mut st);
+    assert_ne!(st.flags & status_flags::INHIBITED, 0);
+    // Lifting the inhibit while the latched trip stands relevitates.
+    let out = logic.on_command(ck::UNINHIBIT);
+    assert!(out.relevitate);
+}
+
+#[test]
+fn vvala_has_its_own_setpoints() {
+    let text = format!(
+        "fs_hz = {FS}\nwindow_samples = {N}\n[[bearing]]\nname = \"de\"\nplane = 0\nclearance_m = {R}\n\
+         [setpoints.vval]\ndanger_per_s = 1000\n[setpoints.vvala]\ndanger_per_s = 30\n"
+    );
+    let c = MonitorConfig::from_toml(&text, Path::new("t")).unwrap();
+    let mut logic = AlarmLogic::new(&c).unwrap();
+    let ev = run(&mut logic, 3000, |i| vec![circle(i, 35.0)]);
+    let t = ev
+        .iter()
+        .find(|(_, e)| e.kind == alert_kind::RELEVITATE)
+        .unwrap();
+    assert_eq!(t.1.figure, figure::VVALA);
+    assert_eq!(t.0, N, "Vvala counts once a window of segments exists");
+}
+
+#[test]
+fn a_missing_plane_is_a_channel_fault() {
+    let mut logic = AlarmLogic::new(&cfg(2, "danger_per_s = 40", "", "")).unwrap();
+    let out = logic.on_sample(&sample(0, &[[0.0, 0.0]]), 0);
+    let e = out
+        .events()
+        .iter()
+        .find(|e| e.kind == alert_kind::CHANNEL_FAULT)
+        .unwrap();
+    assert_eq!((e.bearing, e.fault), (1, bf::FAULT_MISSING_PLANE));
+}
+
+fn status_zero() -> Status {
+    Status::zeroed()
+}

@@ -1,0 +1,553 @@
+//! The monitor's configuration (TOML, `configs/monitor.toml`).
+//!
+//! Every key that is not in SI base units says its unit in its name
+//! (`_per_s`, `_ms`, `_samples`, `_clearances`, `_hz`); the raw file is
+//! [`MonitorFile`], checked into a [`MonitorConfig`] by [`MonitorConfig::from_toml`].
+
+use serde::Deserialize;
+use std::path::{Path, PathBuf};
+use touchdown_feed::{ServiceNames, MAX_PLANES};
+
+/// An invalid configuration.
+#[derive(Debug, thiserror::Error)]
+pub enum ConfigError {
+    #[error("cannot read monitor config {path}: {source}")]
+    Read {
+        path: PathBuf,
+        source: std::io::Error,
+    },
+    #[error("monitor config {path}: {message}")]
+    Parse { path: PathBuf, message: String },
+    #[error("monitor config {path}: {message}")]
+    Invalid { path: PathBuf, message: String },
+}
+
+/// The file as written.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MonitorFile {
+    /// Sampling rate of the feed, Hz.
+    pub fs_hz: f64,
+    /// Sliding-window length `n`, segments (default 1000).
+    #[serde(default = "default_window")]
+    pub window_samples: u64,
+    /// How often the status is published, Hz (default 10).
+    #[serde(default = "default_status_rate")]
+    pub status_rate_hz: f64,
+    #[serde(default)]
+    pub services: ServicesFile,
+    pub bearing: Vec<BearingFile>,
+    pub setpoints: SetpointsFile,
+    #[serde(default)]
+    pub alarm: AlarmFile,
+    #[serde(default)]
+    pub channel: ChannelFile,
+    #[serde(default)]
+    pub capture: CaptureFile,
+    #[serde(default)]
+    pub log: LogFile,
+}
+
+fn default_window() -> u64 {
+    1000
+}
+fn default_status_rate() -> f64 {
+    10.0
+}
+
+#[derive(Debug, Clone, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ServicesFile {
+    /// Prefix of all service names (default `touchdown`).
+    pub prefix: Option<String>,
+    pub samples: Option<String>,
+    pub wake: Option<String>,
+    pub alerts: Option<String>,
+    pub relevitate: Option<String>,
+    pub status: Option<String>,
+    pub commands: Option<String>,
+}
+
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct BearingFile {
+    /// Name (column prefix of captured logs), at most 16 bytes.
+    pub name: String,
+    /// Index of the bearing's plane in the sample message.
+    pub plane: usize,
+    /// Radial clearance, m.
+    pub clearance_m: f64,
+}
+
+/// Setpoints per figure. `vval` is required; `vvala` optional.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SetpointsFile {
+    pub vval: FigureFile,
+    pub vvala: Option<FigureFile>,
+}
+
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FigureFile {
+    /// Alert (warning) setpoint, 1/s; omitted: no alert level.
+    pub alert_per_s: Option<f64>,
+    /// Danger setpoint, 1/s: its voted trip raises relevitate.
+    pub danger_per_s: f64,
+    /// Non-latching alarms clear below setpoint minus this, 1/s.
+    #[serde(default)]
+    pub hysteresis_per_s: f64,
+    /// Consecutive samples above a setpoint before the alarm counts.
+    #[serde(default)]
+    pub delay_samples: u32,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Default)]
+#[serde(rename_all = "kebab-case")]
+pub enum Arming {
+    /// Armed from start.
+    #[default]
+    Always,
+    /// Armed when the samples' AMB-on flag goes off (the drop); disarmed when
+    /// it comes back on.
+    AmbOff,
+    /// Armed and disarmed by `touchdown monitor arm` / `disarm`.
+    Command,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Default)]
+#[serde(rename_all = "kebab-case")]
+pub enum FaultAction {
+    /// A not-OK channel is reported and leaves the vote (default).
+    #[default]
+    Alarm,
+    /// Fail-safe: a not-OK channel (or a lost feed) votes danger.
+    Relevitate,
+}
+
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct AlarmFile {
+    /// Alarms and the trip hold until `touchdown monitor reset` (default
+    /// true); false: they clear with hysteresis.
+    #[serde(default = "yes")]
+    pub latching: bool,
+    /// Bearings that must be in danger for the trip (k of N; default 1:
+    /// any one).
+    #[serde(default = "one")]
+    pub votes: usize,
+    #[serde(default)]
+    pub arming: Arming,
+    /// Start inhibited (bypassed): alarms reported, relevitate not raised.
+    #[serde(default)]
+    pub inhibit: bool,
+    #[serde(default)]
+    pub fault_action: FaultAction,
+}
+
+fn yes() -> bool {
+    true
+}
+fn one() -> usize {
+    1
+}
+
+impl Default for AlarmFile {
+    fn default() -> Self {
+        AlarmFile {
+            latching: true,
+            votes: 1,
+            arming: Arming::Always,
+            inhibit: false,
+            fault_action: FaultAction::Alarm,
+        }
+    }
+}
+
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ChannelFile {
+    /// A position farther from the bearing centre than this many clearances
+    /// is not a rotor position (default 3).
+    #[serde(default = "default_range")]
+    pub range_clearances: f64,
+    /// Identical consecutive positions (within `flatline_tolerance_m`) for
+    /// this many samples: flat-lined sensor (default 500; 0 disables).
+    #[serde(default = "default_flatline")]
+    pub flatline_samples: u64,
+    /// Tolerance of the flat-line test, m (default 0: bit-identical).
+    #[serde(default)]
+    pub flatline_tolerance_m: f64,
+    /// Good samples after a non-finite or out-of-range one before the
+    /// channel is OK again (default 10).
+    #[serde(default = "default_ok_after")]
+    pub ok_after_samples: u64,
+    /// No sample for this long: feed lost, ms (default 50).
+    #[serde(default = "default_watchdog")]
+    pub watchdog_ms: f64,
+}
+
+fn default_range() -> f64 {
+    3.0
+}
+fn default_flatline() -> u64 {
+    500
+}
+fn default_ok_after() -> u64 {
+    10
+}
+fn default_watchdog() -> f64 {
+    50.0
+}
+
+impl Default for ChannelFile {
+    fn default() -> Self {
+        ChannelFile {
+            range_clearances: default_range(),
+            flatline_samples: default_flatline(),
+            flatline_tolerance_m: 0.0,
+            ok_after_samples: default_ok_after(),
+            watchdog_ms: default_watchdog(),
+        }
+    }
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Default)]
+#[serde(rename_all = "kebab-case")]
+pub enum CaptureOn {
+    Alert,
+    #[default]
+    Danger,
+    Never,
+}
+
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CaptureFile {
+    /// Directory for captured drop logs (relative: to the working directory).
+    #[serde(default = "default_capture_dir")]
+    pub dir: PathBuf,
+    /// What starts a capture (default: a danger-level alarm).
+    #[serde(default)]
+    pub on: CaptureOn,
+    /// Span kept before the trigger, s (default 0.5).
+    #[serde(default = "default_pre")]
+    pub pre_trigger_s: f64,
+    /// Span recorded after the trigger, s (default 1).
+    #[serde(default = "default_post")]
+    pub post_trigger_s: f64,
+}
+
+fn default_capture_dir() -> PathBuf {
+    PathBuf::from("captures")
+}
+fn default_pre() -> f64 {
+    0.5
+}
+fn default_post() -> f64 {
+    1.0
+}
+
+impl Default for CaptureFile {
+    fn default() -> Self {
+        CaptureFile {
+            dir: default_capture_dir(),
+            on: CaptureOn::Danger,
+            pre_trigger_s: default_pre(),
+            post_trigger_s: default_post(),
+        }
+    }
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Default)]
+#[serde(rename_all = "kebab-case")]
+pub enum LogFormat {
+    #[default]
+    Human,
+    Json,
+}
+
+#[derive(Debug, Clone, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LogFile {
+    #[serde(default)]
+    pub format: LogFormat,
+    /// Event log file (default: standard error).
+    pub file: Option<PathBuf>,
+}
+
+/// Setpoints of one figure, checked.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FigureSetpoints {
+    pub alert_per_s: Option<f64>,
+    pub danger_per_s: f64,
+    pub hysteresis_per_s: f64,
+    pub delay_samples: u32,
+}
+
+#[derive(Debug, Clone, PartialEq)]
+pub struct Bearing {
+    pub name: String,
+    pub plane: usize,
+    pub clearance_m: f64,
+}
+
+/// A checked configuration.
+#[derive(Debug, Clone)]
+pub struct MonitorConfig {
+    pub fs_hz: f64,
+    pub window: u64,
+    pub status_rate_hz: f64,
+    pub services: ServiceNames,
+    pub bearings: Vec<Bearing>,
+    pub vval: FigureSetpoints,
+    pub vvala: Option<FigureSetpoints>,
+    pub latching: bool,
+    pub votes: usize,
+    pub arming: Arming,
+    pub inhibit: bool,
+    pub fault_action: FaultAction,
+    pub channel: ChannelFile,
+    pub capture: CaptureFile,
+    pub log: LogFile,
+}
+
+impl MonitorConfig {
+    /// Reads and checks the file at `path`.
+    pub fn load(path: &Path) -> Result<Self, ConfigError> {
+        let text = std::fs::read_to_string(path).map_err(|source| ConfigError::Read {
+            path: path.to_path_buf(),
+            source,
+        })?;
+        Self::from_toml(&text, path)
+    }
+
+    /// Parses and checks `text` (`path` names it in errors).
+    pub fn from_toml(text: &str, path: &Path) -> Result<Self, ConfigError> {
+        let de = toml::Deserializer::parse(text).map_err(|e| ConfigError::Parse {
+            path: path.to_path_buf(),
+            message: e.to_string(),
+        })?;
+        let file: MonitorFile =
+            serde_path_to_error::deserialize(de).map_err(|e| ConfigError::Parse {
+                path: path.to_path_buf(),
+                message: format!("{}: {}", e.path(), e.inner()),
+            })?;
+        Self::check(file, path)
+    }
+
+    fn check(f: MonitorFile, path: &Path) -> Result<Self, ConfigError> {
+        let bad = |message: String| ConfigError::Invalid {
+            path: path.to_path_buf(),
+            message,
+        };
+        let pos = |v: f64| v.is_finite() && v > 0.0;
+        if !pos(f.fs_hz) {
+            return Err(bad(format!("fs_hz = {}: must be > 0 Hz", f.fs_hz)));
+        }
+        if !(1..=touchdown_severity::MAX_WINDOW).contains(&f.window_samples) {
+            return Err(bad(format!(
+                "window_samples = {}: must be 1..={}",
+                f.window_samples,
+                touchdown_severity::MAX_WINDOW
+            )));
+        }
+        if !pos(f.status_rate_hz) || f.status_rate_hz > 1000.0 {
+            return Err(bad(format!(
+                "status_rate_hz = {}: must be > 0 and <= 1000 Hz",
+                f.status_rate_hz
+            )));
+        }
+        if f.bearing.is_empty() || f.bearing.len() > MAX_PLANES {
+            return Err(bad(format!(
+                "{} [[bearing]] entries: need 1..={MAX_PLANES}",
+                f.bearing.len()
+            )));
+        }
+        let mut bearings = vec![];
+        for b in &f.bearing {
+            if b.name.is_empty()
+                || b.name.len() > touchdown_feed::NAME_LEN
+                || !b
+                    .name
+                    .chars()
+                    .all(|c| c.is_ascii_alphanumeric() || c == '-' || c == '_')
+            {
+                return Err(bad(format!(
+                    "bearing name {:?}: 1..=16 characters of A-Z a-z 0-9 - _",
+                    b.name
+                )));
+            }
+            if bearings.iter().any(|o: &Bearing| o.name == b.name) {
+                return Err(bad(format!("bearing {:?} appears twice", b.name)));
+            }
+            if b.plane >= MAX_PLANES {
+                return Err(bad(format!(
+                    "bearing {:?}: plane = {}: the sample carries planes 0..{MAX_PLANES}",
+                    b.name, b.plane
+                )));
+            }
+            if !pos(b.clearance_m) {
+                return Err(bad(format!(
+                    "bearing {:?}: clearance_m = {}: must be > 0 m",
+                    b.name, b.clearance_m
+                )));
+            }
+            bearings.push(Bearing {
+                name: b.name.clone(),
+                plane: b.plane,
+                clearance_m: b.clearance_m,
+            });
+        }
+        let figure = |name: &str, s: &FigureFile| -> Result<FigureSetpoints, ConfigError> {
+            if !pos(s.danger_per_s) {
+                return Err(bad(format!(
+                    "setpoints.{name}.danger_per_s = {}: must be > 0 1/s",
+                    s.danger_per_s
+                )));
+            }
+            if let Some(a) = s.alert_per_s {
+                if !pos(a) || a > s.danger_per_s {
+                    return Err(bad(format!(
+                        "setpoints.{name}.alert_per_s = {a}: must be > 0 and <= danger_per_s ({})",
+                        s.danger_per_s
+                    )));
+                }
+            }
+            let lowest = s.alert_per_s.unwrap_or(s.danger_per_s);
+            if !(s.hysteresis_per_s.is_finite()
+                && s.hysteresis_per_s >= 0.0
+                && s.hysteresis_per_s < lowest)
+            {
+                return Err(bad(format!(
+                    "setpoints.{name}.hysteresis_per_s = {}: must be >= 0 and below the lowest setpoint ({lowest})",
+                    s.hysteresis_per_s
+                )));
+            }
+            Ok(FigureSetpoints {
+                alert_per_s: s.alert_per_s,
+                danger_per_s: s.danger_per_s,
+                hysteresis_per_s: s.hysteresis_per_s,
+                delay_samples: s.delay_samples,
+            })
+        };
+        let vval = figure("vval", &f.setpoints.vval)?;
+        let vvala = f
+            .setpoints
+            .vvala
+            .as_ref()
+            .map(|s| figure("vvala", s))
+            .transpose()?;
+        if f.alarm.votes == 0 || f.alarm.votes > bearings.len() {
+            return Err(bad(format!(
+                "alarm.votes = {}: must be 1..={} (the number of bearings)",
+                f.alarm.votes,
+                bearings.len()
+            )));
+        }
+        let c = &f.channel;
+        if !(c.range_clearances.is_finite() && c.range_clearances >= 1.0) {
+            return Err(bad(format!(
+                "channel.range_clearances = {}: must be >= 1 (clearances)",
+                c.range_clearances
+            )));
+        }
+        if !(c.flatline_tolerance_m.is_finite() && c.flatline_tolerance_m >= 0.0) {
+            return Err(bad(format!(
+                "channel.flatline_tolerance_m = {}: must be >= 0 m",
+                c.flatline_tolerance_m
+            )));
+        }
+        if !pos(c.watchdog_ms) {
+            return Err(bad(format!(
+                "channel.watchdog_ms = {}: must be > 0 ms",
+                c.watchdog_ms
+            )));
+        }
+        let cap = &f.capture;
+        if !(cap.pre_trigger_s.is_finite()
+            && cap.pre_trigger_s >= 0.0
+            && cap.post_trigger_s.is_finite()
+            && cap.post_trigger_s >= 0.0
+            && (cap.pre_trigger_s + cap.post_trigger_s) * f.fs_hz <= 1e8)
+        {
+            return Err(bad(format!(
+                "capture.pre_trigger_s = {}, post_trigger_s = {}: must be >= 0 s and together at most 1e8 samples",
+                cap.pre_trigger_s, cap.post_trigger_s
+            )));
+        }
+        let s = &f.services;
+        let mut services = ServiceNames::with_prefix(
+            s.prefix
+                .as_deref()
+                .unwrap_or(touchdown_feed::DEFAULT_PREFIX),
+        );
+        for (slot, v) in [
+            (&mut services.samples, &s.samples),
+            (&mut services.wake, &s.wake),
+            (&mut services.alerts, &s.alerts),
+            (&mut services.relevitate, &s.relevitate),
+            (&mut services.status, &s.status),
+            (&mut services.commands, &s.commands),
+        ] {
+            if let Some(v) = v {
+                *slot = v.clone();
+            }
+        }
+        Ok(MonitorConfig {
+            fs_hz: f.fs_hz,
+            window: f.window_samples,
+            status_rate_hz: f.status_rate_hz,
+            services,
+            bearings,
+            vval,
+            vvala,
+            latching: f.alarm.latching,
+            votes: f.alarm.votes,
+            arming: f.alarm.arming,
+            inhibit: f.alarm.inhibit,
+            fault_action: f.alarm.fault_action,
+            channel: f.channel,
+            capture: f.capture,
+            log: f.log,
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_shipped_config_is_valid() {
+        let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../configs/monitor.toml");
+        let c = MonitorConfig::load(&path).unwrap();
+        assert_eq!(c.bearings.len(), 2);
+        assert_eq!(c.window, 1000);
+        assert_eq!(c.services.relevitate, "touchdown/relevitate");
+        assert!(c.latching);
+    }
+
+    #[test]
+    fn errors_name_the_key() {
+        let base = "fs_hz = 1000\n[[bearing]]\nname = \"de\"\nplane = 0\nclearance_m = 1e-3\n[setpoints.vval]\ndanger_per_s = 10\n";
+        let p = Path::new("m.toml");
+        assert!(MonitorConfig::from_toml(base, p).is_ok());
+        let e = MonitorConfig::from_toml(&base.replace("danger_per_s", "danger"), p)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("danger"), "{e}");
+        let e = MonitorConfig::from_toml(&format!("{base}[alarm]\nvotes = 2\n"), p)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("alarm.votes"), "{e}");
+        let e = MonitorConfig::from_toml(&format!("{base}alert_per_s = 20\n"), p)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("alert_per_s"), "{e}");
+        let e = MonitorConfig::from_toml(&base.replace("1e-3", "-1"), p)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("clearance_m"), "{e}");
+    }
+}

@@ -1,0 +1,11 @@
+//! # touchdown-monitor: the live rotor-drop protection monitor
+//!
+//! [`alarm`] is the decision logic, pure and allocation-free, testable
+//! without IPC; [`config`] reads `configs/monitor.toml`; [`daemon`] runs it
+//! on the iceoryx2 feed (see its docs for the threading and the hot path).
+
+pub mod alarm;
+pub mod config;
+
+pub use alarm::{AlarmEvent, AlarmLogic, Outcome};
+pub use config::{ConfigError, MonitorConfig};
