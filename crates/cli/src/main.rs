@@ -6,6 +6,7 @@
 
 mod analyze;
 mod logargs;
+mod monitor;
 mod plot;
 
 use clap::{Parser, Subcommand};
@@ -25,6 +26,8 @@ enum Command {
     /// Orbit and Vval plots of a drop log (PNG or SVG).
     #[command(subcommand)]
     Plot(plot::PlotCommand),
+    /// The live monitor daemon (`--config FILE`), or a command to a running one.
+    Monitor(monitor::MonitorArgs),
 }
 
 /// An error with the exit status it calls for.
@@ -51,6 +54,7 @@ fn main() -> ExitCode {
     let result = match cli.command {
         Command::Analyze(args) => analyze::run(&args),
         Command::Plot(cmd) => plot::run(&cmd),
+        Command::Monitor(args) => monitor::run(&args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

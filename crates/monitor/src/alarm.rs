@@ -411,6 +411,22 @@ impl AlarmLogic {
             .get(b)
             .map_or(f64::NAN, |s| s.engine.vvala_per_s())
     }
+    /// The outcome of the last call.
+    pub fn outcome(&self) -> &Outcome {
+        &self.out
+    }
+    /// Sequence number and time of the last sample (0, NaN before any).
+    pub fn last_sample(&self) -> (u64, f64) {
+        (self.last_seq.unwrap_or(0), self.last_t_s)
+    }
+    /// Samples received.
+    pub fn fill_received(&self) -> u64 {
+        self.received
+    }
+    /// Trips so far.
+    pub fn trips(&self) -> u64 {
+        self.trips
+    }
     /// First-out since the last reset: (bearing, figure, level).
     pub fn first_out(&self) -> Option<(u32, u32, u32)> {
         self.first_out

@@ -9,3 +9,7 @@ pub mod config;
 
 pub use alarm::{AlarmEvent, AlarmLogic, Outcome};
 pub use config::{ConfigError, MonitorConfig};
+pub mod daemon;
+pub mod eventlog;
+
+pub use daemon::{run, DaemonError, RunSummary};

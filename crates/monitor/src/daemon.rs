@@ -1,0 +1,575 @@
+//! The monitor daemon: the [`AlarmLogic`] on the iceoryx2 feed.
+//!
+//! ## Threads
+//!
+//! * **Sample loop** (the calling thread): blocks in an iceoryx2 `WaitSet`
+//!   on the `wake` event (every sample publisher notifies it after each
+//!   send) and on an interval tick. On each wake it drains the subscriber,
+//!   runs the alarm logic per sample and, when a sample completes the danger
+//!   vote, publishes the alert and notifies `relevitate` *on that sample,
+//!   before anything else*: other alerts, capture and logging come after.
+//!   The loop allocates nothing (messages are fixed-size `Copy` values, the
+//!   channels are preallocated bounded arrays) and does no I/O: capture and
+//!   logging are `try_send`s to other threads, which never block; a full
+//!   queue drops the item and counts it (status `dropped_log_events`).
+//!   Blocking in epoll instead of busy polling costs a wake-up (some 10 us
+//!   on a 2-core machine) and keeps the monitor near 0 % CPU between
+//!   samples; busy polling would take a core from the AMB controller.
+//! * **Capture thread**: keeps the pre-trigger ring of samples and writes a
+//!   drop log (DESIGN section 3, via [`touchdown_droplog::LogWriter`]) of the
+//!   pre- and post-trigger spans. It polls its queue every 10 ms rather than
+//!   blocking on it, so the sample loop's `try_send` never has a sleeping
+//!   receiver to wake (no syscall per sample).
+//! * **Event-log thread**: turns alarm events into `tracing` events (human
+//!   or JSON lines, see [`crate::eventlog`]).
+//!
+//! ## The tick
+//!
+//! Every `min(status period, watchdog / 4)`: the feed watchdog, the status
+//! message, pending commands, and, while the feed is lost (and only then,
+//! since it touches the file system), iceoryx2 dead-node clean-up, so a
+//! publisher killed with SIGKILL is removed and its successor can connect.
+//!
+//! ## Start and stop
+//!
+//! At start, dead nodes are cleaned up (a monitor killed with `kill -9`
+//! restarts cleanly). SIGINT and SIGTERM end the loop (iceoryx2's WaitSet
+//! reports them); the threads finish their work (a capture in progress is
+//! written out) and the node is dropped, removing its resources.
+
+use crate::alarm::{AlarmEvent, AlarmLogic, NO_BEARING};
+use crate::config::{CaptureOn, MonitorConfig};
+use crossbeam_channel::{bounded, Receiver, Sender, TrySendError};
+use iceoryx2::port::listener::Listener;
+use iceoryx2::port::notifier::Notifier;
+use iceoryx2::port::publisher::Publisher;
+use iceoryx2::port::subscriber::Subscriber;
+use iceoryx2::prelude::*;
+use iceoryx2::waitset::WaitSetRunResult;
+use std::path::PathBuf;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
+use std::time::Duration;
+use touchdown_feed::{
+    alert_kind, event_id, level, monotonic_ns, Alert, Command, FeedError, Ipc, Sample, Status,
+};
+
+/// A failure of the daemon.
+#[derive(Debug, thiserror::Error)]
+pub enum DaemonError {
+    #[error(transparent)]
+    Feed(#[from] FeedError),
+    #[error(transparent)]
+    Engine(#[from] crate::alarm::EngineError),
+    #[error("iceoryx2 wait set: {0}")]
+    WaitSet(String),
+    #[error("cannot start the {0} thread: {1}")]
+    Thread(&'static str, std::io::Error),
+}
+
+/// What happened while the daemon ran.
+#[derive(Debug, Clone, Default)]
+pub struct RunSummary {
+    pub received: u64,
+    pub trips: u64,
+    pub dead_nodes_cleaned: u64,
+    pub captures: u64,
+    pub dropped: u64,
+}
+
+/// One entry for the event log thread.
+#[derive(Debug, Clone, Copy)]
+pub enum LogMsg {
+    Alarm {
+        event: AlarmEvent,
+        seq: u64,
+        t_s: f64,
+        /// Send of the sample -> decision, ns (0: not from a sample).
+        latency_ns: u64,
+    },
+    Command {
+        kind: u32,
+        nonce: u64,
+    },
+}
+
+/// Messages to the capture thread.
+#[derive(Debug, Clone, Copy)]
+enum CaptureMsg {
+    Sample(Sample),
+    Trigger { seq: u64, bearing: u32, level: u32 },
+}
+
+struct Ports {
+    sub: Subscriber<Ipc, Sample, ()>,
+    listener: Listener<Ipc>,
+    alerts: Publisher<Ipc, Alert, ()>,
+    relevitate: Notifier<Ipc>,
+    status: Publisher<Ipc, Status, ()>,
+    commands: Subscriber<Ipc, Command, ()>,
+}
+
+fn port_err<'a, E: std::fmt::Debug>(
+    service: &'a str,
+    port: &'static str,
+) -> impl Fn(E) -> FeedError + 'a {
+    move |e| FeedError::Port {
+        service: service.into(),
+        port,
+        detail: format!("{e:?}"),
+    }
+}
+
+/// Runs the monitor until SIGINT/SIGTERM or until `stop` is set.
+pub fn run(cfg: &MonitorConfig, stop: Option<Arc<AtomicBool>>) -> Result<RunSummary, DaemonError> {
+    touchdown_feed::quiet_iceoryx2_logs();
+    let names = &cfg.services;
+    let node = touchdown_feed::node(&format!("touchdown-monitor-{}", std::process::id()), true)?;
+    let (cleaned, failed) = touchdown_feed::cleanup_dead_nodes(&node);
+    if cleaned + failed > 0 {
+        tracing::info!(
+            cleaned,
+            failed,
+            "removed what dead iceoryx2 nodes left behind"
+        );
+    }
+    let samples = touchdown_feed::open_samples(&node, &names.samples)?;
+    let wake = touchdown_feed::open_wake(&node, &names.wake)?;
+    let alerts = touchdown_feed::open_alerts(&node, &names.alerts)?;
+    let relevitate = touchdown_feed::open_relevitate(&node, &names.relevitate)?;
+    let status = touchdown_feed::open_status(&node, &names.status)?;
+    let commands = touchdown_feed::open_commands(&node, &names.commands)?;
+    let ports = Ports {
+        sub: samples
+            .subscriber_builder()
+            .create()
+            .map_err(port_err(&names.samples, "subscriber"))?,
+        listener: wake
+            .listener_builder()
+            .create()
+            .map_err(port_err(&names.wake, "listener"))?,
+        alerts: alerts
+            .publisher_builder()
+            .create()
+            .map_err(port_err(&names.alerts, "publisher"))?,
+        relevitate: relevitate
+            .notifier_builder()
+            .default_event_id(EventId::new(event_id::RELEVITATE))
+            .create()
+            .map_err(port_err(&names.relevitate, "notifier"))?,
+        status: status
+            .publisher_builder()
+            .create()
+            .map_err(port_err(&names.status, "publisher"))?,
+        commands: commands
+            .subscriber_builder()
+            .create()
+            .map_err(port_err(&names.commands, "subscriber"))?,
+    };
+    // A subscriber's side of its connections exists after its first poll.
+    let _ = ports.sub.has_samples();
+    let _ = ports.commands.has_samples();
+
+    let mut logic = AlarmLogic::new(cfg)?;
+
+    let (log_tx, log_rx) = bounded::<LogMsg>(4096);
+    let log_cfg = cfg.clone();
+    let logger = std::thread::Builder::new()
+        .name("monitor-log".into())
+        .spawn(move || crate::eventlog::log_thread(log_rx, &log_cfg))
+        .map_err(|e| DaemonError::Thread("event log", e))?;
+
+    let capture_cap = ((cfg.fs_hz * 0.2) as usize).clamp(4096, 1 << 20);
+    let (cap_tx, cap_rx) = bounded::<CaptureMsg>(capture_cap);
+    let capture_enabled = cfg.capture.on != CaptureOn::Never;
+    let cap_cfg = cfg.clone();
+    let capture = std::thread::Builder::new()
+        .name("monitor-capture".into())
+        .spawn(move || capture_thread(cap_rx, &cap_cfg))
+        .map_err(|e| DaemonError::Thread("capture", e))?;
+
+    let status_period_ns = (1e9 / cfg.status_rate_hz) as u64;
+    let tick_ns = status_period_ns
+        .min((cfg.channel.watchdog_ms * 1e6 / 4.0) as u64)
+        .max(1_000_000);
+    let waitset = WaitSetBuilder::new()
+        .signal_handling_mode(SignalHandlingMode::HandleTerminationRequests)
+        .create::<Ipc>()
+        .map_err(|e| DaemonError::WaitSet(format!("{e:?}")))?;
+    let wake_guard = waitset
+        .attach_notification(&ports.listener)
+        .map_err(|e| DaemonError::WaitSet(format!("{e:?}")))?;
+    let _tick_guard = waitset
+        .attach_interval(Duration::from_nanos(tick_ns))
+        .map_err(|e| DaemonError::WaitSet(format!("{e:?}")))?;
+
+    tracing::info!(
+        config_samples = %names.samples,
+        relevitate = %names.relevitate,
+        bearings = cfg.bearings.len(),
+        window = cfg.window,
+        fs_hz = cfg.fs_hz,
+        danger_per_s = cfg.vval.danger_per_s,
+        votes = cfg.votes,
+        latching = cfg.latching,
+        "monitor started"
+    );
+
+    let start_ns = monotonic_ns();
+    let mut state = LoopState {
+        ports: &ports,
+        logic: &mut logic,
+        log_tx,
+        cap_tx,
+        capture_enabled,
+        capture_on: cfg.capture.on,
+        status_msg: Status::zeroed(),
+        next_status_ns: start_ns,
+        status_period_ns,
+        last_cleanup_ns: start_ns,
+        start_ns,
+        dropped: 0,
+        cleaned,
+        node: &node,
+        failed: None,
+    };
+    let mut result = Ok(());
+    loop {
+        let r = waitset.wait_and_process_once(|id| {
+            if id.has_event_from(&wake_guard) {
+                let _ = state.ports.listener.try_wait(|_| {});
+            }
+            state.drain();
+            state.tick();
+            CallbackProgression::Continue
+        });
+        match r {
+            Ok(WaitSetRunResult::TerminationRequest) | Ok(WaitSetRunResult::Interrupt) => break,
+            Ok(_) => {}
+            Err(e) => {
+                result = Err(DaemonError::WaitSet(format!("{e:?}")));
+                break;
+            }
+        }
+        if let Some(e) = state.failed.take() {
+            result = Err(e.into());
+            break;
+        }
+        if stop.as_ref().is_some_and(|s| s.load(Ordering::Relaxed)) {
+            break;
+        }
+    }
+    let summary = RunSummary {
+        received: state.logic.fill_received(),
+        trips: state.logic.trips(),
+        dead_nodes_cleaned: state.cleaned,
+        captures: 0,
+        dropped: state.dropped,
+    };
+    let LoopState { log_tx, cap_tx, .. } = state;
+    drop(cap_tx);
+    drop(log_tx);
+    let captures = capture.join().unwrap_or(0);
+    let _ = logger.join();
+    tracing::info!(
+        received = summary.received,
+        trips = summary.trips,
+        captures,
+        "monitor stopped"
+    );
+    result.map(|()| RunSummary {
+        captures,
+        ..summary
+    })
+}
+
+struct LoopState<'a> {
+    ports: &'a Ports,
+    logic: &'a mut AlarmLogic,
+    log_tx: Sender<LogMsg>,
+    cap_tx: Sender<CaptureMsg>,
+    capture_enabled: bool,
+    capture_on: CaptureOn,
+    status_msg: Status,
+    next_status_ns: u64,
+    status_period_ns: u64,
+    last_cleanup_ns: u64,
+    start_ns: u64,
+    dropped: u64,
+    cleaned: u64,
+    node: &'a Node<Ipc>,
+    failed: Option<FeedError>,
+}
+
+impl LoopState<'_> {
+    /// Takes every sample waiting, then every command.
+    #[inline]
+    fn drain(&mut self) {
+        loop {
+            let s: Sample = match self.ports.sub.receive() {
+                Ok(Some(sample)) => *sample,
+                Ok(None) => break,
+                Err(e) => {
+                    self.failed = Some(FeedError::Io {
+                        service: "samples".into(),
+                        what: "receive",
+                        detail: format!("{e:?}"),
+                    });
+                    break;
+                }
+            };
+            let now = monotonic_ns();
+            self.logic.on_sample(&s, now);
+            self.act(s.seq, s.t_s, s.sent_ns, now);
+            if self.capture_enabled {
+                if let Err(TrySendError::Full(_)) = self.cap_tx.try_send(CaptureMsg::Sample(s)) {
+                    self.dropped += 1;
+                }
+            }
+        }
+        while let Ok(Some(c)) = self.ports.commands.receive() {
+            let c: Command = *c;
+            self.log(LogMsg::Command {
+                kind: c.kind,
+                nonce: c.nonce,
+            });
+            self.logic.on_command(c.kind);
+            let (seq, t) = self.logic.last_sample();
+            self.act(seq, t, 0, monotonic_ns());
+        }
+    }
+
+    /// Acts on the logic's last outcome: the trip first (alert, then the
+    /// relevitate notification), then the other alerts, capture, logging.
+    #[inline]
+    fn act(&mut self, seq: u64, t_s: f64, sent_ns: u64, now: u64) {
+        let out = self.logic.outcome();
+        if out.is_empty() {
+            return;
+        }
+        if let Some(trip) = out.trip() {
+            let a = self.alert(trip, seq, t_s, sent_ns);
+            let _ = self.ports.alerts.send_copy(a);
+            if out.relevitate {
+                let _ = self.ports.relevitate.notify();
+            }
+        }
+        let trip_index = out.trip_index;
+        let latency_ns = if sent_ns > 0 {
+            now.saturating_sub(sent_ns)
+        } else {
+            0
+        };
+        let n = out.events().len();
+        for i in 0..n {
+            let e = self.logic.outcome().events()[i];
+            if Some(i) != trip_index {
+                let a = self.alert(&e, seq, t_s, sent_ns);
+                let _ = self.ports.alerts.send_copy(a);
+            }
+            if self.capture_enabled
+                && e.kind == alert_kind::RAISED
+                && (e.level == level::DANGER || self.capture_on == CaptureOn::Alert)
+            {
+                let m = CaptureMsg::Trigger {
+                    seq,
+                    bearing: e.bearing,
+                    level: e.level,
+                };
+                if self.cap_tx.try_send(m).is_err() {
+                    self.dropped += 1;
+                }
+            }
+            self.log(LogMsg::Alarm {
+                event: e,
+                seq,
+                t_s,
+                latency_ns,
+            });
+        }
+    }
+
+    fn log(&mut self, m: LogMsg) {
+        if self.log_tx.try_send(m).is_err() {
+            self.dropped += 1;
+        }
+    }
+
+    fn alert(&self, e: &AlarmEvent, seq: u64, t_s: f64, sent_ns: u64) -> Alert {
+        let (fb, ff, fl) = self.logic.first_out().unwrap_or((NO_BEARING, 0, 0));
+        Alert {
+            seq,
+            t_s,
+            sample_sent_ns: sent_ns,
+            value: e.value,
+            setpoint: e.setpoint,
+            window: e.window,
+            bearing: e.bearing,
+            figure: e.figure,
+            level: e.level,
+            kind: e.kind,
+            fault: e.fault,
+            first_out: e.first_out as u32,
+            first_out_bearing: fb,
+            first_out_figure: ff,
+            first_out_level: fl,
+            _pad: 0,
+            bearing_name: self.logic.bearing_name(e.bearing),
+        }
+    }
+
+    /// Watchdog, status, dead-node clean-up while the feed is lost.
+    fn tick(&mut self) {
+        let now = monotonic_ns();
+        self.logic.on_tick(now);
+        let (seq, t) = self.logic.last_sample();
+        self.act(seq, t, 0, now);
+        if now >= self.next_status_ns {
+            self.next_status_ns = now + self.status_period_ns;
+            let mut st = self.status_msg;
+            self.logic.fill_status(&mut st);
+            st.count += 1;
+            st.sent_ns = now;
+            st.uptime_s = (now - self.start_ns) as f64 * 1e-9;
+            st.dropped_log_events = self.dropped;
+            st.pid = std::process::id();
+            self.status_msg = st;
+            let _ = self.ports.status.send_copy(st);
+        }
+        if (self.logic.is_feed_lost() || self.logic.fill_received() == 0)
+            && now.saturating_sub(self.last_cleanup_ns) > 500_000_000
+        {
+            self.last_cleanup_ns = now;
+            let (c, _) = touchdown_feed::cleanup_dead_nodes(self.node);
+            self.cleaned += c;
+        }
+    }
+}
+
+/// The capture thread: pre-trigger ring, then post-trigger span, written as
+/// a drop log. Returns the number of logs written.
+fn capture_thread(rx: Receiver<CaptureMsg>, cfg: &MonitorConfig) -> u64 {
+    use std::collections::VecDeque;
+    use std::io::BufWriter;
+    use touchdown_droplog::LogWriter;
+    let pre_n = (cfg.capture.pre_trigger_s * cfg.fs_hz).round() as usize;
+    let post_n = (cfg.capture.post_trigger_s * cfg.fs_hz).round() as u64;
+    let names: Vec<&str> = cfg.bearings.iter().map(|b| b.name.as_str()).collect();
+    let mut ring: VecDeque<Sample> = VecDeque::with_capacity(pre_n + 1);
+    struct Active {
+        writer: LogWriter<BufWriter<std::fs::File>>,
+        remaining: u64,
+        path: PathBuf,
+    }
+    let mut active: Option<Active> = None;
+    let mut written = 0u64;
+    let mut values = vec![0.0; 2 * names.len() + 2];
+    let mut row = |w: &mut LogWriter<BufWriter<std::fs::File>>, s: &Sample| {
+        for (i, b) in cfg.bearings.iter().enumerate() {
+            let [x, y] = s.xy_m[b.plane];
+            values[2 * i] = x;
+            values[2 * i + 1] = y;
+        }
+        let k = 2 * cfg.bearings.len();
+        values[k] = s.seq as f64;
+        values[k + 1] = if s.amb_on() { 1.0 } else { 0.0 };
+        w.row(s.t_s, s.speed_rpm, &values)
+    };
+    let finish = |a: Active, written: &mut u64| match a.writer.finish() {
+        Ok(_) => {
+            *written += 1;
+            tracing::info!(path = %a.path.display(), "transient captured");
+        }
+        Err(e) => tracing::error!(path = %a.path.display(), error = %e, "capture not written"),
+    };
+    let mut disconnected = false;
+    while !disconnected {
+        std::thread::sleep(Duration::from_millis(10));
+        loop {
+            let m = match rx.try_recv() {
+                Ok(m) => m,
+                Err(crossbeam_channel::TryRecvError::Empty) => break,
+                Err(crossbeam_channel::TryRecvError::Disconnected) => {
+                    disconnected = true;
+                    break;
+                }
+            };
+            match m {
+                CaptureMsg::Sample(s) => {
+                    if let Some(a) = active.as_mut() {
+                        if let Err(e) = row(&mut a.writer, &s) {
+                            tracing::error!(path = %a.path.display(), error = %e, "capture write failed");
+                            active = None;
+                        } else {
+                            a.remaining = a.remaining.saturating_sub(1);
+                            if a.remaining == 0 {
+                                if let Some(a) = active.take() {
+                                    finish(a, &mut written);
+                                }
+                            }
+                        }
+                    } else if pre_n > 0 {
+                        if ring.len() == pre_n {
+                            ring.pop_front();
+                        }
+                        ring.push_back(s);
+                    }
+                }
+                CaptureMsg::Trigger {
+                    seq,
+                    bearing,
+                    level,
+                } => {
+                    if let Some(a) = active.as_mut() {
+                        // A trigger during a capture extends it.
+                        a.remaining = post_n;
+                        continue;
+                    }
+                    let which = cfg
+                        .bearings
+                        .get(bearing as usize)
+                        .map_or("feed", |b| b.name.as_str());
+                    let path = cfg.capture.dir.join(format!(
+                        "drop-seq{seq}-{which}-{}.csv",
+                        touchdown_feed::level::name(level)
+                    ));
+                    let opened = std::fs::create_dir_all(&cfg.capture.dir)
+                        .and_then(|()| std::fs::File::create(&path))
+                        .and_then(|f| {
+                            LogWriter::new(BufWriter::new(f), &names, &["seq", "amb_on"])
+                        });
+                    match opened {
+                        Ok(mut writer) => {
+                            let mut ok = true;
+                            for s in ring.drain(..) {
+                                if row(&mut writer, &s).is_err() {
+                                    ok = false;
+                                    break;
+                                }
+                            }
+                            if ok {
+                                let a = Active {
+                                    writer,
+                                    remaining: post_n,
+                                    path,
+                                };
+                                if post_n == 0 {
+                                    finish(a, &mut written);
+                                } else {
+                                    active = Some(a);
+                                }
+                            }
+                        }
+                        Err(e) => {
+                            tracing::error!(path = %path.display(), error = %e, "cannot write capture")
+                        }
+                    }
+                }
+            }
+        }
+    }
+    if let Some(a) = active.take() {
+        finish(a, &mut written);
+    }
+    written
+}
