@@ -8,6 +8,20 @@ use touchdown_droplog::{AnalyzeOptions, BearingSpec, Clearances, LengthUnit};
 pub struct LogArgs {
     /// The drop log (CSV with a header row; `-` reads standard input, with --fs).
     pub log: PathBuf,
+    #[command(flatten)]
+    pub mapping: LogMapping,
+}
+
+impl LogArgs {
+    pub fn options(&self) -> anyhow::Result<AnalyzeOptions> {
+        self.mapping.options()
+    }
+}
+
+/// How the columns of a drop log map to bearings, units and the event
+/// (everything of [`LogArgs`] but the file).
+#[derive(Args, Debug, Clone)]
+pub struct LogMapping {
     /// A bearing given explicitly: NAME=XCOL,YCOL (repeatable). Without it,
     /// bearings are the column pairs <name>_x, <name>_y (optional unit
     /// suffix _m, _mm or _um).
@@ -60,7 +74,7 @@ pub struct LogArgs {
     pub threads: usize,
 }
 
-impl LogArgs {
+impl LogMapping {
     pub fn options(&self) -> anyhow::Result<AnalyzeOptions> {
         let mut clearances = Clearances::default();
         for c in &self.clearances {

@@ -8,6 +8,7 @@ mod analyze;
 mod logargs;
 mod monitor;
 mod plot;
+mod replay;
 
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
@@ -28,6 +29,8 @@ enum Command {
     Plot(plot::PlotCommand),
     /// The live monitor daemon (`--config FILE`), or a command to a running one.
     Monitor(monitor::MonitorArgs),
+    /// Play a recorded drop log into the sample feed as if it were live.
+    Replay(replay::ReplayArgs),
 }
 
 /// An error with the exit status it calls for.
@@ -55,6 +58,7 @@ fn main() -> ExitCode {
         Command::Analyze(args) => analyze::run(&args),
         Command::Plot(cmd) => plot::run(&cmd),
         Command::Monitor(args) => monitor::run(&args),
+        Command::Replay(args) => replay::run(&args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -174,6 +174,15 @@ pub trait SampleObserver {
     /// Sample of `bearing` (index into the report's bearings) at `t_s`, with
     /// the sliding window's Dval after it (clearance radii).
     fn sample(&mut self, t_s: f64, bearing: usize, x_m: f64, y_m: f64, sliding_dval: f64);
+
+    /// Called once, before the first sample, with the sampling rate and the
+    /// bearings (in the order of the `bearing` index).
+    fn begin(&mut self, _fs_hz: f64, _bearings: &[&str]) {}
+
+    /// Called after the samples of each accepted row: `seq` is the row's
+    /// slot in the event (data row index minus the event's first; skipped
+    /// rows leave gaps), `speed_rpm` when the log has that column.
+    fn row(&mut self, _seq: u64, _t_s: f64, _speed_rpm: Option<f64>) {}
 }
 
 /// An observer that ignores everything.
@@ -412,6 +421,10 @@ pub fn analyze(
     let plan = ReadPlan::new(&src.header, opts.delimiter, &cols);
     let names = src.header.names.clone();
 
+    {
+        let bearing_names: Vec<&str> = lay.bearings.iter().map(|b| b.name.as_str()).collect();
+        observer.begin(fs, &bearing_names);
+    }
     let mut phase = Phase::LeadIn;
     let mut skipped = 0u64;
     let mut skipped_lines = vec![];
@@ -517,6 +530,7 @@ pub fn analyze(
             })?;
             observer.sample(t, b, x, y, update.sliding_dval);
         }
+        observer.row(seq, t, speed_pos.map(|k| v[k]));
         info.last_line = row.line;
         info.speed_rpm_end = speed_pos.map(|k| v[k]);
         last_t = t;

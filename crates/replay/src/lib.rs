@@ -1,0 +1,479 @@
+//! # touchdown-replay: recorded (and, later, simulated) drops as a live feed
+//!
+//! A [`Source`] yields [`Sample`]s at a sampling rate; [`replay`] publishes
+//! them on the `samples` service (plus the `wake` event), paced in real time
+//! on **absolute deadlines** (`t0 + k / (fs * rate)`, so no error
+//! accumulates: a late send is followed by an early one, never by a shifted
+//! clock), scaled by `--rate`, or unpaced (as fast as the subscriber takes:
+//! the publisher then waits for room, so nothing is lost). At the end it
+//! reports the achieved rate and the jitter of send times against their
+//! deadlines.
+//!
+//! Sources:
+//! * [`LogFileSource`]: a drop log, with the column mapping, units and event
+//!   selection of `touchdown analyze` (it runs
+//!   [`touchdown_droplog::analyze`] on a thread of its own and streams the
+//!   samples through a bounded queue, so a log of any length replays in
+//!   bounded memory and the parser's work stays off the paced thread).
+//! * the simulator (`--sim`), when it can stream: it implements [`Source`]
+//!   the same way, and says so when it cannot keep up rather than slowing
+//!   the clock (the report's `late` counts tell).
+//!
+//! Sleeping to a deadline uses `clock_nanosleep(CLOCK_MONOTONIC,
+//! TIMER_ABSTIME)` with the thread's timer slack set to 1 ns; a paced
+//! publisher uses [`Backpressure::Discard`] so a stalled subscriber can never
+//! stall the clock (it sees the loss as sequence gaps).
+
+use crossbeam_channel::{bounded, Receiver};
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::thread::JoinHandle;
+use std::time::{Duration, Instant};
+use touchdown_droplog::{AnalysisReport, AnalyzeOptions, LogError, SampleObserver};
+use touchdown_feed::{
+    monotonic_ns, Backpressure, FeedError, Sample, SamplePublisher, ServiceNames, MAX_PLANES,
+};
+
+/// A failure of replay.
+#[derive(Debug, thiserror::Error)]
+pub enum ReplayError {
+    #[error(transparent)]
+    Log(#[from] LogError),
+    #[error(transparent)]
+    Feed(#[from] FeedError),
+    #[error("{0}")]
+    Source(String),
+    #[error("no subscriber on {service} within {waited_s} s: start the monitor first, or pass --wait-for 0")]
+    NoSubscriber { service: String, waited_s: f64 },
+    #[error("--rate {0}: must be a finite number > 0")]
+    Rate(f64),
+}
+
+impl ReplayError {
+    /// Whether the error is the user's input (exit status 2) rather than the
+    /// system (1).
+    pub fn is_bad_input(&self) -> bool {
+        match self {
+            ReplayError::Log(e) => e.is_bad_input(),
+            ReplayError::Rate(_) | ReplayError::Source(_) => true,
+            ReplayError::Feed(_) | ReplayError::NoSubscriber { .. } => false,
+        }
+    }
+}
+
+/// Something that yields samples at a constant rate.
+pub trait Source {
+    /// Sampling rate, Hz.
+    fn fs_hz(&self) -> f64;
+    /// Names of the bearing planes, in plane order.
+    fn bearings(&self) -> &[String];
+    /// The next sample (`seq` counts slots from the source's start), or
+    /// `None` at the end.
+    fn next_sample(&mut self) -> Result<Option<Sample>, ReplayError>;
+    /// Starts again from the beginning (for `--loop`).
+    fn rewind(&mut self) -> Result<(), ReplayError>;
+}
+
+enum Msg {
+    Begin { fs_hz: f64, bearings: Vec<String> },
+    Sample(Sample),
+    End(Box<Result<AnalysisReport, LogError>>),
+}
+
+struct Forward {
+    tx: crossbeam_channel::Sender<Msg>,
+    current: Sample,
+    planes: usize,
+}
+
+impl SampleObserver for Forward {
+    fn begin(&mut self, fs_hz: f64, bearings: &[&str]) {
+        self.planes = bearings.len().min(MAX_PLANES);
+        let _ = self.tx.send(Msg::Begin {
+            fs_hz,
+            bearings: bearings.iter().map(|s| s.to_string()).collect(),
+        });
+    }
+
+    fn sample(&mut self, _t_s: f64, bearing: usize, x_m: f64, y_m: f64, _dval: f64) {
+        if bearing < MAX_PLANES {
+            self.current.xy_m[bearing] = [x_m, y_m];
+        }
+    }
+
+    fn row(&mut self, seq: u64, t_s: f64, speed_rpm: Option<f64>) {
+        let mut s = self.current;
+        s.seq = seq;
+        s.t_s = t_s;
+        s.speed_rpm = speed_rpm.unwrap_or(f64::NAN);
+        s.planes = self.planes as u32;
+        // A consumer that went away: the rest of the log is parsed for
+        // nothing, but the thread ends with it.
+        let _ = self.tx.send(Msg::Sample(s));
+    }
+}
+
+/// A drop log as a [`Source`] (column mapping as in `touchdown analyze`).
+pub struct LogFileSource {
+    path: PathBuf,
+    opts: AnalyzeOptions,
+    fs_hz: f64,
+    bearings: Vec<String>,
+    rx: Receiver<Msg>,
+    worker: Option<JoinHandle<()>>,
+    report: Option<AnalysisReport>,
+}
+
+/// Samples buffered ahead of the paced thread.
+const AHEAD: usize = 65_536;
+
+impl LogFileSource {
+    /// Opens the log and starts reading it. Fails on a bad log, bad options
+    /// or more bearings than a sample carries.
+    pub fn open(path: &Path, opts: &AnalyzeOptions) -> Result<Self, ReplayError> {
+        let (rx, worker) = Self::start(path, opts);
+        let mut src = LogFileSource {
+            path: path.to_path_buf(),
+            opts: opts.clone(),
+            fs_hz: 0.0,
+            bearings: vec![],
+            rx,
+            worker: Some(worker),
+            report: None,
+        };
+        match src.rx.recv() {
+            Ok(Msg::Begin { fs_hz, bearings }) => {
+                if bearings.len() > MAX_PLANES {
+                    return Err(ReplayError::Source(format!(
+                        "{}: {} bearings, a sample carries at most {MAX_PLANES}",
+                        path.display(),
+                        bearings.len()
+                    )));
+                }
+                src.fs_hz = fs_hz;
+                src.bearings = bearings;
+                Ok(src)
+            }
+            Ok(Msg::End(r)) => Err(match *r {
+                Err(e) => e.into(),
+                Ok(_) => ReplayError::Source("the log has no samples".into()),
+            }),
+            Ok(Msg::Sample(_)) | Err(_) => Err(ReplayError::Source(
+                "the log reader stopped unexpectedly".into(),
+            )),
+        }
+    }
+
+    fn start(path: &Path, opts: &AnalyzeOptions) -> (Receiver<Msg>, JoinHandle<()>) {
+        let (tx, rx) = bounded(AHEAD);
+        let (path, opts) = (path.to_path_buf(), opts.clone());
+        let worker = std::thread::spawn(move || {
+            let mut fwd = Forward {
+                tx: tx.clone(),
+                current: Sample::new(0, 0.0, f64::NAN, false, 0),
+                planes: 0,
+            };
+            let r = touchdown_droplog::analyze(&path, &opts, &mut fwd);
+            let _ = tx.send(Msg::End(Box::new(r)));
+        });
+        (rx, worker)
+    }
+
+    /// The analysis of the log (after the last sample): the offline figures
+    /// of what was replayed.
+    pub fn report(&self) -> Option<&AnalysisReport> {
+        self.report.as_ref()
+    }
+}
+
+impl Source for LogFileSource {
+    fn fs_hz(&self) -> f64 {
+        self.fs_hz
+    }
+
+    fn bearings(&self) -> &[String] {
+        &self.bearings
+    }
+
+    fn next_sample(&mut self) -> Result<Option<Sample>, ReplayError> {
+        loop {
+            match self.rx.recv() {
+                Ok(Msg::Sample(s)) => return Ok(Some(s)),
+                Ok(Msg::Begin { .. }) => continue,
+                Ok(Msg::End(r)) => {
+                    self.report = Some((*r)?);
+                    return Ok(None);
+                }
+                Err(_) => return Ok(None),
+            }
+        }
+    }
+
+    fn rewind(&mut self) -> Result<(), ReplayError> {
+        let (rx, worker) = Self::start(&self.path, &self.opts);
+        // Dropping the old receiver lets the old reader run to its end.
+        self.rx = rx;
+        if let Some(old) = self.worker.replace(worker) {
+            drop(old);
+        }
+        Ok(())
+    }
+}
+
+/// How to replay.
+#[derive(Debug, Clone)]
+pub struct ReplayOptions {
+    pub names: ServiceNames,
+    /// Time scale: 2 plays twice as fast as recorded.
+    pub rate: f64,
+    /// Real-time pacing (false: as fast as the subscriber takes).
+    pub paced: bool,
+    /// Start again at the end, until stopped.
+    pub looped: bool,
+    /// Wait for this many subscribers before the first sample.
+    pub wait_for: usize,
+    /// How long to wait for them.
+    pub wait_timeout: Duration,
+    /// Stop after this many samples (None: the whole source, or forever
+    /// with `looped`).
+    pub max_samples: Option<u64>,
+}
+
+/// What a replay did.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ReplayReport {
+    pub sent: u64,
+    /// Sends that reached no subscriber (none connected, or a full buffer).
+    pub undelivered: u64,
+    pub loops: u64,
+    pub duration_s: f64,
+    /// Samples per second achieved (first to last send).
+    pub achieved_rate_hz: f64,
+    /// Requested rate (`fs * rate`; NaN unpaced).
+    pub target_rate_hz: f64,
+    /// Send time minus deadline (paced), microseconds: median, p99, max.
+    pub lateness_p50_us: f64,
+    pub lateness_p99_us: f64,
+    pub lateness_max_us: f64,
+    /// Sends more than one sample period late.
+    pub late: u64,
+    /// Stopped by a signal or the stop flag.
+    pub interrupted: bool,
+}
+
+/// Lateness histogram: 1 us buckets up to 100 ms, then overflow.
+struct Histogram {
+    buckets: Vec<u64>,
+    max_ns: u64,
+    n: u64,
+}
+
+impl Histogram {
+    fn new() -> Self {
+        Histogram {
+            buckets: vec![0; 100_001],
+            max_ns: 0,
+            n: 0,
+        }
+    }
+    #[inline]
+    fn add(&mut self, ns: u64) {
+        let i = ((ns / 1000) as usize).min(self.buckets.len() - 1);
+        self.buckets[i] += 1;
+        self.max_ns = self.max_ns.max(ns);
+        self.n += 1;
+    }
+    fn quantile_us(&self, q: f64) -> f64 {
+        if self.n == 0 {
+            return f64::NAN;
+        }
+        let want = ((self.n as f64 * q).ceil() as u64).max(1);
+        let mut acc = 0;
+        for (i, c) in self.buckets.iter().enumerate() {
+            acc += c;
+            if acc >= want {
+                return i as f64;
+            }
+        }
+        self.max_ns as f64 * 1e-3
+    }
+}
+
+/// Sleeps until `deadline_ns` on CLOCK_MONOTONIC (absolute, so wake-up
+/// errors never accumulate).
+fn sleep_until(deadline_ns: u64) {
+    let ts = libc::timespec {
+        tv_sec: (deadline_ns / 1_000_000_000) as libc::time_t,
+        tv_nsec: (deadline_ns % 1_000_000_000) as libc::c_long,
+    };
+    loop {
+        // SAFETY: a valid timespec; a null remainder is allowed with
+        // TIMER_ABSTIME.
+        let r = unsafe {
+            libc::clock_nanosleep(
+                libc::CLOCK_MONOTONIC,
+                libc::TIMER_ABSTIME,
+                &ts,
+                std::ptr::null_mut(),
+            )
+        };
+        if r != libc::EINTR {
+            break;
+        }
+    }
+}
+
+static STOP: AtomicBool = AtomicBool::new(false);
+
+extern "C" fn on_signal(_: libc::c_int) {
+    STOP.store(true, Ordering::Relaxed);
+}
+
+/// Installs SIGINT/SIGTERM handlers that make [`replay`] stop after the
+/// current sample and report (the publishing loop does not block in an
+/// iceoryx2 WaitSet, which would otherwise handle them).
+pub fn stop_on_signals() {
+    // SAFETY: the handler only stores to an atomic (async-signal-safe).
+    unsafe {
+        libc::signal(libc::SIGINT, on_signal as *const () as libc::sighandler_t);
+        libc::signal(libc::SIGTERM, on_signal as *const () as libc::sighandler_t);
+    }
+}
+
+/// Publishes `source` on the sample feed as `opts` says.
+pub fn replay(source: &mut dyn Source, opts: &ReplayOptions) -> Result<ReplayReport, ReplayError> {
+    if !(opts.rate.is_finite() && opts.rate > 0.0) {
+        return Err(ReplayError::Rate(opts.rate));
+    }
+    touchdown_feed::quiet_iceoryx2_logs();
+    let node = touchdown_feed::node(&format!("touchdown-replay-{}", std::process::id()), false)?;
+    touchdown_feed::cleanup_dead_nodes(&node);
+    let publisher = SamplePublisher::new(
+        &node,
+        &opts.names,
+        if opts.paced {
+            Backpressure::Discard
+        } else {
+            Backpressure::Block
+        },
+    )?;
+    let waited = Instant::now();
+    while publisher.subscribers() < opts.wait_for {
+        if waited.elapsed() > opts.wait_timeout {
+            return Err(ReplayError::NoSubscriber {
+                service: opts.names.samples.clone(),
+                waited_s: opts.wait_timeout.as_secs_f64(),
+            });
+        }
+        if STOP.load(Ordering::Relaxed) {
+            break;
+        }
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    // Connect now, and give the subscribers a moment to poll once: a
+    // subscriber's side of a new connection exists only after it has polled
+    // (the monitor does on its tick), and samples sent before that are lost.
+    publisher.update_connections()?;
+    if opts.wait_for > 0 {
+        std::thread::sleep(Duration::from_millis(100));
+    }
+    // SAFETY: prctl(PR_SET_TIMERSLACK) only changes this thread's timer slack.
+    unsafe {
+        libc::prctl(libc::PR_SET_TIMERSLACK, 1 as libc::c_ulong, 0, 0, 0);
+    }
+
+    let fs = source.fs_hz();
+    let period_ns = 1e9 / (fs * opts.rate);
+    let mut hist = Histogram::new();
+    let (mut sent, mut undelivered, mut late, mut loops) = (0u64, 0u64, 0u64, 0u64);
+    let (mut seq_offset, mut t_offset) = (0u64, 0.0f64);
+    let (mut last_seq, mut last_t) = (0u64, 0.0f64);
+    let t0 = monotonic_ns() + 1_000_000;
+    let mut first_send = 0u64;
+    let mut last_send = 0u64;
+    let mut k = 0u64;
+    let mut interrupted = false;
+    'outer: loop {
+        while let Some(mut s) = source.next_sample()? {
+            if STOP.load(Ordering::Relaxed) {
+                interrupted = true;
+                break 'outer;
+            }
+            if opts.max_samples.is_some_and(|m| sent >= m) {
+                break 'outer;
+            }
+            last_seq = s.seq;
+            last_t = s.t_s;
+            s.seq += seq_offset;
+            s.t_s += t_offset;
+            if opts.paced {
+                let deadline = t0 + (k as f64 * period_ns) as u64;
+                if monotonic_ns() < deadline {
+                    sleep_until(deadline);
+                }
+                let now = monotonic_ns();
+                let lateness = now.saturating_sub(deadline);
+                hist.add(lateness);
+                if lateness as f64 > period_ns {
+                    late += 1;
+                }
+            }
+            let delivered = publisher.send(s)?;
+            last_send = monotonic_ns();
+            if sent == 0 {
+                first_send = last_send;
+            }
+            sent += 1;
+            k += 1;
+            if delivered == 0 {
+                undelivered += 1;
+            }
+        }
+        loops += 1;
+        if !opts.looped || STOP.load(Ordering::Relaxed) {
+            interrupted |= STOP.load(Ordering::Relaxed);
+            break;
+        }
+        seq_offset += last_seq + 1;
+        t_offset += last_t + 1.0 / fs;
+        source.rewind()?;
+    }
+    let duration_s = (last_send.saturating_sub(first_send)) as f64 * 1e-9;
+    Ok(ReplayReport {
+        sent,
+        undelivered,
+        loops,
+        duration_s,
+        achieved_rate_hz: if sent > 1 && duration_s > 0.0 {
+            (sent - 1) as f64 / duration_s
+        } else {
+            f64::NAN
+        },
+        target_rate_hz: if opts.paced { fs * opts.rate } else { f64::NAN },
+        lateness_p50_us: hist.quantile_us(0.5),
+        lateness_p99_us: hist.quantile_us(0.99),
+        lateness_max_us: if hist.n > 0 {
+            hist.max_ns as f64 * 1e-3
+        } else {
+            f64::NAN
+        },
+        late,
+        interrupted,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn histogram_quantiles() {
+        let mut h = Histogram::new();
+        for i in 0..100u64 {
+            h.add(i * 1000);
+        }
+        assert_eq!(h.quantile_us(0.5), 49.0);
+        assert_eq!(h.quantile_us(0.99), 98.0);
+        assert_eq!(h.max_ns, 99_000);
+    }
+}
