@@ -1,0 +1,797 @@
+//! The live path with real processes and real iceoryx2 services: a
+//! `touchdown monitor` daemon, `touchdown replay` (or, for samples a log
+//! cannot carry, this test process as the DAQ), and this test process as
+//! the AMB controller: it listens on `relevitate` and reads `alerts` and
+//! `status`, exactly as a controller or dashboard would.
+//!
+//! Every test uses its own service prefix, so they run in parallel; every
+//! process is killed when its guard drops.
+
+use std::io::Write as _;
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Output, Stdio};
+use std::time::{Duration, Instant};
+use touchdown_droplog::SampleObserver;
+use touchdown_feed::{
+    alert_kind, event_id, figure, level, status_flags as sf, Alert, Ipc, Sample, ServiceNames,
+    Status,
+};
+use touchdown_severity::LiveSeverity;
+
+const BIN: &str = env!("CARGO_BIN_EXE_touchdown");
+const RECORDED: &str = concat!(
+    env!("CARGO_MANIFEST_DIR"),
+    "/../../configs/logs/synthetic-drop.csv"
+);
+const FS: f64 = 10_000.0;
+const R: f64 = 250e-6;
+
+/// A child process killed (SIGKILL) and reaped when dropped.
+struct Proc {
+    child: Option<Child>,
+    name: &'static str,
+}
+
+impl Proc {
+    fn pid(&self) -> i32 {
+        self.child.as_ref().map_or(0, |c| c.id() as i32)
+    }
+    fn signal(&self, sig: i32) {
+        // SAFETY: kill(2) on our own child's pid.
+        unsafe {
+            libc::kill(self.pid(), sig);
+        }
+    }
+    /// Waits for the exit (after a signal); returns its output.
+    fn wait(mut self, timeout: Duration) -> Output {
+        let mut child = self.child.take().expect("running");
+        let start = Instant::now();
+        while child.try_wait().expect("wait").is_none() {
+            if start.elapsed() > timeout {
+                let _ = child.kill();
+            }
+            std::thread::sleep(Duration::from_millis(10));
+        }
+        child.wait_with_output().expect("output")
+    }
+    fn alive(&mut self) -> bool {
+        self.child
+            .as_mut()
+            .is_some_and(|c| c.try_wait().expect("try_wait").is_none())
+    }
+}
+
+impl Drop for Proc {
+    fn drop(&mut self) {
+        if let Some(mut c) = self.child.take() {
+            let _ = c.kill();
+            let out = c.wait_with_output();
+            if std::thread::panicking() {
+                if let Ok(o) = out {
+                    eprintln!(
+                        "--- {} stderr ---\n{}",
+                        self.name,
+                        String::from_utf8_lossy(&o.stderr)
+                    );
+                }
+            }
+        }
+    }
+}
+
+struct Rig {
+    dir: tempfile::TempDir,
+    prefix: String,
+    names: ServiceNames,
+    node: iceoryx2::node::Node<Ipc>,
+}
+
+impl Rig {
+    fn new(tag: &str) -> Rig {
+        touchdown_feed::quiet_iceoryx2_logs();
+        let prefix = format!("tdtest-{tag}-{}", std::process::id());
+        let node = touchdown_feed::node(&format!("tdtest-{tag}"), false).expect("node");
+        Rig {
+            dir: tempfile::tempdir().expect("tempdir"),
+            names: ServiceNames::with_prefix(&prefix),
+            prefix,
+            node,
+        }
+    }
+
+    fn path(&self, name: &str) -> PathBuf {
+        self.dir.path().join(name)
+    }
+
+    /// A monitor config: 2 bearings of clearance R, window 1000.
+    fn config(&self, setpoints: &str, alarm: &str, channel: &str) -> PathBuf {
+        let text = format!(
+            "fs_hz = {FS}\nwindow_samples = 1000\nstatus_rate_hz = 50\n\
+             [services]\nprefix = \"{}\"\n\
+             [[bearing]]\nname = \"de\"\nplane = 0\nclearance_m = {R}\n\
+             [[bearing]]\nname = \"nde\"\nplane = 1\nclearance_m = {R}\n\
+             [setpoints.vval]\n{setpoints}\n[alarm]\n{alarm}\n[channel]\n{channel}\n\
+             [capture]\ndir = \"{}\"\npre_trigger_s = 0.05\npost_trigger_s = 0.05\n",
+            self.prefix,
+            self.path("captures").display()
+        );
+        let p = self.path("monitor.toml");
+        std::fs::write(&p, text).expect("write config");
+        p
+    }
+
+    fn monitor(&self, config: &Path) -> Proc {
+        let child = Command::new(BIN)
+            .args(["monitor", "--config"])
+            .arg(config)
+            .env("RUST_LOG", "info")
+            .stdout(Stdio::null())
+            .stderr(Stdio::piped())
+            .spawn()
+            .expect("start monitor");
+        let p = Proc {
+            child: Some(child),
+            name: "monitor",
+        };
+        self.wait_status(|_| true, Duration::from_secs(10));
+        p
+    }
+
+    fn replay(&self, log: &Path, extra: &[&str]) -> Proc {
+        let child = Command::new(BIN)
+            .args(["replay", "--log"])
+            .arg(log)
+            .args(["--clearance", &R.to_string(), "--prefix", &self.prefix])
+            .args(extra)
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+            .expect("start replay");
+        Proc {
+            child: Some(child),
+            name: "replay",
+        }
+    }
+
+    fn run(&self, args: &[&str]) -> Output {
+        Command::new(BIN)
+            .args(args)
+            .args(["--prefix", &self.prefix])
+            .output()
+            .expect("run touchdown")
+    }
+
+    /// The first status for which `pred` holds.
+    fn wait_status(&self, pred: impl Fn(&Status) -> bool, timeout: Duration) -> Status {
+        let svc = touchdown_feed::open_status(&self.node, &self.names.status).expect("status");
+        let sub = svc
+            .subscriber_builder()
+            .create()
+            .expect("status subscriber");
+        let start = Instant::now();
+        let mut last = None;
+        while start.elapsed() < timeout {
+            while let Some(s) = sub.receive().expect("receive status") {
+                if pred(&s) {
+                    return *s;
+                }
+                last = Some(*s);
+            }
+            std::thread::sleep(Duration::from_millis(5));
+        }
+        panic!("no matching status within {timeout:?}; last: {last:#?}");
+    }
+
+    /// This process as the AMB controller.
+    fn controller(&self) -> Controller {
+        let alerts = touchdown_feed::open_alerts(&self.node, &self.names.alerts).expect("alerts");
+        let relev = touchdown_feed::open_relevitate(&self.node, &self.names.relevitate)
+            .expect("relevitate");
+        let sub = alerts
+            .subscriber_builder()
+            .create()
+            .expect("alert subscriber");
+        let _ = sub.has_samples();
+        let listener = relev
+            .listener_builder()
+            .create()
+            .expect("relevitate listener");
+        Controller {
+            sub,
+            listener,
+            alerts: vec![],
+            relevitates: 0,
+            _a: alerts,
+            _r: relev,
+        }
+    }
+}
+
+struct Controller {
+    sub: iceoryx2::port::subscriber::Subscriber<Ipc, Alert, ()>,
+    listener: iceoryx2::port::listener::Listener<Ipc>,
+    alerts: Vec<Alert>,
+    relevitates: u64,
+    _a: touchdown_feed::PubSub<Alert>,
+    _r: touchdown_feed::Event,
+}
+
+impl Controller {
+    fn poll(&mut self) {
+        let mut n = 0;
+        let _ = self.listener.try_wait(|e| {
+            if e.id.as_value() == event_id::RELEVITATE {
+                n += 1;
+            }
+        });
+        self.relevitates += n;
+        while let Some(a) = self.sub.receive().expect("receive alert") {
+            self.alerts.push(*a);
+        }
+    }
+
+    /// Polls until `done` or the timeout.
+    fn until(&mut self, timeout: Duration, done: impl Fn(&Controller) -> bool) -> bool {
+        let start = Instant::now();
+        loop {
+            self.poll();
+            if done(self) {
+                return true;
+            }
+            if start.elapsed() > timeout {
+                return false;
+            }
+            std::thread::sleep(Duration::from_millis(2));
+        }
+    }
+
+    fn of(&self, kind: u32) -> Vec<Alert> {
+        self.alerts
+            .iter()
+            .filter(|a| a.kind == kind)
+            .copied()
+            .collect()
+    }
+}
+
+/// Runs a replay to its end while the controller listens.
+fn replay_to_end(rig: &Rig, ctl: &mut Controller, log: &Path, extra: &[&str]) -> Output {
+    let mut p = rig.replay(log, extra);
+    while p.alive() {
+        ctl.poll();
+        std::thread::sleep(Duration::from_millis(2));
+    }
+    let out = p.wait(Duration::from_secs(1));
+    assert!(
+        out.status.success(),
+        "replay failed: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    // Let the monitor drain and the alerts arrive.
+    ctl.until(Duration::from_millis(300), |_| false);
+    out
+}
+
+/// The offline sliding Vval of a log: per row `(seq, dval per bearing)`,
+/// through the same column mapping as analyze.
+struct Offline {
+    engines: Vec<LiveSeverity>,
+    xy: Vec<[f64; 2]>,
+    rows: Vec<(u64, Vec<touchdown_severity::FixedRadii>)>,
+}
+
+impl SampleObserver for Offline {
+    fn sample(&mut self, _t: f64, b: usize, x: f64, y: f64, _d: f64) {
+        self.xy[b] = [x, y];
+    }
+    fn row(&mut self, seq: u64, _t: f64, _speed: Option<f64>) {
+        let d = self
+            .engines
+            .iter_mut()
+            .zip(&self.xy)
+            .map(|(e, &[x, y])| e.push(seq, x, y).expect("offline push").dval)
+            .collect();
+        self.rows.push((seq, d));
+    }
+}
+
+fn offline(log: &Path) -> Offline {
+    let mut clearances = touchdown_droplog::Clearances::default();
+    clearances.add_arg(&R.to_string()).unwrap();
+    let opts = touchdown_droplog::AnalyzeOptions {
+        bearings: vec![],
+        clearances,
+        length_unit: touchdown_droplog::LengthUnit::Metre,
+        fs_hz: None,
+        time_column: None,
+        start_s: None,
+        duration_s: None,
+        window: 1000,
+        skip_bad_rows: false,
+        noise_sigma_m: None,
+        delimiter: b',',
+        threads: 1,
+    };
+    let mut o = Offline {
+        engines: (0..2)
+            .map(|_| LiveSeverity::new(R, 1000, FS).unwrap())
+            .collect(),
+        xy: vec![[0.0; 2]; 2],
+        rows: vec![],
+    };
+    touchdown_droplog::analyze(log, &opts, &mut o).expect("offline analysis");
+    o
+}
+
+impl Offline {
+    /// First seq at which bearing `b`'s sliding Vval reaches `sp`.
+    fn first_at(&self, b: usize, sp: f64) -> Option<u64> {
+        let thr = self.engines[b].vval_threshold(sp);
+        self.rows.iter().find(|(_, d)| d[b] >= thr).map(|(s, _)| *s)
+    }
+}
+
+/// Circular motion at a prescribed Vval (1/s) per sample: bearing profiles.
+fn write_log(path: &Path, n: u64, vval: impl Fn(u64) -> [f64; 2]) {
+    let mut w = std::io::BufWriter::new(std::fs::File::create(path).unwrap());
+    writeln!(w, "t,speed_rpm,de_x,de_y,nde_x,nde_y").unwrap();
+    let step = 0.2f64;
+    let mut phase = [0.0f64; 2];
+    for i in 0..n {
+        let v = vval(i);
+        write!(w, "{},5000", i as f64 / FS).unwrap();
+        for b in 0..2 {
+            // chord per sample = v * R / fs on a circle of radius a:
+            // 2 a sin(step/2) = chord.
+            let a = v[b] * R / FS / (2.0 * (step / 2.0).sin());
+            phase[b] += step;
+            write!(w, ",{:e},{:e}", a * phase[b].cos(), a * phase[b].sin()).unwrap();
+        }
+        writeln!(w).unwrap();
+    }
+}
+
+fn trip_seq(ctl: &Controller) -> Vec<u64> {
+    ctl.of(alert_kind::RELEVITATE)
+        .iter()
+        .map(|a| a.seq)
+        .collect()
+}
+
+#[test]
+fn recorded_drop_relevitates_on_exactly_the_offline_crossing_sample() {
+    let rig = Rig::new("exact");
+    let log = Path::new(RECORDED);
+    let off = offline(log);
+    let sp = 40.0;
+    let want = [off.first_at(0, sp), off.first_at(1, sp)]
+        .into_iter()
+        .flatten()
+        .min()
+        .expect("the recorded drop crosses");
+    let cfg = rig.config(&format!("alert_per_s = 20\ndanger_per_s = {sp}"), "", "");
+    let mon = rig.monitor(&cfg);
+    let mut ctl = rig.controller();
+    replay_to_end(&rig, &mut ctl, log, &["--unpaced"]);
+    assert_eq!(trip_seq(&ctl), vec![want]);
+    assert_eq!(ctl.relevitates, 1, "one relevitate wake-up");
+    let trip = ctl.of(alert_kind::RELEVITATE)[0];
+    assert_eq!((trip.figure, trip.level), (figure::VVAL, level::DANGER));
+    assert!(trip.value >= sp && trip.setpoint == sp);
+    assert_eq!(trip.window, 1000);
+    // First-out: the alert level came first, on the bearing that got there.
+    let first = ctl
+        .alerts
+        .iter()
+        .find(|a| a.first_out == 1)
+        .expect("a first-out");
+    assert_eq!(first.level, level::ALERT);
+    assert_eq!(trip.first_out_bearing, first.bearing);
+    let st = rig.wait_status(|s| s.received == 30_001, Duration::from_secs(5));
+    assert_eq!(st.missing, 0, "unpaced replay is lossless");
+    assert_ne!(st.flags & sf::TRIPPED, 0);
+    drop(mon);
+    let _ = rig.dir.path();
+}
+
+#[test]
+fn below_the_setpoints_nothing_is_raised() {
+    let rig = Rig::new("below");
+    let cfg = rig.config("alert_per_s = 500\ndanger_per_s = 1000", "", "");
+    let _mon = rig.monitor(&cfg);
+    let mut ctl = rig.controller();
+    replay_to_end(&rig, &mut ctl, Path::new(RECORDED), &["--unpaced"]);
+    assert!(ctl.of(alert_kind::RAISED).is_empty(), "{:?}", ctl.alerts);
+    assert!(ctl.of(alert_kind::RELEVITATE).is_empty());
+    assert_eq!(ctl.relevitates, 0);
+    let st = rig.wait_status(|s| s.received == 30_001, Duration::from_secs(5));
+    assert_eq!(st.flags & sf::TRIPPED, 0);
+    assert_eq!(st.alerts + st.dangers + st.trips, 0);
+}
+
+#[test]
+fn a_delay_of_d_samples_delays_the_trip_by_exactly_d() {
+    let rig = Rig::new("delay");
+    let log = Path::new(RECORDED);
+    let off = offline(log);
+    let base = [off.first_at(0, 40.0), off.first_at(1, 40.0)]
+        .into_iter()
+        .flatten()
+        .min()
+        .unwrap();
+    let d = 37;
+    let cfg = rig.config(&format!("danger_per_s = 40\ndelay_samples = {d}"), "", "");
+    let _mon = rig.monitor(&cfg);
+    let mut ctl = rig.controller();
+    replay_to_end(&rig, &mut ctl, log, &["--unpaced"]);
+    assert_eq!(trip_seq(&ctl), vec![base + d]);
+}
+
+#[test]
+fn latching_holds_until_reset() {
+    let rig = Rig::new("latch");
+    let log = rig.path("burst.csv");
+    // de: 10 /s, a burst of 80 /s, then 10 /s again; nde quiet.
+    write_log(&log, 8000, |i| {
+        [
+            if (3000..5000).contains(&i) {
+                80.0
+            } else {
+                10.0
+            },
+            5.0,
+        ]
+    });
+    let cfg = rig.config("danger_per_s = 40", "latching = true", "");
+    let _mon = rig.monitor(&cfg);
+    let mut ctl = rig.controller();
+    replay_to_end(&rig, &mut ctl, &log, &["--unpaced"]);
+    assert_eq!(ctl.of(alert_kind::RELEVITATE).len(), 1);
+    let st = rig.wait_status(|s| s.received == 8000, Duration::from_secs(5));
+    assert_ne!(
+        st.flags & sf::TRIPPED,
+        0,
+        "latched after the burst has passed"
+    );
+    assert_ne!(
+        st.bearing[0].flags & touchdown_feed::bearing_flags::VVAL_DANGER,
+        0
+    );
+    assert!(st.bearing[0].vval_per_s < 20.0);
+    let out = rig.run(&["monitor", "reset"]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let st = rig.wait_status(|s| s.resets == 1, Duration::from_secs(5));
+    assert_eq!(st.flags & sf::TRIPPED, 0, "reset clears the latch");
+    assert_eq!(st.first_out_bearing, u32::MAX);
+    assert!(ctl.until(Duration::from_secs(2), |c| !c
+        .of(alert_kind::RESET)
+        .is_empty()));
+    // Status from the command line agrees.
+    let out = rig.run(&["monitor", "status", "--json"]);
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).expect("json");
+    assert_eq!(v["tripped"], false);
+    assert_eq!(v["resets"], 1);
+}
+
+#[test]
+fn hysteresis_clears_where_it_should() {
+    let rig = Rig::new("hyst");
+    let log = rig.path("ramp.csv");
+    // de ramps 10 -> 70 /s and back down; nde quiet.
+    let n = 12_000u64;
+    write_log(&log, n, |i| {
+        let up = if i < n / 2 { i } else { n - i } as f64 / (n / 2) as f64;
+        [10.0 + 60.0 * up, 5.0]
+    });
+    let off = offline(&log);
+    let (sp, h) = (40.0, 6.0);
+    let set = off.engines[0].vval_threshold(sp);
+    let clear = off.engines[0].vval_threshold(sp - h);
+    let up = off.rows.iter().find(|(_, d)| d[0] >= set).unwrap().0;
+    let down = off
+        .rows
+        .iter()
+        .find(|(s, d)| *s > up && d[0] < clear)
+        .unwrap()
+        .0;
+    let cfg = rig.config(
+        &format!("danger_per_s = {sp}\nhysteresis_per_s = {h}"),
+        "latching = false",
+        "",
+    );
+    let _mon = rig.monitor(&cfg);
+    let mut ctl = rig.controller();
+    replay_to_end(&rig, &mut ctl, &log, &["--unpaced"]);
+    assert_eq!(trip_seq(&ctl), vec![up]);
+    let cleared: Vec<u64> = ctl
+        .of(alert_kind::CLEARED)
+        .iter()
+        .filter(|a| a.bearing == 0 && a.level == level::DANGER)
+        .map(|a| a.seq)
+        .collect();
+    assert_eq!(cleared, vec![down]);
+    // Not at the setpoint itself: inside the hysteresis band it holds.
+    let below_sp = off
+        .rows
+        .iter()
+        .find(|(s, d)| *s > up && d[0] < set)
+        .unwrap()
+        .0;
+    assert!(below_sp < down);
+    let st = rig.wait_status(|s| s.received == n, Duration::from_secs(5));
+    assert_eq!(st.flags & sf::TRIPPED, 0, "non-latching trip cleared");
+}
+
+#[test]
+fn two_of_two_voting_needs_both_bearings() {
+    let rig = Rig::new("vote");
+    let one = rig.path("one.csv");
+    let both = rig.path("both.csv");
+    write_log(&one, 6000, |i| [if i > 2000 { 80.0 } else { 10.0 }, 10.0]);
+    write_log(&both, 6000, |i| {
+        [
+            if i > 2000 { 80.0 } else { 10.0 },
+            if i > 3500 { 80.0 } else { 10.0 },
+        ]
+    });
+    let cfg = rig.config("danger_per_s = 40", "votes = 2\nlatching = false", "");
+    let _mon = rig.monitor(&cfg);
+    let mut ctl = rig.controller();
+    replay_to_end(&rig, &mut ctl, &one, &["--unpaced"]);
+    assert!(
+        ctl.of(alert_kind::RELEVITATE).is_empty(),
+        "one bearing is not enough"
+    );
+    assert!(ctl
+        .of(alert_kind::RAISED)
+        .iter()
+        .any(|a| a.bearing == 0 && a.level == level::DANGER));
+    let off = offline(&both);
+    let want = off
+        .first_at(0, 40.0)
+        .unwrap()
+        .max(off.first_at(1, 40.0).unwrap());
+    replay_to_end(&rig, &mut ctl, &both, &["--unpaced"]);
+    assert_eq!(
+        trip_seq(&ctl),
+        vec![want],
+        "the second bearing completes the vote"
+    );
+    assert_eq!(ctl.relevitates, 1);
+}
+
+#[test]
+fn replay_killed_mid_stream_feed_lost_then_resumes() {
+    let rig = Rig::new("kill-replay");
+    let watchdog_ms = 50.0;
+    let cfg = rig.config(
+        "danger_per_s = 1000",
+        "",
+        &format!("watchdog_ms = {watchdog_ms}"),
+    );
+    let mut mon = rig.monitor(&cfg);
+    let mut ctl = rig.controller();
+    let replay = rig.replay(Path::new(RECORDED), &["--loop"]);
+    rig.wait_status(|s| s.received > 2000, Duration::from_secs(10));
+    replay.signal(libc::SIGKILL);
+    let killed = Instant::now();
+    let _ = replay.wait(Duration::from_secs(2));
+    assert!(
+        ctl.until(Duration::from_secs(2), |c| !c
+            .of(alert_kind::FEED_LOST)
+            .is_empty()),
+        "feed lost reported"
+    );
+    let lost = ctl.of(alert_kind::FEED_LOST)[0];
+    // Silent time when it was declared: the watchdog plus at most one tick.
+    assert!(lost.value * 1e3 >= watchdog_ms, "{}", lost.value);
+    assert!(lost.value * 1e3 <= watchdog_ms + 15.0, "{}", lost.value);
+    assert!(killed.elapsed() < Duration::from_secs(1));
+    assert!(mon.alive(), "the monitor keeps running");
+    let st = rig.wait_status(|s| s.flags & sf::FEED_OK == 0, Duration::from_secs(2));
+    assert_eq!(
+        st.bearing[0].flags & touchdown_feed::bearing_flags::CHANNEL_OK,
+        0
+    );
+    let before = st.received;
+    // A new publisher: the feed resumes.
+    let out = {
+        let p = rig.replay(
+            Path::new(RECORDED),
+            &["--max-samples", "3000", "--rate", "4"],
+        );
+        p.wait(Duration::from_secs(20))
+    };
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(ctl.until(Duration::from_secs(2), |c| !c
+        .of(alert_kind::FEED_RESTORED)
+        .is_empty()));
+    let st = rig.wait_status(|s| s.received >= before + 3000, Duration::from_secs(5));
+    assert_eq!(st.feed_losses, 1);
+    assert!(mon.alive());
+}
+
+#[test]
+fn monitor_killed_with_sigkill_restarts_cleanly_and_sees_the_feed() {
+    let rig = Rig::new("kill-monitor");
+    let cfg = rig.config("danger_per_s = 40", "", "");
+    let mon = rig.monitor(&cfg);
+    mon.signal(libc::SIGKILL);
+    let _ = mon.wait(Duration::from_secs(2));
+    // Restart on the same services: the dead node's leftovers are removed.
+    let mon = rig.monitor(&cfg);
+    let mut ctl = rig.controller();
+    replay_to_end(&rig, &mut ctl, Path::new(RECORDED), &["--unpaced"]);
+    let st = rig.wait_status(|s| s.received == 30_001, Duration::from_secs(5));
+    assert_eq!(st.pid, mon.pid() as u32);
+    assert_eq!(ctl.of(alert_kind::RELEVITATE).len(), 1);
+    // And it stops cleanly on SIGTERM.
+    mon.signal(libc::SIGTERM);
+    let out = mon.wait(Duration::from_secs(5));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(String::from_utf8_lossy(&out.stderr).contains("monitor stopped"));
+}
+
+/// This process as the DAQ: samples no log can carry (NaN).
+fn publish_faulty(rig: &Rig, kind: &str) {
+    let publisher = touchdown_feed::SamplePublisher::new(
+        &rig.node,
+        &rig.names,
+        touchdown_feed::Backpressure::Block,
+    )
+    .expect("publisher");
+    let start = Instant::now();
+    while publisher.subscribers() == 0 && start.elapsed() < Duration::from_secs(5) {
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    publisher.update_connections().unwrap();
+    std::thread::sleep(Duration::from_millis(100));
+    for i in 0..4000u64 {
+        let mut s = Sample::new(i, i as f64 / FS, 5000.0, false, 2);
+        let w = 0.2 * i as f64;
+        let a = 10.0 * R / FS / (2.0 * 0.1f64.sin()); // 10 /s circle
+        s.xy_m = [[a * w.cos(), a * w.sin()]; 4];
+        if i >= 2000 {
+            s.xy_m[0] = match kind {
+                "nan" => [f64::NAN, 0.0],
+                "range" => [4.0 * R, 0.0],
+                _ => [0.1 * R, -0.1 * R],
+            };
+        }
+        publisher.send(s).expect("send");
+    }
+}
+
+#[test]
+fn faulty_samples_make_the_channel_not_ok_without_relevitate_unless_fail_safe() {
+    for (kind, bit) in [
+        ("nan", touchdown_feed::bearing_flags::FAULT_NON_FINITE),
+        ("range", touchdown_feed::bearing_flags::FAULT_RANGE),
+        ("flat", touchdown_feed::bearing_flags::FAULT_FLATLINE),
+    ] {
+        for fail_safe in [false, true] {
+            let rig = Rig::new(&format!("fault-{kind}-{fail_safe}"));
+            let cfg = rig.config(
+                "danger_per_s = 40",
+                if fail_safe {
+                    "fault_action = \"relevitate\""
+                } else {
+                    ""
+                },
+                "flatline_samples = 200\nwatchdog_ms = 1000",
+            );
+            let _mon = rig.monitor(&cfg);
+            let mut ctl = rig.controller();
+            publish_faulty(&rig, kind);
+            let st = rig.wait_status(|s| s.received == 4000, Duration::from_secs(5));
+            ctl.until(Duration::from_millis(200), |_| false);
+            let faults = ctl.of(alert_kind::CHANNEL_FAULT);
+            assert!(!faults.is_empty(), "{kind}: reported");
+            assert_eq!((faults[0].bearing, faults[0].fault), (0, bit), "{kind}");
+            let want_at = if kind == "flat" { 2200 } else { 2000 };
+            assert_eq!(faults[0].seq, want_at, "{kind}");
+            assert_eq!(
+                st.bearing[0].flags & touchdown_feed::bearing_flags::CHANNEL_OK,
+                0,
+                "{kind}"
+            );
+            assert_ne!(
+                st.bearing[1].flags & touchdown_feed::bearing_flags::CHANNEL_OK,
+                0,
+                "{kind}"
+            );
+            if fail_safe {
+                assert_eq!(trip_seq(&ctl), vec![want_at], "{kind}: fail-safe trips");
+                assert_eq!(ctl.relevitates, 1, "{kind}");
+            } else {
+                assert!(trip_seq(&ctl).is_empty(), "{kind}: no false relevitate");
+                assert_eq!(ctl.relevitates, 0, "{kind}");
+            }
+        }
+    }
+}
+
+#[test]
+fn the_capture_is_a_drop_log_that_analyze_reads() {
+    let rig = Rig::new("capture");
+    let cfg = rig.config("danger_per_s = 40", "", "");
+    let mon = rig.monitor(&cfg);
+    let mut ctl = rig.controller();
+    replay_to_end(&rig, &mut ctl, Path::new(RECORDED), &["--unpaced"]);
+    let trip = ctl.of(alert_kind::RELEVITATE)[0];
+    mon.signal(libc::SIGINT);
+    let out = mon.wait(Duration::from_secs(5));
+    assert!(out.status.success());
+    let caps: Vec<_> = std::fs::read_dir(rig.path("captures"))
+        .expect("capture dir")
+        .map(|e| e.unwrap().path())
+        .collect();
+    assert_eq!(caps.len(), 1, "{caps:?}");
+    let name = caps[0].file_name().unwrap().to_string_lossy().to_string();
+    assert!(name.contains(&format!("seq{}", trip.seq)), "{name}");
+    let out = Command::new(BIN)
+        .arg("analyze")
+        .arg(&caps[0])
+        .args(["--clearance", &R.to_string(), "--window", "100", "--json"])
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    // 0.05 s before the trigger and 0.05 s after it at 10 kHz; a danger
+    // raise during the capture (the other bearing) extends it.
+    let last = ctl
+        .of(alert_kind::RAISED)
+        .iter()
+        .filter(|a| a.level == level::DANGER && (trip.seq..trip.seq + 500).contains(&a.seq))
+        .map(|a| a.seq)
+        .max()
+        .unwrap();
+    assert_eq!(v["event"]["samples"], 1000 + last - trip.seq, "{v}");
+    let start = v["event"]["start_s"].as_f64().unwrap();
+    assert!((start - (trip.t_s - 0.05)).abs() < 1e-9, "{start}");
+}
+
+#[test]
+fn an_old_peer_is_refused_with_a_clear_message() {
+    use iceoryx2::prelude::*;
+    #[derive(Debug, Clone, Copy, ZeroCopySend)]
+    #[repr(C)]
+    #[type_name("touchdown::Sample/v0")]
+    struct OldSample {
+        seq: u64,
+        x: f64,
+    }
+    let rig = Rig::new("oldpeer");
+    let _old = rig
+        .node
+        .service_builder(&rig.names.samples.as_str().try_into().unwrap())
+        .publish_subscribe::<OldSample>()
+        .open_or_create()
+        .unwrap();
+    let cfg = rig.config("danger_per_s = 40", "", "");
+    let out = Command::new(BIN)
+        .args(["monitor", "--config"])
+        .arg(&cfg)
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(1));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("another message type or layout"), "{err}");
+    assert!(err.contains("touchdown::Sample/v1"), "{err}");
+}
