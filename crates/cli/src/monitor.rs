@@ -212,6 +212,13 @@ pub fn status_json(st: &Status) -> serde_json::Value {
         "resets": st.resets,
         "feed_losses": st.feed_losses,
         "dropped_log_events": st.dropped_log_events,
+        "decision_latency_us": {
+            "count": st.decision_count,
+            "p50": st.decision_p50_ns as f64 * 1e-3,
+            "p99": st.decision_p99_ns as f64 * 1e-3,
+            "p99_9": st.decision_p999_ns as f64 * 1e-3,
+            "max": st.decision_max_ns as f64 * 1e-3,
+        },
         "first_out": first_out(st).map(|(b, f, l)| json!({"bearing": b, "figure": f, "level": l})),
         "bearings": bearings,
     })
@@ -242,6 +249,17 @@ fn status_table(st: &Status) -> String {
         "samples {}  last seq {}  missing {}  faulty {}  alerts {}  dangers {}  trips {}  resets {}  feed losses {}",
         st.received, st.last_seq, st.missing, st.faults, st.alerts, st.dangers, st.trips, st.resets, st.feed_losses
     );
+    if st.decision_count > 0 {
+        let _ = writeln!(
+            s,
+            "send -> decision latency: median {:.1} us, p99 {:.1} us, p99.9 {:.1} us, max {:.1} us ({} samples)",
+            st.decision_p50_ns as f64 * 1e-3,
+            st.decision_p99_ns as f64 * 1e-3,
+            st.decision_p999_ns as f64 * 1e-3,
+            st.decision_max_ns as f64 * 1e-3,
+            st.decision_count
+        );
+    }
     if let Some((b, f, l)) = first_out(st) {
         let _ = writeln!(s, "first-out: {b} {f} {l}");
     }

@@ -60,6 +60,7 @@
 //! watchdog tick; independently, its feed watchdog reports a feed lost when
 //! no sample arrives in time, dead peer or not.
 
+pub mod latency;
 pub mod msg;
 
 pub use msg::{

@@ -280,8 +280,15 @@ pub struct Status {
     pub resets: u64,
     /// Feed-lost episodes.
     pub feed_losses: u64,
-    /// Samples whose Vval lost to a full capture queue or log queue.
+    /// Items dropped because the capture or event-log queue was full.
     pub dropped_log_events: u64,
+    /// Sample send -> monitor decision latency since start, ns: median,
+    /// p99, p99.9, max, and the number of samples measured.
+    pub decision_p50_ns: u64,
+    pub decision_p99_ns: u64,
+    pub decision_p999_ns: u64,
+    pub decision_max_ns: u64,
+    pub decision_count: u64,
     /// [`status_flags`].
     pub flags: u32,
     /// Bearings configured (entries of `bearing` in use).
@@ -390,6 +397,11 @@ impl Status {
             resets: 0,
             feed_losses: 0,
             dropped_log_events: 0,
+            decision_p50_ns: 0,
+            decision_p99_ns: 0,
+            decision_p999_ns: 0,
+            decision_max_ns: 0,
+            decision_count: 0,
             flags: 0,
             bearings: 0,
             first_out_bearing: u32::MAX,

@@ -232,6 +232,7 @@ pub fn run(cfg: &MonitorConfig, stop: Option<Arc<AtomicBool>>) -> Result<RunSumm
         cleaned,
         node: &node,
         failed: None,
+        latency: touchdown_feed::latency::Histogram::new(),
     };
     let mut result = Ok(());
     loop {
@@ -299,6 +300,7 @@ struct LoopState<'a> {
     cleaned: u64,
     node: &'a Node<Ipc>,
     failed: Option<FeedError>,
+    latency: touchdown_feed::latency::Histogram,
 }
 
 impl LoopState<'_> {
@@ -321,6 +323,10 @@ impl LoopState<'_> {
             let now = monotonic_ns();
             self.logic.on_sample(&s, now);
             self.act(s.seq, s.t_s, s.sent_ns, now);
+            if s.sent_ns > 0 {
+                // Send -> decision (and, on a trip, the relevitate notify).
+                self.latency.add(monotonic_ns().saturating_sub(s.sent_ns));
+            }
             if self.capture_enabled {
                 if let Err(TrySendError::Full(_)) = self.cap_tx.try_send(CaptureMsg::Sample(s)) {
                     self.dropped += 1;
@@ -432,6 +438,11 @@ impl LoopState<'_> {
             st.sent_ns = now;
             st.uptime_s = (now - self.start_ns) as f64 * 1e-9;
             st.dropped_log_events = self.dropped;
+            st.decision_p50_ns = self.latency.quantile_ns(0.5);
+            st.decision_p99_ns = self.latency.quantile_ns(0.99);
+            st.decision_p999_ns = self.latency.quantile_ns(0.999);
+            st.decision_max_ns = self.latency.max_ns();
+            st.decision_count = self.latency.count();
             st.pid = std::process::id();
             self.status_msg = st;
             let _ = self.ports.status.send_copy(st);

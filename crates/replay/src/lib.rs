@@ -261,44 +261,6 @@ pub struct ReplayReport {
     pub interrupted: bool,
 }
 
-/// Lateness histogram: 1 us buckets up to 100 ms, then overflow.
-struct Histogram {
-    buckets: Vec<u64>,
-    max_ns: u64,
-    n: u64,
-}
-
-impl Histogram {
-    fn new() -> Self {
-        Histogram {
-            buckets: vec![0; 100_001],
-            max_ns: 0,
-            n: 0,
-        }
-    }
-    #[inline]
-    fn add(&mut self, ns: u64) {
-        let i = ((ns / 1000) as usize).min(self.buckets.len() - 1);
-        self.buckets[i] += 1;
-        self.max_ns = self.max_ns.max(ns);
-        self.n += 1;
-    }
-    fn quantile_us(&self, q: f64) -> f64 {
-        if self.n == 0 {
-            return f64::NAN;
-        }
-        let want = ((self.n as f64 * q).ceil() as u64).max(1);
-        let mut acc = 0;
-        for (i, c) in self.buckets.iter().enumerate() {
-            acc += c;
-            if acc >= want {
-                return i as f64;
-            }
-        }
-        self.max_ns as f64 * 1e-3
-    }
-}
-
 /// Sleeps until `deadline_ns` on CLOCK_MONOTONIC (absolute, so wake-up
 /// errors never accumulate).
 fn sleep_until(deadline_ns: u64) {
@@ -384,7 +346,7 @@ pub fn replay(source: &mut dyn Source, opts: &ReplayOptions) -> Result<ReplayRep
 
     let fs = source.fs_hz();
     let period_ns = 1e9 / (fs * opts.rate);
-    let mut hist = Histogram::new();
+    let mut hist = touchdown_feed::latency::Histogram::new();
     let (mut sent, mut undelivered, mut late, mut loops) = (0u64, 0u64, 0u64, 0u64);
     let (mut seq_offset, mut t_offset) = (0u64, 0.0f64);
     let (mut last_seq, mut last_t) = (0u64, 0.0f64);
@@ -438,6 +400,8 @@ pub fn replay(source: &mut dyn Source, opts: &ReplayOptions) -> Result<ReplayRep
         t_offset += last_t + 1.0 / fs;
         source.rewind()?;
     }
+    let paced = hist.count() > 0;
+    let us = |ns: u64| if paced { ns as f64 * 1e-3 } else { f64::NAN };
     let duration_s = (last_send.saturating_sub(first_send)) as f64 * 1e-9;
     Ok(ReplayReport {
         sent,
@@ -450,30 +414,10 @@ pub fn replay(source: &mut dyn Source, opts: &ReplayOptions) -> Result<ReplayRep
             f64::NAN
         },
         target_rate_hz: if opts.paced { fs * opts.rate } else { f64::NAN },
-        lateness_p50_us: hist.quantile_us(0.5),
-        lateness_p99_us: hist.quantile_us(0.99),
-        lateness_max_us: if hist.n > 0 {
-            hist.max_ns as f64 * 1e-3
-        } else {
-            f64::NAN
-        },
+        lateness_p50_us: us(hist.quantile_ns(0.5)),
+        lateness_p99_us: us(hist.quantile_ns(0.99)),
+        lateness_max_us: us(hist.max_ns()),
         late,
         interrupted,
     })
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn histogram_quantiles() {
-        let mut h = Histogram::new();
-        for i in 0..100u64 {
-            h.add(i * 1000);
-        }
-        assert_eq!(h.quantile_us(0.5), 49.0);
-        assert_eq!(h.quantile_us(0.99), 98.0);
-        assert_eq!(h.max_ns, 99_000);
-    }
 }

@@ -1,0 +1,95 @@
+//! A fixed-size latency histogram: recording is O(1) and allocation-free
+//! (the buckets are allocated once), so it can sit on a hot path.
+
+/// Bucket width, ns.
+pub const BUCKET_NS: u64 = 250;
+/// Buckets: 0..10 ms in 250 ns steps; longer goes in the last one (the
+/// maximum is kept exactly).
+const BUCKETS: usize = 40_000;
+
+/// Latencies in nanoseconds: count, quantiles (to 250 ns), exact maximum.
+#[derive(Debug, Clone)]
+pub struct Histogram {
+    buckets: Box<[u64]>,
+    max_ns: u64,
+    n: u64,
+}
+
+impl Default for Histogram {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+impl Histogram {
+    pub fn new() -> Self {
+        Histogram {
+            buckets: vec![0; BUCKETS].into_boxed_slice(),
+            max_ns: 0,
+            n: 0,
+        }
+    }
+
+    #[inline]
+    pub fn add(&mut self, ns: u64) {
+        let i = ((ns / BUCKET_NS) as usize).min(BUCKETS - 1);
+        self.buckets[i] += 1;
+        self.max_ns = self.max_ns.max(ns);
+        self.n += 1;
+    }
+
+    pub fn count(&self) -> u64 {
+        self.n
+    }
+
+    pub fn max_ns(&self) -> u64 {
+        self.max_ns
+    }
+
+    /// The `q` quantile (upper edge of its bucket, at most the maximum), ns;
+    /// 0 when empty.
+    pub fn quantile_ns(&self, q: f64) -> u64 {
+        if self.n == 0 {
+            return 0;
+        }
+        let want = ((self.n as f64 * q).ceil() as u64).clamp(1, self.n);
+        let mut acc = 0;
+        for (i, c) in self.buckets.iter().enumerate() {
+            acc += c;
+            if acc >= want {
+                if i == BUCKETS - 1 {
+                    break;
+                }
+                return ((i as u64 + 1) * BUCKET_NS).min(self.max_ns);
+            }
+        }
+        self.max_ns
+    }
+
+    pub fn clear(&mut self) {
+        self.buckets.iter_mut().for_each(|b| *b = 0);
+        self.max_ns = 0;
+        self.n = 0;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn quantiles() {
+        let mut h = Histogram::new();
+        assert_eq!(h.quantile_ns(0.5), 0);
+        for i in 1..=1000u64 {
+            h.add(i * 1000);
+        }
+        assert_eq!(h.count(), 1000);
+        assert_eq!(h.quantile_ns(0.5), 500_250);
+        assert_eq!(h.quantile_ns(0.99), 990_250);
+        assert_eq!(h.quantile_ns(1.0), 1_000_000);
+        h.add(60_000_000_000);
+        assert_eq!(h.max_ns(), 60_000_000_000);
+        assert_eq!(h.quantile_ns(1.0), 60_000_000_000);
+    }
+}
