@@ -434,22 +434,38 @@ impl SamplePublisher {
     /// before the send) and notifies the wake event. Returns the number of
     /// subscribers it reached. Allocation-free.
     #[inline]
-    pub fn send(&self, mut sample: Sample) -> Result<usize, FeedError> {
+    pub fn send(&self, sample: Sample) -> Result<usize, FeedError> {
+        let delivered = self.send_quiet(sample)?;
+        self.wake()?;
+        Ok(delivered)
+    }
+
+    /// Sends one sample without notifying the wake event. For bursts: send
+    /// a batch quietly, then [`SamplePublisher::wake`] once. Keep batches
+    /// well below [`SAMPLE_BUFFER`]: with [`Backpressure::Block`] a batch
+    /// that fills a sleeping subscriber's buffer would wait for a wake-up
+    /// that never comes (the monitor's tick would end it, late).
+    #[inline]
+    pub fn send_quiet(&self, mut sample: Sample) -> Result<usize, FeedError> {
         sample.sent_ns = monotonic_ns();
-        let delivered = self
-            .publisher
-            .send_copy(sample)
+        self.publisher.send_copy(sample).map_err(|e| FeedError::Io {
+            service: self.service.clone(),
+            what: "send",
+            detail: format!("{e:?}"),
+        })
+    }
+
+    /// Notifies the wake event: "samples were sent".
+    #[inline]
+    pub fn wake(&self) -> Result<(), FeedError> {
+        self.notifier
+            .notify()
+            .map(|_| ())
             .map_err(|e| FeedError::Io {
                 service: self.service.clone(),
-                what: "send",
+                what: "wake notification",
                 detail: format!("{e:?}"),
-            })?;
-        self.notifier.notify().map_err(|e| FeedError::Io {
-            service: self.service.clone(),
-            what: "wake notification",
-            detail: format!("{e:?}"),
-        })?;
-        Ok(delivered)
+            })
     }
 }
 

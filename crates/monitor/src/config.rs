@@ -46,6 +46,32 @@ pub struct MonitorFile {
     pub capture: CaptureFile,
     #[serde(default)]
     pub log: LogFile,
+    #[serde(default)]
+    pub runtime: RuntimeFile,
+}
+
+/// How the sample loop waits for samples.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Default)]
+#[serde(rename_all = "kebab-case")]
+pub enum WaitMode {
+    /// Block in an iceoryx2 WaitSet (epoll) on the wake event: ~0 % CPU
+    /// between samples, a wake-up (~10-20 us) per sample.
+    #[default]
+    Blocking,
+    /// Poll the subscriber in a loop: a few microseconds less latency, one
+    /// core fully used. Only with a core to spare (pin it with CPUAffinity).
+    BusyPoll,
+}
+
+#[derive(Debug, Clone, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RuntimeFile {
+    #[serde(default)]
+    pub wait: WaitMode,
+    /// Lock all current and future memory (mlockall) so no page fault
+    /// stalls the loop; needs CAP_IPC_LOCK or LimitMEMLOCK=infinity.
+    #[serde(default)]
+    pub lock_memory: bool,
 }
 
 fn default_window() -> u64 {
@@ -310,6 +336,7 @@ pub struct MonitorConfig {
     pub channel: ChannelFile,
     pub capture: CaptureFile,
     pub log: LogFile,
+    pub runtime: RuntimeFile,
 }
 
 impl MonitorConfig {
@@ -510,6 +537,7 @@ impl MonitorConfig {
             channel: f.channel,
             capture: f.capture,
             log: f.log,
+            runtime: f.runtime,
         })
     }
 }

@@ -38,7 +38,7 @@
 //! written out) and the node is dropped, removing its resources.
 
 use crate::alarm::{AlarmEvent, AlarmLogic, NO_BEARING};
-use crate::config::{CaptureOn, MonitorConfig};
+use crate::config::{CaptureOn, MonitorConfig, WaitMode};
 use crossbeam_channel::{bounded, Receiver, Sender, TrySendError};
 use iceoryx2::port::listener::Listener;
 use iceoryx2::port::notifier::Notifier;
@@ -63,6 +63,8 @@ pub enum DaemonError {
     Engine(#[from] crate::alarm::EngineError),
     #[error("iceoryx2 wait set: {0}")]
     WaitSet(String),
+    #[error("cannot lock memory (runtime.lock_memory; needs CAP_IPC_LOCK or LimitMEMLOCK=infinity): {0}")]
+    LockMemory(std::io::Error),
     #[error("cannot start the {0} thread: {1}")]
     Thread(&'static str, std::io::Error),
 }
@@ -120,6 +122,31 @@ fn port_err<'a, E: std::fmt::Debug>(
     }
 }
 
+static SIGNALLED: AtomicBool = AtomicBool::new(false);
+
+extern "C" fn on_signal(_: libc::c_int) {
+    SIGNALLED.store(true, Ordering::Relaxed);
+}
+
+fn install_signal_handlers() {
+    // SAFETY: the handler only stores to an atomic (async-signal-safe).
+    unsafe {
+        libc::signal(libc::SIGINT, on_signal as *const () as libc::sighandler_t);
+        libc::signal(libc::SIGTERM, on_signal as *const () as libc::sighandler_t);
+    }
+}
+
+/// Locks the process's memory (current and future pages).
+fn lock_memory() -> std::io::Result<()> {
+    // SAFETY: mlockall has no memory-safety preconditions.
+    let r = unsafe { libc::mlockall(libc::MCL_CURRENT | libc::MCL_FUTURE) };
+    if r == 0 {
+        Ok(())
+    } else {
+        Err(std::io::Error::last_os_error())
+    }
+}
+
 /// Runs the monitor until SIGINT/SIGTERM or until `stop` is set.
 pub fn run(cfg: &MonitorConfig, stop: Option<Arc<AtomicBool>>) -> Result<RunSummary, DaemonError> {
     touchdown_feed::quiet_iceoryx2_logs();
@@ -171,6 +198,9 @@ pub fn run(cfg: &MonitorConfig, stop: Option<Arc<AtomicBool>>) -> Result<RunSumm
     let _ = ports.commands.has_samples();
 
     let mut logic = AlarmLogic::new(cfg)?;
+    if cfg.runtime.lock_memory {
+        lock_memory().map_err(DaemonError::LockMemory)?;
+    }
 
     let (log_tx, log_rx) = bounded::<LogMsg>(4096);
     let log_cfg = cfg.clone();
@@ -235,29 +265,56 @@ pub fn run(cfg: &MonitorConfig, stop: Option<Arc<AtomicBool>>) -> Result<RunSumm
         latency: touchdown_feed::latency::Histogram::new(),
     };
     let mut result = Ok(());
-    loop {
-        let r = waitset.wait_and_process_once(|id| {
-            if id.has_event_from(&wake_guard) {
-                let _ = state.ports.listener.try_wait(|_| {});
+    match cfg.runtime.wait {
+        WaitMode::Blocking => loop {
+            let r = waitset.wait_and_process_once(|id| {
+                if id.has_event_from(&wake_guard) {
+                    let _ = state.ports.listener.try_wait(|_| {});
+                }
+                state.drain();
+                state.tick();
+                CallbackProgression::Continue
+            });
+            match r {
+                Ok(WaitSetRunResult::TerminationRequest) | Ok(WaitSetRunResult::Interrupt) => break,
+                Ok(_) => {}
+                Err(e) => {
+                    result = Err(DaemonError::WaitSet(format!("{e:?}")));
+                    break;
+                }
             }
-            state.drain();
-            state.tick();
-            CallbackProgression::Continue
-        });
-        match r {
-            Ok(WaitSetRunResult::TerminationRequest) | Ok(WaitSetRunResult::Interrupt) => break,
-            Ok(_) => {}
-            Err(e) => {
-                result = Err(DaemonError::WaitSet(format!("{e:?}")));
+            if let Some(e) = state.failed.take() {
+                result = Err(e.into());
                 break;
             }
-        }
-        if let Some(e) = state.failed.take() {
-            result = Err(e.into());
-            break;
-        }
-        if stop.as_ref().is_some_and(|s| s.load(Ordering::Relaxed)) {
-            break;
+            if stop.as_ref().is_some_and(|s| s.load(Ordering::Relaxed)) {
+                break;
+            }
+        },
+        WaitMode::BusyPoll => {
+            // No WaitSet, so no iceoryx2 signal handling: our own.
+            install_signal_handlers();
+            let mut next_tick = monotonic_ns();
+            loop {
+                state.drain();
+                let now = monotonic_ns();
+                if now >= next_tick {
+                    next_tick = now + tick_ns;
+                    // Keep the wake event's queue from filling up.
+                    let _ = state.ports.listener.try_wait(|_| {});
+                    state.tick();
+                    if SIGNALLED.load(Ordering::Relaxed)
+                        || stop.as_ref().is_some_and(|s| s.load(Ordering::Relaxed))
+                    {
+                        break;
+                    }
+                }
+                if let Some(e) = state.failed.take() {
+                    result = Err(e.into());
+                    break;
+                }
+                std::hint::spin_loop();
+            }
         }
     }
     let summary = RunSummary {

@@ -10,9 +10,16 @@ use touchdown_monitor::{AlarmLogic, MonitorConfig};
 struct Counting;
 static ALLOCS: AtomicU64 = AtomicU64::new(0);
 
+thread_local! {
+    /// Count only this thread's allocations (the test harness has others).
+    static TRACK: std::cell::Cell<bool> = const { std::cell::Cell::new(false) };
+}
+
 unsafe impl GlobalAlloc for Counting {
     unsafe fn alloc(&self, l: Layout) -> *mut u8 {
-        ALLOCS.fetch_add(1, Ordering::Relaxed);
+        if TRACK.with(|t| t.get()) {
+            ALLOCS.fetch_add(1, Ordering::Relaxed);
+        }
         unsafe { System.alloc(l) }
     }
     unsafe fn dealloc(&self, p: *mut u8, l: Layout) {
@@ -35,6 +42,7 @@ fn the_hot_path_allocates_nothing() {
     let cfg = MonitorConfig::from_toml(text, Path::new("t.toml")).unwrap();
     let mut logic = AlarmLogic::new(&cfg).unwrap();
     let mut st = Status::zeroed();
+    TRACK.with(|t| t.set(true));
     let before = ALLOCS.load(Ordering::Relaxed);
     let mut trips = 0;
     for i in 0..20_000u64 {
@@ -59,6 +67,7 @@ fn the_hot_path_allocates_nothing() {
     }
     logic.on_tick(u64::MAX / 2);
     let after = ALLOCS.load(Ordering::Relaxed);
+    TRACK.with(|t| t.set(false));
     assert!(trips > 0);
     assert_eq!(after - before, 0, "allocations on the hot path");
 }

@@ -285,6 +285,9 @@ fn sleep_until(deadline_ns: u64) {
     }
 }
 
+/// Unpaced replay notifies the wake event once per this many samples.
+const UNPACED_WAKE_EVERY: u64 = 32;
+
 static STOP: AtomicBool = AtomicBool::new(false);
 
 extern "C" fn on_signal(_: libc::c_int) {
@@ -380,7 +383,13 @@ pub fn replay(source: &mut dyn Source, opts: &ReplayOptions) -> Result<ReplayRep
                     late += 1;
                 }
             }
-            let delivered = publisher.send(s)?;
+            // Unpaced: one wake-up per 32 samples (the subscriber drains
+            // whatever is there when it wakes); paced: one per sample.
+            let delivered = if opts.paced || k % UNPACED_WAKE_EVERY == UNPACED_WAKE_EVERY - 1 {
+                publisher.send(s)?
+            } else {
+                publisher.send_quiet(s)?
+            };
             last_send = monotonic_ns();
             if sent == 0 {
                 first_send = last_send;
@@ -391,6 +400,7 @@ pub fn replay(source: &mut dyn Source, opts: &ReplayOptions) -> Result<ReplayRep
                 undelivered += 1;
             }
         }
+        publisher.wake()?;
         loops += 1;
         if !opts.looped || STOP.load(Ordering::Relaxed) {
             interrupted |= STOP.load(Ordering::Relaxed);
@@ -400,6 +410,8 @@ pub fn replay(source: &mut dyn Source, opts: &ReplayOptions) -> Result<ReplayRep
         t_offset += last_t + 1.0 / fs;
         source.rewind()?;
     }
+    // The last quiet sends of an unpaced run.
+    publisher.wake()?;
     let paced = hist.count() > 0;
     let us = |ns: u64| if paced { ns as f64 * 1e-3 } else { f64::NAN };
     let duration_s = (last_send.saturating_sub(first_send)) as f64 * 1e-9;
