@@ -5,6 +5,7 @@
 //! impossible option), 1 when the system fails (I/O).
 
 mod analyze;
+mod bench;
 mod logargs;
 mod monitor;
 mod plot;
@@ -31,6 +32,9 @@ enum Command {
     Monitor(monitor::MonitorArgs),
     /// Play a recorded drop log into the sample feed as if it were live.
     Replay(replay::ReplayArgs),
+    /// Benchmarks of the live path on this machine.
+    #[command(subcommand)]
+    Bench(bench::BenchCommand),
 }
 
 /// An error with the exit status it calls for.
@@ -59,6 +63,7 @@ fn main() -> ExitCode {
         Command::Plot(cmd) => plot::run(&cmd),
         Command::Monitor(args) => monitor::run(&args),
         Command::Replay(args) => replay::run(&args),
+        Command::Bench(cmd) => bench::run(&cmd),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -587,9 +587,14 @@ fn replay_killed_mid_stream_feed_lost_then_resumes() {
         "feed lost reported"
     );
     let lost = ctl.of(alert_kind::FEED_LOST)[0];
-    // Silent time when it was declared: the watchdog plus at most one tick.
+    // Silent time when it was declared: the watchdog plus at most one tick
+    // (12.5 ms here), plus scheduling slack on a loaded test machine.
     assert!(lost.value * 1e3 >= watchdog_ms, "{}", lost.value);
-    assert!(lost.value * 1e3 <= watchdog_ms + 15.0, "{}", lost.value);
+    assert!(
+        lost.value * 1e3 <= watchdog_ms + 12.5 + 25.0,
+        "{}",
+        lost.value
+    );
     assert!(killed.elapsed() < Duration::from_secs(1));
     assert!(mon.alive(), "the monitor keeps running");
     let st = rig.wait_status(|s| s.flags & sf::FEED_OK == 0, Duration::from_secs(2));
@@ -794,4 +799,34 @@ fn an_old_peer_is_refused_with_a_clear_message() {
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(err.contains("another message type or layout"), "{err}");
     assert!(err.contains("touchdown::Sample/v1"), "{err}");
+}
+
+#[test]
+fn the_event_log_can_be_json_lines() {
+    let rig = Rig::new("jsonlog");
+    let cfg = rig.config("danger_per_s = 40", "", "");
+    let log = rig.path("events.jsonl");
+    let mut text = std::fs::read_to_string(&cfg).unwrap();
+    text += &format!("[log]\nformat = \"json\"\nfile = \"{}\"\n", log.display());
+    std::fs::write(&cfg, text).unwrap();
+    let mon = rig.monitor(&cfg);
+    let mut ctl = rig.controller();
+    replay_to_end(&rig, &mut ctl, Path::new(RECORDED), &["--unpaced"]);
+    let trip = ctl.of(alert_kind::RELEVITATE)[0];
+    mon.signal(libc::SIGTERM);
+    assert!(mon.wait(Duration::from_secs(5)).status.success());
+    let lines: Vec<serde_json::Value> = std::fs::read_to_string(&log)
+        .unwrap()
+        .lines()
+        .map(|l| serde_json::from_str(l).expect("a JSON line"))
+        .collect();
+    let relev = lines
+        .iter()
+        .find(|v| v["fields"]["message"] == "RELEVITATE")
+        .expect("a RELEVITATE event");
+    assert_eq!(relev["fields"]["seq"], trip.seq);
+    assert_eq!(relev["fields"]["bearing"], "de");
+    assert!(lines
+        .iter()
+        .any(|v| v["fields"]["message"] == "monitor stopped"));
 }

@@ -151,3 +151,24 @@ fn both_sides_get_the_same_qos() {
     );
     drop(weak);
 }
+
+/// `deploy/iceoryx2/iceoryx2.toml` is a valid iceoryx2 config (it is
+/// iceoryx2's defaults; regenerate with TOUCHDOWN_WRITE_ICEORYX2_CONFIG=1).
+#[test]
+fn the_deployed_iceoryx2_config_is_valid() {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../../deploy/iceoryx2/iceoryx2.toml");
+    if std::env::var_os("TOUCHDOWN_WRITE_ICEORYX2_CONFIG").is_some() {
+        let text = toml::to_string(&iceoryx2::config::Config::default()).unwrap();
+        let head = "# iceoryx2 0.10 configuration for touchdown (iceoryx2's defaults, written by\n\
+                    # the feed crate's test; see deploy/OPERATIONS.md). Install as\n\
+                    # /etc/iceoryx2/iceoryx2.toml. touchdown's services set their own QoS;\n\
+                    # what matters here is the shared root (/tmp/iceoryx2, /dev/shm/iox2_*)\n\
+                    # and dead-node clean-up on node creation and service open.\n\n";
+        std::fs::write(&path, format!("{head}{text}")).unwrap();
+    }
+    let fp = iceoryx2::prelude::FilePath::new(path.to_str().unwrap().as_bytes()).unwrap();
+    let cfg = iceoryx2::config::Config::from_file(&fp).expect("valid iceoryx2 config");
+    assert!(cfg.global.node.cleanup_dead_nodes_on_creation);
+    assert!(cfg.global.service.cleanup_dead_nodes_on_open);
+}

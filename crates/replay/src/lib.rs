@@ -263,7 +263,7 @@ pub struct ReplayReport {
 
 /// Sleeps until `deadline_ns` on CLOCK_MONOTONIC (absolute, so wake-up
 /// errors never accumulate).
-fn sleep_until(deadline_ns: u64) {
+pub fn sleep_until(deadline_ns: u64) {
     let ts = libc::timespec {
         tv_sec: (deadline_ns / 1_000_000_000) as libc::time_t,
         tv_nsec: (deadline_ns % 1_000_000_000) as libc::c_long,

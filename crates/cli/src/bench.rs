@@ -1,0 +1,435 @@
+//! `touchdown bench live`: latency, throughput and CPU of the live path on
+//! this machine, with a real monitor process and real iceoryx2 services.
+//!
+//! 1. **10 kHz feed**: this process publishes a two-bearing feed at 10 kHz
+//!    (absolute deadlines); the monitor's status gives the send -> decision
+//!    latency of every sample, `/proc` its CPU time.
+//! 2. **Relevitate wake-up**: a feed that crosses the danger setpoint every
+//!    30 samples (window 10, non-latching); a listener thread of this
+//!    process, blocked on `relevitate`, takes its wake-up time minus the
+//!    send time of the crossing sample (carried in the alert).
+//! 3. **Lossless rate**: as fast as the monitor takes (publisher waits for
+//!    room, one wake-up per 32 samples); no sample may be missing.
+//!
+//! Each of 1 and 2 runs with the monitor blocking (epoll) and busy-polling.
+
+use crate::Failure;
+use clap::{Args, Subcommand};
+use std::process::{Child, Command, Stdio};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+use touchdown_feed::latency::Histogram;
+use touchdown_feed::{
+    alert_kind, monotonic_ns, Backpressure, Ipc, Sample, SamplePublisher, ServiceNames, Status,
+};
+
+#[derive(Subcommand, Debug)]
+pub enum BenchCommand {
+    /// Latency publish -> decision and -> relevitate wake-up, lossless rate, CPU at 10 kHz.
+    Live(LiveArgs),
+}
+
+#[derive(Args, Debug)]
+pub struct LiveArgs {
+    /// Length of the 10 kHz run, s.
+    #[arg(long, value_name = "S", default_value_t = 5.0)]
+    pub seconds: f64,
+    /// Relevitate trips to time.
+    #[arg(long, value_name = "N", default_value_t = 1000)]
+    pub trips: u64,
+    /// Samples in the lossless-rate run.
+    #[arg(long, value_name = "N", default_value_t = 2_000_000)]
+    pub samples: u64,
+    /// Skip the busy-poll runs.
+    #[arg(long)]
+    pub blocking_only: bool,
+    /// Run the monitor's sample loop and this process's publisher and
+    /// listener at SCHED_FIFO with this priority (as deploy/ does; needs
+    /// root or CAP_SYS_NICE). 0: normal scheduling.
+    #[arg(long, value_name = "PRIO", default_value_t = 0)]
+    pub fifo: i32,
+    /// One JSON object instead of the table.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// Puts thread or process `tid` (0: the calling thread) at SCHED_FIFO `prio`.
+fn set_fifo(tid: i32, prio: i32) -> anyhow::Result<()> {
+    if prio <= 0 {
+        return Ok(());
+    }
+    let param = libc::sched_param {
+        sched_priority: prio,
+    };
+    // SAFETY: a valid sched_param; tid is ours or our child's.
+    if unsafe { libc::sched_setscheduler(tid, libc::SCHED_FIFO, &param) } != 0 {
+        anyhow::bail!(
+            "SCHED_FIFO {prio}: {} (needs root or CAP_SYS_NICE)",
+            std::io::Error::last_os_error()
+        );
+    }
+    Ok(())
+}
+
+pub fn run(cmd: &BenchCommand) -> Result<(), Failure> {
+    let BenchCommand::Live(args) = cmd;
+    live(args).map_err(|e| Failure {
+        status: 1,
+        error: e,
+    })
+}
+
+struct Monitor {
+    child: Child,
+}
+
+impl Drop for Monitor {
+    fn drop(&mut self) {
+        // SAFETY: kill(2) on our own child.
+        unsafe {
+            libc::kill(self.child.id() as i32, libc::SIGTERM);
+        }
+        let start = Instant::now();
+        while matches!(self.child.try_wait(), Ok(None)) {
+            if start.elapsed() > Duration::from_secs(3) {
+                let _ = self.child.kill();
+            }
+            std::thread::sleep(Duration::from_millis(10));
+        }
+        let _ = self.child.wait();
+    }
+}
+
+struct Bench {
+    dir: tempfile::TempDir,
+    node: iceoryx2::node::Node<Ipc>,
+    run: u32,
+    fifo: i32,
+}
+
+impl Bench {
+    fn names(&self) -> ServiceNames {
+        ServiceNames::with_prefix(&format!(
+            "touchdown-bench-{}-{}",
+            std::process::id(),
+            self.run
+        ))
+    }
+
+    fn monitor(
+        &mut self,
+        window: u64,
+        setpoints: &str,
+        alarm: &str,
+        busy: bool,
+    ) -> anyhow::Result<(Monitor, ServiceNames)> {
+        self.run += 1;
+        let names = self.names();
+        let prefix = names.samples.trim_end_matches("/samples").to_string();
+        let cfg = format!(
+            "fs_hz = 10000\nwindow_samples = {window}\nstatus_rate_hz = 20\n\
+             [services]\nprefix = \"{prefix}\"\n\
+             [[bearing]]\nname = \"de\"\nplane = 0\nclearance_m = 250e-6\n\
+             [[bearing]]\nname = \"nde\"\nplane = 1\nclearance_m = 250e-6\n\
+             [setpoints.vval]\n{setpoints}\n[alarm]\n{alarm}\n\
+             [channel]\nflatline_samples = 0\nwatchdog_ms = 1000\n\
+             [capture]\non = \"never\"\n[runtime]\nwait = \"{}\"\n",
+            if busy { "busy-poll" } else { "blocking" }
+        );
+        let path = self.dir.path().join(format!("monitor-{}.toml", self.run));
+        std::fs::write(&path, cfg)?;
+        let child = Command::new(std::env::current_exe()?)
+            .args(["monitor", "--config"])
+            .arg(&path)
+            .env("RUST_LOG", "warn")
+            .stdout(Stdio::null())
+            .stderr(Stdio::null())
+            .spawn()?;
+        let m = Monitor { child };
+        self.status(&names, |_| true, Duration::from_secs(10))?;
+        // The main thread (pid) is the sample loop.
+        set_fifo(m.child.id() as i32, self.fifo)?;
+        Ok((m, names))
+    }
+
+    fn status(
+        &self,
+        names: &ServiceNames,
+        pred: impl Fn(&Status) -> bool,
+        timeout: Duration,
+    ) -> anyhow::Result<Status> {
+        let svc = touchdown_feed::open_status(&self.node, &names.status)?;
+        let sub = svc
+            .subscriber_builder()
+            .create()
+            .map_err(|e| anyhow::anyhow!("status subscriber: {e:?}"))?;
+        let start = Instant::now();
+        while start.elapsed() < timeout {
+            while let Ok(Some(s)) = sub.receive() {
+                if pred(&s) {
+                    return Ok(*s);
+                }
+            }
+            std::thread::sleep(Duration::from_millis(5));
+        }
+        anyhow::bail!("the monitor did not report as expected within {timeout:?}")
+    }
+}
+
+fn publisher(
+    node: &iceoryx2::node::Node<Ipc>,
+    names: &ServiceNames,
+    bp: Backpressure,
+) -> anyhow::Result<SamplePublisher> {
+    let p = SamplePublisher::new(node, names, bp)?;
+    let start = Instant::now();
+    while p.subscribers() == 0 {
+        if start.elapsed() > Duration::from_secs(5) {
+            anyhow::bail!("the monitor did not subscribe");
+        }
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    p.update_connections()?;
+    std::thread::sleep(Duration::from_millis(100));
+    Ok(p)
+}
+
+fn circle(i: u64) -> Sample {
+    let mut s = Sample::new(i, i as f64 * 1e-4, 5000.0, false, 2);
+    let w = 0.2 * i as f64;
+    let a = 20e-6;
+    s.xy_m[0] = [a * w.cos(), a * w.sin()];
+    s.xy_m[1] = [a * w.sin(), a * w.cos()];
+    s
+}
+
+/// CPU time (user + system) of process `pid`, s.
+fn cpu_s(pid: u32) -> anyhow::Result<f64> {
+    let stat = std::fs::read_to_string(format!("/proc/{pid}/stat"))?;
+    let rest = stat
+        .rsplit_once(')')
+        .map(|(_, r)| r)
+        .ok_or_else(|| anyhow::anyhow!("odd /proc/{pid}/stat"))?;
+    let f: Vec<&str> = rest.split_whitespace().collect();
+    // After the command: state is field 3, utime 14, stime 15.
+    let ticks: f64 = f[11].parse::<f64>()? + f[12].parse::<f64>()?;
+    // SAFETY: sysconf has no preconditions.
+    let hz = unsafe { libc::sysconf(libc::_SC_CLK_TCK) } as f64;
+    Ok(ticks / hz)
+}
+
+#[derive(Debug, Clone, Copy, Default)]
+struct Quantiles {
+    n: u64,
+    p50_us: f64,
+    p99_us: f64,
+    p999_us: f64,
+    max_us: f64,
+}
+
+fn q_of(h: &Histogram) -> Quantiles {
+    Quantiles {
+        n: h.count(),
+        p50_us: h.quantile_ns(0.5) as f64 * 1e-3,
+        p99_us: h.quantile_ns(0.99) as f64 * 1e-3,
+        p999_us: h.quantile_ns(0.999) as f64 * 1e-3,
+        max_us: h.max_ns() as f64 * 1e-3,
+    }
+}
+
+struct FeedRun {
+    decision: Quantiles,
+    cpu_percent: f64,
+    missing: u64,
+    lateness_p99_us: f64,
+}
+
+/// Phase 1: the 10 kHz feed.
+fn feed_10khz(b: &mut Bench, seconds: f64, busy: bool) -> anyhow::Result<FeedRun> {
+    let (mon, names) = b.monitor(1000, "danger_per_s = 1e6", "", busy)?;
+    let p = publisher(&b.node, &names, Backpressure::Discard)?;
+    let n = (seconds * 10_000.0) as u64;
+    let cpu0 = cpu_s(mon.child.id())?;
+    let wall0 = Instant::now();
+    let t0 = monotonic_ns() + 1_000_000;
+    let mut late = Histogram::new();
+    for i in 0..n {
+        let deadline = t0 + i * 100_000;
+        touchdown_replay::sleep_until(deadline);
+        late.add(monotonic_ns().saturating_sub(deadline));
+        p.send(circle(i))?;
+    }
+    let st = b.status(&names, |s| s.received >= n, Duration::from_secs(5))?;
+    let cpu = cpu_s(mon.child.id())? - cpu0;
+    let wall = wall0.elapsed().as_secs_f64();
+    Ok(FeedRun {
+        decision: Quantiles {
+            n: st.decision_count,
+            p50_us: st.decision_p50_ns as f64 * 1e-3,
+            p99_us: st.decision_p99_ns as f64 * 1e-3,
+            p999_us: st.decision_p999_ns as f64 * 1e-3,
+            max_us: st.decision_max_ns as f64 * 1e-3,
+        },
+        cpu_percent: 100.0 * cpu / wall,
+        missing: st.missing,
+        lateness_p99_us: late.quantile_ns(0.99) as f64 * 1e-3,
+    })
+}
+
+/// Phase 2: crossing sample sent -> relevitate wake-up in this process.
+fn relevitate_wakeup(b: &mut Bench, trips: u64, busy: bool) -> anyhow::Result<Quantiles> {
+    // Window 10: a step of 0.5 clearance is Vval 500 /s for 10 samples.
+    let (_mon, names) = b.monitor(10, "danger_per_s = 250", "latching = false", busy)?;
+    let done = Arc::new(AtomicBool::new(false));
+    let (ready_tx, ready_rx) = crossbeam_channel::bounded(1);
+    let listener = {
+        let names = names.clone();
+        let done = done.clone();
+        let fifo = b.fifo;
+        std::thread::spawn(move || -> anyhow::Result<Histogram> {
+            set_fifo(0, fifo)?;
+            let node =
+                touchdown_feed::node(&format!("touchdown-bench-l-{}", std::process::id()), false)?;
+            let relev = touchdown_feed::open_relevitate(&node, &names.relevitate)?;
+            let alerts = touchdown_feed::open_alerts(&node, &names.alerts)?;
+            let l = relev
+                .listener_builder()
+                .create()
+                .map_err(|e| anyhow::anyhow!("listener: {e:?}"))?;
+            let sub = alerts
+                .subscriber_builder()
+                .create()
+                .map_err(|e| anyhow::anyhow!("alerts: {e:?}"))?;
+            let _ = sub.has_samples();
+            let _ = ready_tx.send(());
+            let mut h = Histogram::new();
+            while h.count() < trips && !done.load(Ordering::Relaxed) {
+                let mut woke = 0;
+                let _ = l.timed_wait(|_| woke += 1, Duration::from_millis(100));
+                if woke == 0 {
+                    continue;
+                }
+                let t = monotonic_ns();
+                while let Ok(Some(a)) = sub.receive() {
+                    if a.kind == alert_kind::RELEVITATE && a.sample_sent_ns > 0 {
+                        h.add(t.saturating_sub(a.sample_sent_ns));
+                    }
+                }
+            }
+            Ok(h)
+        })
+    };
+    let _ = ready_rx.recv_timeout(Duration::from_secs(5));
+    std::thread::sleep(Duration::from_millis(50));
+    let p = publisher(&b.node, &names, Backpressure::Discard)?;
+    let t0 = monotonic_ns() + 1_000_000;
+    let limit = Instant::now() + Duration::from_secs(5 + trips * 30 / 10_000 * 2);
+    let mut i = 0u64;
+    while !listener.is_finished() && Instant::now() < limit {
+        let deadline = t0 + i * 100_000;
+        touchdown_replay::sleep_until(deadline);
+        let mut s = Sample::new(i, i as f64 * 1e-4, 5000.0, false, 2);
+        let x = if (i / 30) % 2 == 0 { 0.0 } else { 125e-6 };
+        s.xy_m[0] = [x, 0.0];
+        s.xy_m[1] = [0.0, 0.0];
+        p.send(s)?;
+        i += 1;
+    }
+    done.store(true, Ordering::Relaxed);
+    let h = listener
+        .join()
+        .map_err(|_| anyhow::anyhow!("listener thread panicked"))??;
+    Ok(q_of(&h))
+}
+
+/// Phase 3: as fast as the monitor takes.
+fn lossless(b: &mut Bench, samples: u64) -> anyhow::Result<(f64, u64, u64)> {
+    let (_mon, names) = b.monitor(1000, "danger_per_s = 1e6", "", false)?;
+    let p = publisher(&b.node, &names, Backpressure::Block)?;
+    let t0 = monotonic_ns();
+    for i in 0..samples {
+        if i % 32 == 31 {
+            p.send(circle(i))?;
+        } else {
+            p.send_quiet(circle(i))?;
+        }
+    }
+    p.wake()?;
+    let st = b.status(&names, |s| s.received >= samples, Duration::from_secs(30))?;
+    // The monitor's clock of its last sample is not shared; the last send
+    // returned with at most one buffer (1024 samples) still in flight.
+    let t1 = monotonic_ns();
+    let rate = samples as f64 / ((t1 - t0) as f64 * 1e-9);
+    Ok((rate, st.received, st.missing))
+}
+
+fn live(args: &LiveArgs) -> anyhow::Result<()> {
+    touchdown_feed::quiet_iceoryx2_logs();
+    let mut b = Bench {
+        dir: tempfile::tempdir()?,
+        node: touchdown_feed::node(&format!("touchdown-bench-{}", std::process::id()), false)?,
+        run: 0,
+        fifo: args.fifo,
+    };
+    set_fifo(0, args.fifo)?;
+    let mut modes = vec![false];
+    if !args.blocking_only {
+        modes.push(true);
+    }
+    let mut out = serde_json::Map::new();
+    for &busy in &modes {
+        let mode = if busy { "busy-poll" } else { "blocking" };
+        eprintln!("bench: 10 kHz feed, monitor {mode}, {} s ...", args.seconds);
+        let f = feed_10khz(&mut b, args.seconds, busy)?;
+        eprintln!(
+            "bench: relevitate wake-up, monitor {mode}, {} trips ...",
+            args.trips
+        );
+        let r = relevitate_wakeup(&mut b, args.trips, busy)?;
+        let qj = |q: &Quantiles| serde_json::json!({"n": q.n, "p50_us": q.p50_us, "p99_us": q.p99_us, "p99_9_us": q.p999_us, "max_us": q.max_us});
+        out.insert(
+            mode.into(),
+            serde_json::json!({
+                "decision_latency": qj(&f.decision),
+                "relevitate_wakeup": qj(&r),
+                "monitor_cpu_percent_at_10khz": f.cpu_percent,
+                "missing_at_10khz": f.missing,
+                "publisher_lateness_p99_us": f.lateness_p99_us,
+            }),
+        );
+        if !args.json {
+            println!("monitor {mode}:");
+            let row = |what: &str, q: &Quantiles| {
+                println!(
+                    "  {what:<38} median {:>7.1} us  p99 {:>7.1} us  p99.9 {:>7.1} us  max {:>8.1} us  (n = {})",
+                    q.p50_us, q.p99_us, q.p999_us, q.max_us, q.n
+                )
+            };
+            row("send -> decision at 10 kHz", &f.decision);
+            row("crossing send -> relevitate wake-up", &r);
+            println!(
+                "  monitor CPU at 10 kHz: {:.1} % of one core; missing samples: {}",
+                f.cpu_percent, f.missing
+            );
+        }
+    }
+    eprintln!("bench: lossless rate, {} samples ...", args.samples);
+    let (rate, received, missing) = lossless(&mut b, args.samples)?;
+    out.insert(
+        "lossless".into(),
+        serde_json::json!({"samples_per_s": rate, "received": received, "missing": missing}),
+    );
+    if args.json {
+        println!(
+            "{}",
+            serde_json::to_string_pretty(&serde_json::Value::Object(out))?
+        );
+    } else {
+        println!(
+            "lossless: {:.0} samples/s sustained ({received} received, {missing} missing; publisher waits for room, one wake-up per 32 samples)",
+            rate
+        );
+    }
+    Ok(())
+}
