@@ -128,11 +128,16 @@ fn status(names: &ServiceNames, json: bool, timeout_ms: u64) -> Result<(), Failu
     })?;
     let start = Instant::now();
     let mut latest: Option<Status> = None;
+    // A status older than this is stale: its monitor stopped publishing (a
+    // monitor killed with SIGKILL leaves its last status in the service's
+    // history until dead-node clean-up).
+    let stale_ns = 1_500_000_000u64;
+    let age = |s: &Status| touchdown_feed::monotonic_ns().saturating_sub(s.sent_ns);
     while start.elapsed() < Duration::from_millis(timeout_ms) {
         while let Ok(Some(s)) = sub.receive() {
             latest = Some(*s);
         }
-        if latest.is_some() {
+        if latest.as_ref().is_some_and(|s| age(s) < stale_ns) {
             break;
         }
         std::thread::sleep(Duration::from_millis(5));
@@ -146,6 +151,17 @@ fn status(names: &ServiceNames, json: bool, timeout_ms: u64) -> Result<(), Failu
             ),
         });
     };
+    if age(&st) >= stale_ns {
+        return Err(Failure {
+            status: 1,
+            error: anyhow::anyhow!(
+                "the last status on {} is {:.1} s old (monitor pid {}): that monitor is not running",
+                names.status,
+                age(&st) as f64 * 1e-9,
+                st.pid
+            ),
+        });
+    }
     if json {
         println!("{}", serde_json::to_string_pretty(&status_json(&st))?);
     } else {
