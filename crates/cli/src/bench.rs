@@ -11,7 +11,7 @@
 //! 3. **Lossless rate**: as fast as the monitor takes (publisher waits for
 //!    room, one wake-up per 32 samples); no sample may be missing.
 //!
-//! Each of 1 and 2 runs with the monitor blocking (epoll) and busy-polling.
+//! Each of 1 and 2 runs with the monitor blocking and busy-polling.
 
 use crate::Failure;
 use clap::{Args, Subcommand};

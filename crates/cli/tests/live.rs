@@ -830,3 +830,27 @@ fn the_event_log_can_be_json_lines() {
         .iter()
         .any(|v| v["fields"]["message"] == "monitor stopped"));
 }
+
+#[test]
+fn the_monitor_survives_an_interrupted_wait_and_stops_on_sigterm() {
+    let rig = Rig::new("sigstop");
+    let cfg = rig.config("danger_per_s = 40", "", "watchdog_ms = 1000");
+    let mut mon = rig.monitor(&cfg);
+    // SIGSTOP/SIGCONT interrupts the blocking wait (EINTR): not a stop request.
+    mon.signal(libc::SIGSTOP);
+    std::thread::sleep(Duration::from_millis(50));
+    mon.signal(libc::SIGCONT);
+    std::thread::sleep(Duration::from_millis(200));
+    assert!(mon.alive(), "an interrupted wait must not end the monitor");
+    let mut ctl = rig.controller();
+    replay_to_end(&rig, &mut ctl, Path::new(RECORDED), &["--unpaced"]);
+    assert_eq!(ctl.of(alert_kind::RELEVITATE).len(), 1);
+    let t = Instant::now();
+    mon.signal(libc::SIGTERM);
+    let out = mon.wait(Duration::from_secs(5));
+    assert!(out.status.success());
+    assert!(
+        t.elapsed() < Duration::from_secs(1),
+        "stops within a tick or so"
+    );
+}

@@ -29,7 +29,7 @@
 //! An iceoryx2 subscriber cannot block on its own: it can only poll. A
 //! protection monitor that busy-polls burns a core for nothing at 10 kHz, so
 //! every sample publisher notifies the `wake` event right after each send,
-//! and the monitor blocks in a `WaitSet` (epoll) on its listener. That costs a
+//! and the monitor blocks on its listener (a socket receive). That costs a
 //! syscall per sample on each side (about 20 us round trip on a 2-core
 //! machine) and almost no CPU between samples. A busy-poll mode can be built
 //! on the same services (poll `receive()`); it trades a core for ~5 us.
@@ -190,8 +190,8 @@ fn service_name(name: &str) -> Result<ServiceName, FeedError> {
 }
 
 /// Creates an iceoryx2 node named `name`. `handle_signals`: whether
-/// iceoryx2's WaitSets report SIGINT/SIGTERM (the monitor wants that; a
-/// busy loop handles signals itself).
+/// iceoryx2 WaitSets and `node.wait` report SIGINT/SIGTERM. touchdown's own
+/// loops handle signals themselves and pass `false`.
 pub fn node(name: &str, handle_signals: bool) -> Result<Node<Ipc>, FeedError> {
     let node_name = NodeName::new(name).map_err(|_| FeedError::NodeName { name: name.into() })?;
     NodeBuilder::new()

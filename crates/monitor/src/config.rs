@@ -54,7 +54,7 @@ pub struct MonitorFile {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Default)]
 #[serde(rename_all = "kebab-case")]
 pub enum WaitMode {
-    /// Block in an iceoryx2 WaitSet (epoll) on the wake event: ~0 % CPU
+    /// Block on the wake event's listener: ~0 % CPU
     /// between samples, a wake-up (~10-20 us) per sample.
     #[default]
     Blocking,

@@ -2,9 +2,9 @@
 //!
 //! ## Threads
 //!
-//! * **Sample loop** (the calling thread): blocks in an iceoryx2 `WaitSet`
-//!   on the `wake` event (every sample publisher notifies it after each
-//!   send) and on an interval tick. On each wake it drains the subscriber,
+//! * **Sample loop** (the calling thread): blocks on the `wake` event's
+//!   listener (every sample publisher notifies it after each send) with a
+//!   timeout at the next tick. On each wake it drains the subscriber,
 //!   runs the alarm logic per sample and, when a sample completes the danger
 //!   vote, publishes the alert and notifies `relevitate` *on that sample,
 //!   before anything else*: other alerts, capture and logging come after.
@@ -12,7 +12,7 @@
 //!   channels are preallocated bounded arrays) and does no I/O: capture and
 //!   logging are `try_send`s to other threads, which never block; a full
 //!   queue drops the item and counts it (status `dropped_log_events`).
-//!   Blocking in epoll instead of busy polling costs a wake-up (some 10 us
+//!   Blocking on the listener instead of busy polling costs a wake-up (some 10 us
 //!   on a 2-core machine) and keeps the monitor near 0 % CPU between
 //!   samples; busy polling would take a core from the AMB controller.
 //! * **Capture thread**: keeps the pre-trigger ring of samples and writes a
@@ -33,8 +33,9 @@
 //! ## Start and stop
 //!
 //! At start, dead nodes are cleaned up (a monitor killed with `kill -9`
-//! restarts cleanly). SIGINT and SIGTERM end the loop (iceoryx2's WaitSet
-//! reports them); the threads finish their work (a capture in progress is
+//! restarts cleanly). SIGINT and SIGTERM end the loop (our own handlers set a
+//! flag; any other interrupted wait, e.g. SIGSTOP/SIGCONT, is ignored); the
+//! threads finish their work (a capture in progress is
 //! written out) and the node is dropped, removing its resources.
 
 use crate::alarm::{AlarmEvent, AlarmLogic, NO_BEARING};
@@ -45,7 +46,6 @@ use iceoryx2::port::notifier::Notifier;
 use iceoryx2::port::publisher::Publisher;
 use iceoryx2::port::subscriber::Subscriber;
 use iceoryx2::prelude::*;
-use iceoryx2::waitset::WaitSetRunResult;
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
@@ -61,8 +61,8 @@ pub enum DaemonError {
     Feed(#[from] FeedError),
     #[error(transparent)]
     Engine(#[from] crate::alarm::EngineError),
-    #[error("iceoryx2 wait set: {0}")]
-    WaitSet(String),
+    #[error("waiting for samples keeps failing: {0}")]
+    Wait(String),
     #[error("cannot lock memory (runtime.lock_memory; needs CAP_IPC_LOCK or LimitMEMLOCK=infinity): {0}")]
     LockMemory(std::io::Error),
     #[error("cannot start the {0} thread: {1}")]
@@ -151,7 +151,7 @@ fn lock_memory() -> std::io::Result<()> {
 pub fn run(cfg: &MonitorConfig, stop: Option<Arc<AtomicBool>>) -> Result<RunSummary, DaemonError> {
     touchdown_feed::quiet_iceoryx2_logs();
     let names = &cfg.services;
-    let node = touchdown_feed::node(&format!("touchdown-monitor-{}", std::process::id()), true)?;
+    let node = touchdown_feed::node(&format!("touchdown-monitor-{}", std::process::id()), false)?;
     let (cleaned, failed) = touchdown_feed::cleanup_dead_nodes(&node);
     if cleaned + failed > 0 {
         tracing::info!(
@@ -222,17 +222,6 @@ pub fn run(cfg: &MonitorConfig, stop: Option<Arc<AtomicBool>>) -> Result<RunSumm
     let tick_ns = status_period_ns
         .min((cfg.channel.watchdog_ms * 1e6 / 4.0) as u64)
         .max(1_000_000);
-    let waitset = WaitSetBuilder::new()
-        .signal_handling_mode(SignalHandlingMode::HandleTerminationRequests)
-        .create::<Ipc>()
-        .map_err(|e| DaemonError::WaitSet(format!("{e:?}")))?;
-    let wake_guard = waitset
-        .attach_notification(&ports.listener)
-        .map_err(|e| DaemonError::WaitSet(format!("{e:?}")))?;
-    let _tick_guard = waitset
-        .attach_interval(Duration::from_nanos(tick_ns))
-        .map_err(|e| DaemonError::WaitSet(format!("{e:?}")))?;
-
     tracing::info!(
         config_samples = %names.samples,
         relevitate = %names.relevitate,
@@ -264,22 +253,61 @@ pub fn run(cfg: &MonitorConfig, stop: Option<Arc<AtomicBool>>) -> Result<RunSumm
         failed: None,
         latency: touchdown_feed::latency::Histogram::new(),
     };
+    // Our own SIGINT/SIGTERM handlers: a flag, checked after every wake-up
+    // and at least once per tick. (iceoryx2's WaitSet would handle them too,
+    // but it reports *any* interrupted wait as an interrupt, so a SIGSTOP /
+    // SIGCONT or a debugger attaching would end the monitor; and it
+    // allocates on every wake-up.)
+    install_signal_handlers();
     let mut result = Ok(());
+    let mut next_tick = monotonic_ns();
+    let mut wait_errors = 0u32;
     match cfg.runtime.wait {
         WaitMode::Blocking => loop {
-            let r = waitset.wait_and_process_once(|id| {
-                if id.has_event_from(&wake_guard) {
-                    let _ = state.ports.listener.try_wait(|_| {});
-                }
-                state.drain();
+            let now = monotonic_ns();
+            let timeout = Duration::from_nanos(next_tick.saturating_sub(now).max(1000));
+            // Blocks until a publisher notifies `wake` (or the tick is due);
+            // collects the notifications, allocation-free.
+            let waited = state.ports.listener.timed_wait(|_| {}, timeout);
+            state.drain();
+            let now = monotonic_ns();
+            if now >= next_tick {
+                next_tick = now + tick_ns;
                 state.tick();
-                CallbackProgression::Continue
-            });
-            match r {
-                Ok(WaitSetRunResult::TerminationRequest) | Ok(WaitSetRunResult::Interrupt) => break,
-                Ok(_) => {}
+            }
+            if SIGNALLED.load(Ordering::Relaxed)
+                || stop.as_ref().is_some_and(|s| s.load(Ordering::Relaxed))
+            {
+                break;
+            }
+            if let Some(e) = state.failed.take() {
+                result = Err(e.into());
+                break;
+            }
+            // An interrupted wait (a signal that is not a stop request) is
+            // harmless; a wait that keeps failing is not.
+            match waited {
+                Ok(_) => wait_errors = 0,
                 Err(e) => {
-                    result = Err(DaemonError::WaitSet(format!("{e:?}")));
+                    wait_errors += 1;
+                    if wait_errors > 1000 {
+                        result = Err(DaemonError::Wait(format!("{e:?}")));
+                        break;
+                    }
+                }
+            }
+        },
+        WaitMode::BusyPoll => loop {
+            state.drain();
+            let now = monotonic_ns();
+            if now >= next_tick {
+                next_tick = now + tick_ns;
+                // Keep the wake event's queue from filling up.
+                let _ = state.ports.listener.try_wait(|_| {});
+                state.tick();
+                if SIGNALLED.load(Ordering::Relaxed)
+                    || stop.as_ref().is_some_and(|s| s.load(Ordering::Relaxed))
+                {
                     break;
                 }
             }
@@ -287,35 +315,8 @@ pub fn run(cfg: &MonitorConfig, stop: Option<Arc<AtomicBool>>) -> Result<RunSumm
                 result = Err(e.into());
                 break;
             }
-            if stop.as_ref().is_some_and(|s| s.load(Ordering::Relaxed)) {
-                break;
-            }
+            std::hint::spin_loop();
         },
-        WaitMode::BusyPoll => {
-            // No WaitSet, so no iceoryx2 signal handling: our own.
-            install_signal_handlers();
-            let mut next_tick = monotonic_ns();
-            loop {
-                state.drain();
-                let now = monotonic_ns();
-                if now >= next_tick {
-                    next_tick = now + tick_ns;
-                    // Keep the wake event's queue from filling up.
-                    let _ = state.ports.listener.try_wait(|_| {});
-                    state.tick();
-                    if SIGNALLED.load(Ordering::Relaxed)
-                        || stop.as_ref().is_some_and(|s| s.load(Ordering::Relaxed))
-                    {
-                        break;
-                    }
-                }
-                if let Some(e) = state.failed.take() {
-                    result = Err(e.into());
-                    break;
-                }
-                std::hint::spin_loop();
-            }
-        }
     }
     let summary = RunSummary {
         received: state.logic.fill_received(),
