@@ -227,6 +227,7 @@ pub fn status_json(st: &Status) -> serde_json::Value {
         "trips": st.trips,
         "resets": st.resets,
         "feed_losses": st.feed_losses,
+        "timebase_errors": st.timebase_errors,
         "dropped_log_events": st.dropped_log_events,
         "decision_latency_us": {
             "count": st.decision_count,
@@ -265,6 +266,13 @@ fn status_table(st: &Status) -> String {
         "samples {}  last seq {}  missing {}  faulty {}  alerts {}  dangers {}  trips {}  resets {}  feed losses {}",
         st.received, st.last_seq, st.missing, st.faults, st.alerts, st.dangers, st.trips, st.resets, st.feed_losses
     );
+    if st.timebase_errors > 0 {
+        let _ = writeln!(
+            s,
+            "WARNING: {} samples' acquisition times disagree with the configured fs_hz",
+            st.timebase_errors
+        );
+    }
     if st.decision_count > 0 {
         let _ = writeln!(
             s,

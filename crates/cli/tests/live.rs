@@ -389,6 +389,7 @@ fn recorded_drop_relevitates_on_exactly_the_offline_crossing_sample() {
     assert_eq!(trip.first_out_bearing, first.bearing);
     let st = rig.wait_status(|s| s.received == 30_001, Duration::from_secs(5));
     assert_eq!(st.missing, 0, "unpaced replay is lossless");
+    assert_eq!(st.timebase_errors, 0, "the log's times agree with fs");
     assert_ne!(st.flags & sf::TRIPPED, 0);
     drop(mon);
     let _ = rig.dir.path();

@@ -132,6 +132,13 @@ pub mod alert_kind {
     pub const DISARMED: u32 = 10;
     pub const INHIBITED: u32 = 11;
     pub const UNINHIBITED: u32 = 12;
+    /// The voted danger trip happened while inhibited: relevitate was not
+    /// raised.
+    pub const TRIP_INHIBITED: u32 = 13;
+    /// The samples' acquisition times disagree with the configured sampling
+    /// rate (`value`: the rate they show, Hz; `setpoint`: the configured
+    /// one): Vval is scaled by the rate, so the figures are off.
+    pub const TIMEBASE: u32 = 14;
 
     pub fn name(k: u32) -> &'static str {
         match k {
@@ -147,6 +154,8 @@ pub mod alert_kind {
             DISARMED => "disarmed",
             INHIBITED => "inhibited",
             UNINHIBITED => "uninhibited",
+            TRIP_INHIBITED => "trip-inhibited",
+            TIMEBASE => "timebase",
             _ => "?",
         }
     }
@@ -280,6 +289,8 @@ pub struct Status {
     pub resets: u64,
     /// Feed-lost episodes.
     pub feed_losses: u64,
+    /// Samples whose acquisition time disagrees with the configured rate.
+    pub timebase_errors: u64,
     /// Items dropped because the capture or event-log queue was full.
     pub dropped_log_events: u64,
     /// Sample send -> monitor decision latency since start, ns: median,
@@ -396,6 +407,7 @@ impl Status {
             trips: 0,
             resets: 0,
             feed_losses: 0,
+            timebase_errors: 0,
             dropped_log_events: 0,
             decision_p50_ns: 0,
             decision_p99_ns: 0,

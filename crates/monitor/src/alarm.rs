@@ -41,12 +41,13 @@ use touchdown_feed::{
 };
 use touchdown_severity::{FixedRadii, LiveSeverity, Step};
 
-/// Extra alert kind (not in the feed's list): the trip happened while
-/// inhibited; relevitate was not raised.
-pub mod alert_kind_ext {
-    pub const TRIP_INHIBITED: u32 = 13;
-}
-pub use alert_kind_ext::TRIP_INHIBITED;
+pub use touchdown_feed::alert_kind::TRIP_INHIBITED;
+
+/// Consecutive samples whose acquisition time disagrees with the configured
+/// rate before it is reported.
+pub const TIMEBASE_RUN: u32 = 100;
+/// Relative disagreement of a sample interval that counts.
+pub const TIMEBASE_TOLERANCE: f64 = 0.05;
 
 /// `u32::MAX`: not about one bearing.
 pub const NO_BEARING: u32 = u32::MAX;
@@ -316,6 +317,10 @@ pub struct AlarmLogic {
     trips: u64,
     resets: u64,
     feed_losses: u64,
+    fs_hz: f64,
+    timebase_run: u32,
+    timebase_errors: u64,
+    timebase_reported: bool,
     out: Outcome,
 }
 
@@ -382,6 +387,10 @@ impl AlarmLogic {
             trips: 0,
             resets: 0,
             feed_losses: 0,
+            fs_hz: cfg.fs_hz,
+            timebase_run: 0,
+            timebase_errors: 0,
+            timebase_reported: false,
             out: Outcome::new(),
         })
     }
@@ -496,6 +505,10 @@ impl AlarmLogic {
         }
         if new_epoch {
             self.arm_engines();
+            self.timebase_run = 0;
+            self.timebase_reported = false;
+        } else if let Some(last) = self.last_seq {
+            self.check_timebase(s, last);
         }
         // Lift the watchdog's feed fault; an interruption sets it again below.
         for b in &mut self.bearings {
@@ -639,6 +652,32 @@ impl AlarmLogic {
         self.channel_events(&before, s);
         self.vote(deciding);
         &self.out
+    }
+
+    /// Compares the acquisition-time step with `slots / fs`; reports a
+    /// sustained disagreement once per feed epoch (a source with no time
+    /// base, NaN or constant times, is not checked).
+    fn check_timebase(&mut self, s: &Sample, last_seq: u64) {
+        let dt = s.t_s - self.last_t_s;
+        if !dt.is_finite() || dt == 0.0 {
+            return;
+        }
+        let slots = (s.seq - last_seq) as f64;
+        let expect = slots / self.fs_hz;
+        if (dt - expect).abs() > TIMEBASE_TOLERANCE * expect {
+            self.timebase_errors += 1;
+            self.timebase_run += 1;
+            if self.timebase_run >= TIMEBASE_RUN && !self.timebase_reported {
+                self.timebase_reported = true;
+                let mut e = AlarmEvent::new(alert_kind::TIMEBASE);
+                e.figure = figure::FEED;
+                e.value = slots / dt;
+                e.setpoint = self.fs_hz;
+                self.out.push(e);
+            }
+        } else {
+            self.timebase_run = 0;
+        }
     }
 
     fn fault_of(&self, b: usize) -> u32 {
@@ -850,6 +889,7 @@ impl AlarmLogic {
         st.trips = self.trips;
         st.resets = self.resets;
         st.feed_losses = self.feed_losses;
+        st.timebase_errors = self.timebase_errors;
         let mut flags = 0;
         if self.feed_seen && !self.feed_lost {
             flags |= status_flags::FEED_OK;

@@ -2,7 +2,7 @@
 //! their own thread so that the sample loop never waits for a terminal or a
 //! disk.
 
-use crate::alarm::{AlarmEvent, NO_BEARING, TRIP_INHIBITED};
+use crate::alarm::{AlarmEvent, NO_BEARING};
 use crate::config::{LogFile, LogFormat, MonitorConfig};
 use crate::daemon::LogMsg;
 use crossbeam_channel::Receiver;
@@ -39,11 +39,7 @@ pub fn init(log: &LogFile) -> std::io::Result<()> {
 }
 
 fn kind_name(k: u32) -> &'static str {
-    if k == TRIP_INHIBITED {
-        "trip-inhibited"
-    } else {
-        alert_kind::name(k)
-    }
+    alert_kind::name(k)
 }
 
 fn emit(cfg: &MonitorConfig, e: &AlarmEvent, seq: u64, t_s: f64, latency_ns: u64) {
@@ -72,7 +68,7 @@ fn emit(cfg: &MonitorConfig, e: &AlarmEvent, seq: u64, t_s: f64, latency_ns: u64
             latency_us,
             "RELEVITATE"
         ),
-        TRIP_INHIBITED => tracing::warn!(
+        alert_kind::TRIP_INHIBITED => tracing::warn!(
             kind,
             bearing,
             figure = fig,
@@ -121,6 +117,13 @@ fn emit(cfg: &MonitorConfig, e: &AlarmEvent, seq: u64, t_s: f64, latency_ns: u64
             "feed lost: no sample within the watchdog time"
         ),
         alert_kind::FEED_RESTORED => tracing::info!(kind, seq, t_s, "feed restored"),
+        alert_kind::TIMEBASE => tracing::error!(
+            kind,
+            feed_rate_hz = e.value,
+            configured_fs_hz = e.setpoint,
+            seq,
+            "the feed's acquisition times disagree with fs_hz: Vval figures are mis-scaled"
+        ),
         _ => tracing::info!(kind, seq, "monitor state changed"),
     }
 }

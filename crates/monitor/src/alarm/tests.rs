@@ -490,3 +490,28 @@ fn a_missing_plane_is_a_channel_fault() {
 fn status_zero() -> Status {
     Status::zeroed()
 }
+
+#[test]
+fn a_feed_at_another_rate_than_configured_is_reported_once() {
+    let mut logic = AlarmLogic::new(&cfg(1, "danger_per_s = 40", "", "")).unwrap();
+    let mut at = vec![];
+    for i in 0..500u64 {
+        let mut s = sample(i, &[circle(i, 10.0)]);
+        s.t_s = i as f64 / (2.0 * FS); // a 20 kHz feed, configured as 10 kHz
+        for e in logic.on_sample(&s, 0).events() {
+            if e.kind == alert_kind::TIMEBASE {
+                at.push((i, e.value, e.setpoint));
+            }
+        }
+    }
+    assert_eq!(at.len(), 1);
+    let (i, rate, sp) = at[0];
+    assert_eq!(i, TIMEBASE_RUN as u64);
+    assert!(
+        (rate - 2.0 * FS).abs() < 1e-6 * FS && sp == FS,
+        "{rate} {sp}"
+    );
+    let mut st = status_zero();
+    logic.fill_status(&mut st);
+    assert_eq!(st.timebase_errors, 499);
+}
