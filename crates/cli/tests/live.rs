@@ -576,8 +576,19 @@ fn replay_killed_mid_stream_feed_lost_then_resumes() {
     );
     let mut mon = rig.monitor(&cfg);
     let mut ctl = rig.controller();
-    let replay = rig.replay(Path::new(RECORDED), &["--loop"]);
-    rig.wait_status(|s| s.received > 2000, Duration::from_secs(10));
+    let replay = rig.replay(Path::new(RECORDED), &["--loop", "--rate", "4"]);
+    // Past the end of the first pass: looping continues the sequence (no
+    // restart of the feed) and the time base. (A paced replay never waits
+    // for a slow subscriber: a debug-build monitor on a loaded machine may
+    // miss samples at 40 kHz, seen as gaps, which is fine here.)
+    let st = rig.wait_status(|s| s.received > 32_000, Duration::from_secs(15));
+    assert_eq!(st.timebase_errors, 0);
+    ctl.poll();
+    assert!(
+        ctl.of(alert_kind::FEED_RESTORED).is_empty(),
+        "{:?}",
+        ctl.alerts
+    );
     replay.signal(libc::SIGKILL);
     let killed = Instant::now();
     let _ = replay.wait(Duration::from_secs(2));

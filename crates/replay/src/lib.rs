@@ -72,6 +72,11 @@ pub trait Source {
     fn next_sample(&mut self) -> Result<Option<Sample>, ReplayError>;
     /// Starts again from the beginning (for `--loop`).
     fn rewind(&mut self) -> Result<(), ReplayError>;
+
+    /// Called when looping is wanted, before the first sample: get the next
+    /// pass ready now, so that [`Source::rewind`] does not stall the feed
+    /// (a stall longer than the monitor's watchdog would be a lost feed).
+    fn prepare_rewind(&mut self) {}
 }
 
 enum Msg {
@@ -121,6 +126,8 @@ pub struct LogFileSource {
     bearings: Vec<String>,
     rx: Receiver<Msg>,
     worker: Option<JoinHandle<()>>,
+    /// The next pass, already reading (and blocked once its queue is full).
+    next: Option<(Receiver<Msg>, JoinHandle<()>)>,
     report: Option<AnalysisReport>,
 }
 
@@ -139,6 +146,7 @@ impl LogFileSource {
             bearings: vec![],
             rx,
             worker: Some(worker),
+            next: None,
             report: None,
         };
         match src.rx.recv() {
@@ -210,13 +218,25 @@ impl Source for LogFileSource {
     }
 
     fn rewind(&mut self) -> Result<(), ReplayError> {
-        let (rx, worker) = Self::start(&self.path, &self.opts);
-        // Dropping the old receiver lets the old reader run to its end.
+        let prepared = self.next.is_some();
+        let (rx, worker) = self
+            .next
+            .take()
+            .unwrap_or_else(|| Self::start(&self.path, &self.opts));
+        // Dropping the old receiver lets the old reader run to its end (its
+        // sends fail); its thread is detached.
         self.rx = rx;
-        if let Some(old) = self.worker.replace(worker) {
-            drop(old);
+        drop(self.worker.replace(worker));
+        if prepared {
+            self.prepare_rewind();
         }
         Ok(())
+    }
+
+    fn prepare_rewind(&mut self) {
+        if self.next.is_none() {
+            self.next = Some(Self::start(&self.path, &self.opts));
+        }
     }
 }
 
@@ -347,6 +367,9 @@ pub fn replay(source: &mut dyn Source, opts: &ReplayOptions) -> Result<ReplayRep
         libc::prctl(libc::PR_SET_TIMERSLACK, 1 as libc::c_ulong, 0, 0, 0);
     }
 
+    if opts.looped {
+        source.prepare_rewind();
+    }
     let fs = source.fs_hz();
     let period_ns = 1e9 / (fs * opts.rate);
     let mut hist = touchdown_feed::latency::Histogram::new();

@@ -1,0 +1,109 @@
+//! The log source and the pacer, on the real recorded drop log and a real
+//! iceoryx2 service (no subscriber: sends reach nobody, which is counted).
+
+use std::path::Path;
+use std::time::Duration;
+use touchdown_droplog::{AnalyzeOptions, Clearances, LengthUnit};
+use touchdown_feed::ServiceNames;
+use touchdown_replay::{replay, LogFileSource, ReplayOptions, Source};
+
+const LOG: &str = concat!(
+    env!("CARGO_MANIFEST_DIR"),
+    "/../../configs/logs/synthetic-drop.csv"
+);
+
+fn opts() -> AnalyzeOptions {
+    let mut clearances = Clearances::default();
+    clearances.add_arg("250e-6").unwrap();
+    AnalyzeOptions {
+        bearings: vec![],
+        clearances,
+        length_unit: LengthUnit::Metre,
+        fs_hz: None,
+        time_column: None,
+        start_s: None,
+        duration_s: None,
+        window: 1000,
+        skip_bad_rows: false,
+        noise_sigma_m: None,
+        delimiter: b',',
+        threads: 1,
+    }
+}
+
+#[test]
+fn the_log_source_yields_every_row_in_order_and_rewinds() {
+    let mut src = LogFileSource::open(Path::new(LOG), &opts()).unwrap();
+    assert_eq!(src.fs_hz().round(), 10_000.0);
+    assert_eq!(src.bearings(), ["de", "nde"]);
+    let mut n = 0u64;
+    let mut first = None;
+    while let Some(s) = src.next_sample().unwrap() {
+        assert_eq!(s.seq, n);
+        assert_eq!(s.planes, 2);
+        assert!(s.xy_m[0][0].abs() < 250e-6 * 3.0);
+        assert!(s.speed_rpm > 4000.0);
+        first.get_or_insert(s);
+        n += 1;
+    }
+    assert_eq!(n, 30_001);
+    let report = src.report().expect("the offline analysis");
+    assert_eq!(report.event.samples, 30_001);
+    src.rewind().unwrap();
+    let again = src.next_sample().unwrap().unwrap();
+    assert_eq!(Some(again), first);
+}
+
+#[test]
+fn a_bad_log_is_refused_as_bad_input() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = dir.path().join("bad.csv");
+    std::fs::write(&p, "t,speed_rpm,temp\n0,1,2\n").unwrap();
+    let err = LogFileSource::open(&p, &opts()).err().expect("refused");
+    assert!(err.is_bad_input(), "{err}");
+}
+
+#[test]
+fn pacing_keeps_the_rate_without_drift() {
+    let mut src = LogFileSource::open(Path::new(LOG), &opts()).unwrap();
+    let o = ReplayOptions {
+        names: ServiceNames::with_prefix(&format!("tdtest-pace-{}", std::process::id())),
+        rate: 1.0,
+        paced: true,
+        looped: false,
+        wait_for: 0,
+        wait_timeout: Duration::ZERO,
+        max_samples: Some(3000),
+    };
+    let r = replay(&mut src, &o).unwrap();
+    assert_eq!(r.sent, 3000);
+    assert_eq!(r.undelivered, 3000, "no subscriber");
+    // Absolute deadlines: 2999 periods of 100 us, whatever the jitter.
+    assert!((r.duration_s - 0.2999).abs() < 0.01, "{}", r.duration_s);
+    assert!(
+        (r.achieved_rate_hz / 10_000.0 - 1.0).abs() < 0.03,
+        "{}",
+        r.achieved_rate_hz
+    );
+    assert!(r.lateness_p50_us.is_finite());
+}
+
+#[test]
+fn looping_runs_whole_passes_and_a_bad_rate_is_refused() {
+    let mut src = LogFileSource::open(Path::new(LOG), &opts()).unwrap();
+    let mut o = ReplayOptions {
+        names: ServiceNames::with_prefix(&format!("tdtest-loop-{}", std::process::id())),
+        rate: 1.0,
+        paced: false,
+        looped: true,
+        wait_for: 0,
+        wait_timeout: Duration::ZERO,
+        max_samples: Some(70_000),
+    };
+    let r = replay(&mut src, &o).unwrap();
+    assert_eq!(r.sent, 70_000);
+    assert_eq!(r.loops, 2, "two whole passes, stopped in the third");
+    assert!(r.lateness_p50_us.is_nan(), "unpaced: no deadlines");
+    o.rate = 0.0;
+    assert!(replay(&mut src, &o).is_err());
+}
