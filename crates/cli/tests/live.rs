@@ -133,7 +133,9 @@ impl Rig {
             child: Some(child),
             name: "monitor",
         };
-        self.wait_status(|_| true, Duration::from_secs(10));
+        // Its own status (not a dead predecessor's left in the history).
+        let pid = p.pid() as u32;
+        self.wait_status(|s| s.pid == pid, Duration::from_secs(10));
         p
     }
 
@@ -641,15 +643,34 @@ fn monitor_killed_with_sigkill_restarts_cleanly_and_sees_the_feed() {
     let rig = Rig::new("kill-monitor");
     let cfg = rig.config("danger_per_s = 40", "", "");
     let mon = rig.monitor(&cfg);
+    // A feed that keeps running through the monitor's death.
+    let replay = rig.replay(Path::new(RECORDED), &["--loop", "--rate", "2"]);
+    let pid = mon.pid() as u32;
+    rig.wait_status(
+        |s| s.pid == pid && s.received > 1000,
+        Duration::from_secs(10),
+    );
     mon.signal(libc::SIGKILL);
     let _ = mon.wait(Duration::from_secs(2));
-    // Restart on the same services: the dead node's leftovers are removed.
+    // Restart on the same services: the dead node's leftovers are removed,
+    // and the running publisher connects to the new subscriber.
     let mon = rig.monitor(&cfg);
+    let pid = mon.pid() as u32;
+    let st = rig.wait_status(
+        |s| s.pid == pid && s.received > 2000,
+        Duration::from_secs(10),
+    );
+    assert_ne!(st.flags & sf::FEED_OK, 0);
+    drop(replay);
+    // And it still relevitates on a fresh replay.
     let mut ctl = rig.controller();
+    let before = rig
+        .wait_status(|s| s.pid == pid, Duration::from_secs(2))
+        .trips;
     replay_to_end(&rig, &mut ctl, Path::new(RECORDED), &["--unpaced"]);
-    let st = rig.wait_status(|s| s.received == 30_001, Duration::from_secs(5));
-    assert_eq!(st.pid, mon.pid() as u32);
-    assert_eq!(ctl.of(alert_kind::RELEVITATE).len(), 1);
+    let st = rig.wait_status(|s| s.pid == pid && s.trips > before, Duration::from_secs(5));
+    assert!(st.trips > before);
+    assert!(ctl.relevitates >= 1);
     // And it stops cleanly on SIGTERM.
     mon.signal(libc::SIGTERM);
     let out = mon.wait(Duration::from_secs(5));
