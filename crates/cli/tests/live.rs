@@ -887,3 +887,38 @@ fn the_monitor_survives_an_interrupted_wait_and_stops_on_sigterm() {
         "stops within a tick or so"
     );
 }
+
+#[test]
+fn arming_and_inhibit_by_command() {
+    let rig = Rig::new("cmd");
+    let cfg = rig.config("danger_per_s = 40", "arming = \"command\"", "");
+    let _mon = rig.monitor(&cfg);
+    let mut ctl = rig.controller();
+    replay_to_end(&rig, &mut ctl, Path::new(RECORDED), &["--unpaced"]);
+    assert!(trip_seq(&ctl).is_empty(), "not armed: no trip");
+    let st = rig.wait_status(|s| s.received == 30_001, Duration::from_secs(5));
+    assert_eq!(st.flags & sf::ARMED, 0);
+    // Armed and inhibited: the trip is recorded and reported, no relevitate.
+    for cmd in ["arm", "inhibit"] {
+        let out = rig.run(&["monitor", cmd]);
+        assert!(
+            out.status.success(),
+            "{cmd}: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+    }
+    let st = rig.wait_status(
+        |s| s.flags & sf::ARMED != 0 && s.flags & sf::INHIBITED != 0,
+        Duration::from_secs(5),
+    );
+    assert_eq!(st.flags & sf::TRIPPED, 0);
+    replay_to_end(&rig, &mut ctl, Path::new(RECORDED), &["--unpaced"]);
+    assert_eq!(ctl.relevitates, 0, "inhibited");
+    assert_eq!(ctl.of(alert_kind::TRIP_INHIBITED).len(), 1);
+    assert!(!ctl.of(alert_kind::INHIBITED).is_empty());
+    // Lifting the inhibit with the trip latched relevitates then.
+    let out = rig.run(&["monitor", "uninhibit"]);
+    assert!(out.status.success());
+    assert!(ctl.until(Duration::from_secs(3), |c| c.relevitates == 1));
+    assert_eq!(ctl.of(alert_kind::RELEVITATE).len(), 1);
+}
