@@ -195,6 +195,7 @@ pub fn status_json(st: &Status) -> serde_json::Value {
                 "vval": b.vval_per_s,
                 "vvala": b.vvala_per_s,
                 "vval_max": b.vval_max_per_s,
+                "noise_floor": if b.noise_floor_per_s.is_finite() { json!(b.noise_floor_per_s) } else { json!(null) },
                 "channel_ok": b.flags & bf::CHANNEL_OK != 0,
                 "fault": b.flags & bf::FAULT_MASK,
                 "vval_alert": b.flags & bf::VVAL_ALERT != 0,
@@ -289,8 +290,8 @@ fn status_table(st: &Status) -> String {
     }
     let _ = writeln!(
         s,
-        "{:<16} {:>10} {:>10} {:>10}  {:<8} {:<8} gaps",
-        "bearing", "vval 1/s", "vvala 1/s", "max 1/s", "channel", "alarm"
+        "{:<16} {:>10} {:>10} {:>10} {:>10}  {:<8} {:<8} gaps",
+        "bearing", "vval 1/s", "vvala 1/s", "max 1/s", "noise 1/s", "channel", "alarm"
     );
     let n = (st.bearings as usize).min(st.bearing.len());
     for b in &st.bearing[..n] {
@@ -308,11 +309,16 @@ fn status_table(st: &Status) -> String {
         };
         let _ = writeln!(
             s,
-            "{:<16} {:>10.3} {:>10.3} {:>10.3}  {:<8} {:<8} {}",
+            "{:<16} {:>10.3} {:>10.3} {:>10.3} {:>10}  {:<8} {:<8} {}",
             b.name(),
             b.vval_per_s,
             b.vvala_per_s,
             b.vval_max_per_s,
+            if b.noise_floor_per_s.is_finite() {
+                format!("{:.3}", b.noise_floor_per_s)
+            } else {
+                "-".into()
+            },
             ch,
             alarm,
             b.missing

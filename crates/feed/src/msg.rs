@@ -234,6 +234,10 @@ pub struct BearingStatus {
     pub vvala_per_s: f64,
     /// Largest sliding Vval since arming, 1/s.
     pub vval_max_per_s: f64,
+    /// Vval floor of the sensor noise, `fs * sigma * sqrt(pi) / r`, 1/s,
+    /// with `sigma` estimated while the AMBs were on (levitated baseline);
+    /// NaN before there is one.
+    pub noise_floor_per_s: f64,
     /// Samples refused as faulty.
     pub faults: u64,
     /// Missing sample slots (sequence gaps).
@@ -377,6 +381,7 @@ impl BearingStatus {
         vval_per_s: 0.0,
         vvala_per_s: 0.0,
         vval_max_per_s: 0.0,
+        noise_floor_per_s: f64::NAN,
         faults: 0,
         missing: 0,
         interruptions: 0,

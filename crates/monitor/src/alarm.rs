@@ -39,7 +39,7 @@ use touchdown_feed::{
     alert_kind, bearing_flags as bf, figure, level, status_flags, BearingStatus, Sample, Status,
     MAX_PLANES,
 };
-use touchdown_severity::{FixedRadii, LiveSeverity, Step};
+use touchdown_severity::{noise_floor_per_s, FixedRadii, LiveSeverity, NoiseEstimator, Step};
 
 pub use touchdown_feed::alert_kind::TRIP_INHIBITED;
 
@@ -265,6 +265,9 @@ struct BearingState {
     dval: FixedRadii,
     dval_max: FixedRadii,
     window_full: bool,
+    /// Sensor noise from the levitated baseline (samples with AMB on).
+    noise: NoiseEstimator,
+    clearance_m: f64,
     name: [u8; touchdown_feed::NAME_LEN],
 }
 
@@ -355,6 +358,8 @@ impl AlarmLogic {
                 dval: FixedRadii::ZERO,
                 dval_max: FixedRadii::ZERO,
                 window_full: false,
+                noise: NoiseEstimator::new(),
+                clearance_m: b.clearance_m,
                 name: touchdown_feed::msg::name_field(&b.name),
             });
         }
@@ -522,6 +527,7 @@ impl AlarmLogic {
         let latching = self.latching;
         let armed = self.armed;
         let window = self.window;
+        let amb_on = s.amb_on();
         let (flat_n, tol, ok_after) = (self.flatline_samples, self.flatline_tol_m, self.ok_after);
         let mut any_refused = false;
         let mut deciding: Option<AlarmEvent> = None;
@@ -546,6 +552,7 @@ impl AlarmLogic {
             };
             let u = match update {
                 Err(bit) => {
+                    b.noise.gap();
                     b.fault |= bit;
                     b.good_run = 0;
                     b.faults += 1;
@@ -557,6 +564,12 @@ impl AlarmLogic {
             b.good_run += 1;
             if b.good_run >= ok_after {
                 b.fault &= !(bf::FAULT_NON_FINITE | bf::FAULT_RANGE);
+            }
+            if amb_on {
+                if !matches!(u.step, Step::Segment { missing: 0, .. }) {
+                    b.noise.gap();
+                }
+                b.noise.push(x, y);
             }
             match u.step {
                 Step::Segment { missing, .. } => b.missing += missing,
@@ -941,6 +954,9 @@ impl AlarmLogic {
                 vval_per_s: b.engine.vval_of(b.dval),
                 vvala_per_s: b.engine.vvala_per_s(),
                 vval_max_per_s: b.engine.vval_of(b.dval_max),
+                noise_floor_per_s: b.noise.sigma_m().map_or(f64::NAN, |sg| {
+                    noise_floor_per_s(sg, self.fs_hz, b.clearance_m)
+                }),
                 faults: b.faults,
                 missing: b.missing,
                 interruptions: b.interruptions,

@@ -515,3 +515,47 @@ fn a_feed_at_another_rate_than_configured_is_reported_once() {
     logic.fill_status(&mut st);
     assert_eq!(st.timebase_errors, 499);
 }
+
+#[test]
+fn the_noise_floor_comes_from_the_levitated_baseline() {
+    let mut logic = AlarmLogic::new(&cfg(1, "danger_per_s = 40", "", "")).unwrap();
+    let sigma = 1e-6;
+    let mut state = 1u64;
+    let mut gauss = || {
+        // Sum of 12 uniforms: close enough to Gaussian for a 5 % check.
+        let mut acc = 0.0;
+        for _ in 0..12 {
+            state = state
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            acc += (state >> 11) as f64 / (1u64 << 53) as f64;
+        }
+        (acc - 6.0) * sigma
+    };
+    let mut st = status_zero();
+    for i in 0..20_000u64 {
+        let mut s = sample(i, &[[gauss(), gauss()]]);
+        s.flags = if i < 10_000 {
+            touchdown_feed::sample_flags::AMB_ON
+        } else {
+            0
+        };
+        if i < 10_000 {
+            logic.on_sample(&s, 0);
+        } else {
+            s.xy_m[0] = circle(i, 30.0); // the drop: no longer a baseline
+            logic.on_sample(&s, 0);
+        }
+        if i == 20 {
+            logic.fill_status(&mut st);
+            assert!(
+                st.bearing[0].noise_floor_per_s.is_nan(),
+                "too few samples yet"
+            );
+        }
+    }
+    logic.fill_status(&mut st);
+    let want = touchdown_severity::noise_floor_per_s(sigma, FS, R);
+    let got = st.bearing[0].noise_floor_per_s;
+    assert!((got / want - 1.0).abs() < 0.05, "{got} vs {want}");
+}
