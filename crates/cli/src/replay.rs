@@ -37,6 +37,10 @@ pub struct ReplayArgs {
     /// Stop after N samples.
     #[arg(long, value_name = "N")]
     pub max_samples: Option<u64>,
+    /// Samples before this time (s, log time) carry the AMB-on flag, later
+    /// ones not: the drop, for monitors armed on AMB-off.
+    #[arg(long, value_name = "S", allow_negative_numbers = true)]
+    pub amb_off_at: Option<f64>,
     /// Print the report as one JSON object.
     #[arg(long)]
     pub json: bool,
@@ -64,6 +68,7 @@ pub fn run(args: &ReplayArgs) -> Result<(), Failure> {
         wait_for: args.wait_for,
         wait_timeout: Duration::from_secs_f64(args.wait_timeout),
         max_samples: args.max_samples,
+        amb_off_at_s: args.amb_off_at,
     };
     let fs = touchdown_replay::Source::fs_hz(&source);
     let report = touchdown_replay::replay(&mut source, &ropts).map_err(failure)?;

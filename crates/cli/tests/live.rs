@@ -922,3 +922,69 @@ fn arming_and_inhibit_by_command() {
     assert!(ctl.until(Duration::from_secs(3), |c| c.relevitates == 1));
     assert_eq!(ctl.of(alert_kind::RELEVITATE).len(), 1);
 }
+
+#[test]
+fn armed_on_amb_off_the_window_starts_at_the_drop() {
+    let rig = Rig::new("ambofff");
+    let log = Path::new(RECORDED);
+    // Offline: the event starts at the drop (t = 1.0 s, seq 10000).
+    let off = offline(log);
+    let mut live = [
+        LiveSeverity::new(R, 1000, FS).unwrap(),
+        LiveSeverity::new(R, 1000, FS).unwrap(),
+    ];
+    let thr = live[0].vval_threshold(40.0);
+    let samples = {
+        // Re-read the positions through the same mapping.
+        struct Xy(Vec<(u64, [[f64; 2]; 2])>, [[f64; 2]; 2]);
+        impl SampleObserver for Xy {
+            fn sample(&mut self, _t: f64, b: usize, x: f64, y: f64, _d: f64) {
+                self.1[b] = [x, y];
+            }
+            fn row(&mut self, seq: u64, _t: f64, _s: Option<f64>) {
+                self.0.push((seq, self.1));
+            }
+        }
+        let mut o = Xy(vec![], [[0.0; 2]; 2]);
+        let mut clearances = touchdown_droplog::Clearances::default();
+        clearances.add_arg(&R.to_string()).unwrap();
+        let opts = touchdown_droplog::AnalyzeOptions {
+            bearings: vec![],
+            clearances,
+            length_unit: touchdown_droplog::LengthUnit::Metre,
+            fs_hz: None,
+            time_column: None,
+            start_s: None,
+            duration_s: None,
+            window: 1000,
+            skip_bad_rows: false,
+            noise_sigma_m: None,
+            delimiter: b',',
+            threads: 1,
+        };
+        touchdown_droplog::analyze(log, &opts, &mut o).unwrap();
+        o.0
+    };
+    let want = samples
+        .iter()
+        .filter(|(seq, _)| *seq >= 10_000)
+        .find(|(seq, xy)| {
+            let d0 = live[0].push(*seq, xy[0][0], xy[0][1]).unwrap().dval;
+            let d1 = live[1].push(*seq, xy[1][0], xy[1][1]).unwrap().dval;
+            d0 >= thr || d1 >= thr
+        })
+        .map(|(s, _)| *s)
+        .expect("crosses after the drop");
+    let cfg = rig.config("danger_per_s = 40", "arming = \"amb-off\"", "");
+    let _mon = rig.monitor(&cfg);
+    let mut ctl = rig.controller();
+    replay_to_end(&rig, &mut ctl, log, &["--unpaced", "--amb-off-at", "1.0"]);
+    assert_eq!(trip_seq(&ctl), vec![want]);
+    let armed = ctl.of(alert_kind::ARMED);
+    assert_eq!(armed.len(), 1);
+    assert_eq!(armed[0].seq, 10_000, "armed on the first AMB-off sample");
+    assert!(
+        want > off.first_at(0, 40.0).unwrap(),
+        "later than always-armed"
+    );
+}

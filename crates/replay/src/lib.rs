@@ -257,6 +257,10 @@ pub struct ReplayOptions {
     /// Stop after this many samples (None: the whole source, or forever
     /// with `looped`).
     pub max_samples: Option<u64>,
+    /// Set the AMB-on flag on samples before this time (source time, s):
+    /// the drop happens there (for `arming = "amb-off"` rehearsals). None:
+    /// the source's own flag.
+    pub amb_off_at_s: Option<f64>,
 }
 
 /// What a replay did.
@@ -392,6 +396,13 @@ pub fn replay(source: &mut dyn Source, opts: &ReplayOptions) -> Result<ReplayRep
             }
             last_seq = s.seq;
             last_t = s.t_s;
+            if let Some(t_drop) = opts.amb_off_at_s {
+                s.flags = if s.t_s < t_drop {
+                    s.flags | touchdown_feed::sample_flags::AMB_ON
+                } else {
+                    s.flags & !touchdown_feed::sample_flags::AMB_ON
+                };
+            }
             s.seq += seq_offset;
             s.t_s += t_offset;
             if opts.paced {

@@ -74,6 +74,7 @@ fn pacing_keeps_the_rate_without_drift() {
         wait_for: 0,
         wait_timeout: Duration::ZERO,
         max_samples: Some(3000),
+        amb_off_at_s: None,
     };
     let r = replay(&mut src, &o).unwrap();
     assert_eq!(r.sent, 3000);
@@ -99,6 +100,7 @@ fn looping_runs_whole_passes_and_a_bad_rate_is_refused() {
         wait_for: 0,
         wait_timeout: Duration::ZERO,
         max_samples: Some(70_000),
+        amb_off_at_s: Some(1.0),
     };
     let r = replay(&mut src, &o).unwrap();
     assert_eq!(r.sent, 70_000);
