@@ -515,9 +515,12 @@ impl AlarmLogic {
         } else if let Some(last) = self.last_seq {
             self.check_timebase(s, last);
         }
-        // Lift the watchdog's feed fault; an interruption sets it again below.
+        // A sample lifts the watchdog's feed fault (not that of a window
+        // still refilling after an interruption).
         for b in &mut self.bearings {
-            b.fault &= !bf::FAULT_FEED;
+            if !b.refilling {
+                b.fault &= !bf::FAULT_FEED;
+            }
         }
         self.last_seq = Some(s.seq);
         self.last_t_s = s.t_s;
@@ -581,8 +584,10 @@ impl AlarmLogic {
                 Step::Start => {}
             }
             b.window_full = u.window_full;
-            if u.window_full {
+            if u.window_full && b.refilling {
+                // Refilled: the sliding Vval is whole again.
                 b.refilling = false;
+                b.fault &= !bf::FAULT_FEED;
             }
             if b.refilling {
                 // The window restarted after an interruption: until it has
@@ -716,24 +721,14 @@ impl AlarmLogic {
             e.bearing = bi as u32;
             e.figure = figure::CHANNEL;
             e.fault = new;
-            e.value = if b.plane < MAX_PLANES {
-                let [x, y] = s.xy_m[b.plane];
-                if x.is_finite() {
-                    y
-                } else {
-                    x
-                }
+            // The coordinate that offended (the larger or the non-finite
+            // one); for other faults the sample's x.
+            let [x, y] = s.xy_m[b.plane];
+            e.value = if !x.is_finite() || x.abs() >= y.abs() {
+                x
             } else {
-                f64::NAN
+                y
             };
-            if new & !old & (bf::FAULT_NON_FINITE | bf::FAULT_RANGE) != 0 {
-                let [x, y] = s.xy_m[b.plane];
-                e.value = if !x.is_finite() || x.abs() >= y.abs() {
-                    x
-                } else {
-                    y
-                };
-            }
             self.out.push(e);
         }
     }
