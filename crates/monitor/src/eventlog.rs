@@ -128,27 +128,44 @@ fn emit(cfg: &MonitorConfig, e: &AlarmEvent, seq: u64, t_s: f64, latency_ns: u64
     }
 }
 
-/// The event-log thread: until the sending side closes.
+/// The event-log thread: until the sending side closes. It polls its
+/// queue every 10 ms instead of blocking on it: a blocked receiver would be
+/// woken (a futex call) by the sample loop's send right after a relevitate
+/// notification, and would then compete for a core with the controller that
+/// is waking up.
 pub(crate) fn log_thread(rx: Receiver<LogMsg>, cfg: &MonitorConfig) {
-    for m in rx {
-        match m {
-            LogMsg::Alarm {
-                event,
-                seq,
-                t_s,
-                latency_ns,
-            } => emit(cfg, &event, seq, t_s, latency_ns),
-            LogMsg::Command { kind, nonce } => {
-                let name = match kind {
-                    command_kind::RESET => "reset",
-                    command_kind::ARM => "arm",
-                    command_kind::DISARM => "disarm",
-                    command_kind::INHIBIT => "inhibit",
-                    command_kind::UNINHIBIT => "uninhibit",
-                    _ => "unknown",
-                };
-                tracing::info!(command = name, nonce, "command received");
-            }
+    loop {
+        std::thread::sleep(std::time::Duration::from_millis(10));
+        let m = match rx.try_recv() {
+            Ok(m) => m,
+            Err(crossbeam_channel::TryRecvError::Empty) => continue,
+            Err(crossbeam_channel::TryRecvError::Disconnected) => return,
+        };
+        log_one(cfg, m);
+        while let Ok(m) = rx.try_recv() {
+            log_one(cfg, m);
+        }
+    }
+}
+
+fn log_one(cfg: &MonitorConfig, m: LogMsg) {
+    match m {
+        LogMsg::Alarm {
+            event,
+            seq,
+            t_s,
+            latency_ns,
+        } => emit(cfg, &event, seq, t_s, latency_ns),
+        LogMsg::Command { kind, nonce } => {
+            let name = match kind {
+                command_kind::RESET => "reset",
+                command_kind::ARM => "arm",
+                command_kind::DISARM => "disarm",
+                command_kind::INHIBIT => "inhibit",
+                command_kind::UNINHIBIT => "uninhibit",
+                _ => "unknown",
+            };
+            tracing::info!(command = name, nonce, "command received");
         }
     }
 }
