@@ -213,7 +213,12 @@ fn cpu_s(pid: u32) -> anyhow::Result<f64> {
         .ok_or_else(|| anyhow::anyhow!("odd /proc/{pid}/stat"))?;
     let f: Vec<&str> = rest.split_whitespace().collect();
     // After the command: state is field 3, utime 14, stime 15.
-    let ticks: f64 = f[11].parse::<f64>()? + f[12].parse::<f64>()?;
+    let field = |i: usize| -> anyhow::Result<f64> {
+        Ok(f.get(i)
+            .ok_or_else(|| anyhow::anyhow!("odd /proc/{pid}/stat"))?
+            .parse::<f64>()?)
+    };
+    let ticks = field(11)? + field(12)?;
     // SAFETY: sysconf has no preconditions.
     let hz = unsafe { libc::sysconf(libc::_SC_CLK_TCK) } as f64;
     Ok(ticks / hz)
