@@ -72,10 +72,39 @@ pub fn run(args: &ReplayArgs) -> Result<(), Failure> {
     };
     let fs = touchdown_replay::Source::fs_hz(&source);
     let report = touchdown_replay::replay(&mut source, &ropts).map_err(failure)?;
+    // The offline figures of the last pass (complete passes only), to set
+    // beside what the monitor saw.
+    let offline: Vec<(String, f64, Option<f64>)> = source
+        .report()
+        .map(|a| {
+            a.bearings
+                .iter()
+                .map(|b| {
+                    (
+                        b.name.clone(),
+                        b.severity.vval_sliding_max_per_s,
+                        b.severity.vval_per_s,
+                    )
+                })
+                .collect()
+        })
+        .unwrap_or_default();
     if args.json {
-        println!("{}", serde_json::to_string_pretty(&to_json(&report, fs))?);
+        let mut v = to_json(&report, fs);
+        v["offline"] = serde_json::json!(offline
+            .iter()
+            .map(|(n, m, t)| serde_json::json!({"bearing": n, "vval_sliding_max": m, "vval": t}))
+            .collect::<Vec<_>>());
+        println!("{}", serde_json::to_string_pretty(&v)?);
     } else {
         eprint!("{}", text(&report, fs));
+        for (n, m, t) in &offline {
+            eprintln!(
+                "replay: offline, bearing {n}: sliding Vval max {m:.3} /s, tumbling Vval {} /s (window {})",
+                t.map_or("-".into(), |t| format!("{t:.3}")),
+                args.mapping.window
+            );
+        }
     }
     Ok(())
 }
