@@ -93,6 +93,8 @@ pub enum LogMsg {
         kind: u32,
         nonce: u64,
     },
+    /// Receiving a sample failed (first of a run of failures).
+    ReceiveError,
 }
 
 /// Messages to the capture thread.
@@ -252,6 +254,7 @@ pub fn run(cfg: &MonitorConfig, stop: Option<Arc<AtomicBool>>) -> Result<RunSumm
         node: &node,
         failed: None,
         latency: touchdown_feed::latency::Histogram::new(),
+        receive_errors: 0,
     };
     // Our own SIGINT/SIGTERM handlers: a flag, checked after every wake-up
     // and at least once per tick. (iceoryx2's WaitSet would handle them too,
@@ -359,6 +362,7 @@ struct LoopState<'a> {
     node: &'a Node<Ipc>,
     failed: Option<FeedError>,
     latency: touchdown_feed::latency::Histogram,
+    receive_errors: u32,
 }
 
 impl LoopState<'_> {
@@ -367,14 +371,26 @@ impl LoopState<'_> {
     fn drain(&mut self) {
         loop {
             let s: Sample = match self.ports.sub.receive() {
-                Ok(Some(sample)) => *sample,
+                Ok(Some(sample)) => {
+                    self.receive_errors = 0;
+                    *sample
+                }
                 Ok(None) => break,
                 Err(e) => {
-                    self.failed = Some(FeedError::Io {
-                        service: "samples".into(),
-                        what: "receive",
-                        detail: format!("{e:?}"),
-                    });
+                    // A connection that fails (a publisher dying mid-send) is
+                    // retried at the next wake-up; only a receive that keeps
+                    // failing ends the daemon (systemd restarts it).
+                    self.receive_errors += 1;
+                    if self.receive_errors == 1 {
+                        self.log(LogMsg::ReceiveError);
+                    }
+                    if self.receive_errors > 10_000 {
+                        self.failed = Some(FeedError::Io {
+                            service: "samples".into(),
+                            what: "receive",
+                            detail: format!("{e:?}"),
+                        });
+                    }
                     break;
                 }
             };
@@ -411,19 +427,24 @@ impl LoopState<'_> {
         if out.is_empty() {
             return;
         }
+        let mut latency_ns = if sent_ns > 0 {
+            now.saturating_sub(sent_ns)
+        } else {
+            0
+        };
         if let Some(trip) = out.trip() {
             let a = self.alert(trip, seq, t_s, sent_ns);
             let _ = self.ports.alerts.send_copy(a);
             if out.relevitate {
                 let _ = self.ports.relevitate.notify();
+                if sent_ns > 0 {
+                    // Logged with the trip: sample sent -> relevitate notified.
+                    latency_ns = monotonic_ns().saturating_sub(sent_ns);
+                }
             }
         }
+        let out = self.logic.outcome();
         let trip_index = out.trip_index;
-        let latency_ns = if sent_ns > 0 {
-            now.saturating_sub(sent_ns)
-        } else {
-            0
-        };
         let n = out.events().len();
         for i in 0..n {
             let e = self.logic.outcome().events()[i];

@@ -167,5 +167,8 @@ fn log_one(cfg: &MonitorConfig, m: LogMsg) {
             };
             tracing::info!(command = name, nonce, "command received");
         }
+        LogMsg::ReceiveError => {
+            tracing::warn!("receiving a sample failed; retrying at the next wake-up")
+        }
     }
 }
