@@ -8,6 +8,20 @@ use touchdown_droplog::{AnalyzeOptions, BearingSpec, Clearances, LengthUnit};
 pub struct LogArgs {
     /// The drop log (CSV with a header row; `-` reads standard input, with --fs).
     pub log: PathBuf,
+    #[command(flatten)]
+    pub mapping: LogMapping,
+}
+
+impl LogArgs {
+    pub fn options(&self) -> anyhow::Result<AnalyzeOptions> {
+        self.mapping.options()
+    }
+}
+
+/// How the columns of a drop log map to bearings, units and the event
+/// (everything of [`LogArgs`] but the file).
+#[derive(Args, Debug, Clone)]
+pub struct LogMapping {
     /// A bearing given explicitly: NAME=XCOL,YCOL (repeatable). Without it,
     /// bearings are the column pairs <name>_x, <name>_y (optional unit
     /// suffix _m, _mm or _um).
@@ -19,7 +33,7 @@ pub struct LogArgs {
         long = "clearance",
         value_name = "[NAME=]METRES",
         required_unless_present = "rig",
-        allow_negative_numbers = true
+        allow_hyphen_values = true
     )]
     pub clearances: Vec<String>,
     /// Take clearances from this rig file's backup bearings (by name);
@@ -30,16 +44,16 @@ pub struct LogArgs {
     #[arg(long, value_name = "m|mm|um", default_value = "m")]
     pub length_unit: LengthUnit,
     /// Sampling rate, Hz (default: inferred from the time column).
-    #[arg(long = "fs", value_name = "HZ", allow_negative_numbers = true)]
+    #[arg(long = "fs", value_name = "HZ", allow_hyphen_values = true)]
     pub fs_hz: Option<f64>,
     /// Name of the time column (default `t`; a suffix _ms or _us sets its unit).
     #[arg(long, value_name = "NAME")]
     pub time_column: Option<String>,
     /// The event starts at the first sample with t >= S seconds.
-    #[arg(long = "start", value_name = "S", allow_negative_numbers = true)]
+    #[arg(long = "start", value_name = "S", allow_hyphen_values = true)]
     pub start_s: Option<f64>,
     /// The event spans D*fs segments (D*fs+1 samples); default: to the end.
-    #[arg(long = "duration", value_name = "D", allow_negative_numbers = true)]
+    #[arg(long = "duration", value_name = "D", allow_hyphen_values = true)]
     pub duration_s: Option<f64>,
     /// Window length for Vval, in segments.
     #[arg(long, value_name = "N", default_value_t = 1000)]
@@ -53,7 +67,7 @@ pub struct LogArgs {
     #[arg(
         long = "noise-sigma",
         value_name = "METRES",
-        allow_negative_numbers = true
+        allow_hyphen_values = true
     )]
     pub noise_sigma_m: Option<f64>,
     /// Field delimiter (one character; `tab` for a tab).
@@ -77,7 +91,7 @@ pub enum Spin {
     Cw,
 }
 
-impl LogArgs {
+impl LogMapping {
     pub fn options(&self) -> anyhow::Result<AnalyzeOptions> {
         let mut clearances = Clearances::default();
         for c in &self.clearances {

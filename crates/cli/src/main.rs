@@ -5,8 +5,11 @@
 //! impossible option), 1 when the system fails (I/O).
 
 mod analyze;
+mod bench;
 mod logargs;
+mod monitor;
 mod plot;
+mod replay;
 mod study;
 
 use clap::{Parser, Subcommand};
@@ -29,6 +32,13 @@ enum Command {
     /// Parametric studies: merge shards, plot results.
     #[command(subcommand)]
     Study(study::StudyCommand),
+    /// The live monitor daemon (`--config FILE`), or a command to a running one.
+    Monitor(monitor::MonitorArgs),
+    /// Play a recorded drop log into the sample feed as if it were live.
+    Replay(replay::ReplayArgs),
+    /// Benchmarks of the live path on this machine.
+    #[command(subcommand)]
+    Bench(bench::BenchCommand),
 }
 
 /// An error with the exit status it calls for.
@@ -59,6 +69,9 @@ fn main() -> ExitCode {
         Command::Analyze(args) => analyze::run(&args),
         Command::Plot(cmd) => plot::run(&cmd),
         Command::Study(cmd) => study::run(&cmd),
+        Command::Monitor(args) => monitor::run(&args),
+        Command::Replay(args) => replay::run(&args),
+        Command::Bench(cmd) => bench::run(&cmd),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

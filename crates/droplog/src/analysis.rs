@@ -191,6 +191,16 @@ pub trait SampleObserver {
     /// the sliding window's Dval after it (clearance radii) once the window
     /// spans `n` segments of the event (`None` before).
     fn sample(&mut self, t_s: f64, bearing: usize, x_m: f64, y_m: f64, sliding_dval: Option<f64>);
+
+    /// Called once, before the first sample, with the sampling rate (as
+    /// first estimated, when inferred) and the bearings (in the order of the
+    /// `bearing` index).
+    fn begin(&mut self, _fs_hz: f64, _bearings: &[&str]) {}
+
+    /// Called after the samples of each accepted row: `seq` is the row's
+    /// sample slot in the event (counted from its first; missing samples
+    /// leave gaps), `speed_rpm` when the log has that column and it parses.
+    fn row(&mut self, _seq: u64, _t_s: f64, _speed_rpm: Option<f64>) {}
 }
 
 /// An observer that ignores everything.
@@ -664,6 +674,10 @@ pub fn analyze(
     let speed_of = |v: &[f64]| speed_pos.map(|k| v[k]).filter(|s| s.is_finite());
 
     let mut time = TimeBase::new(fs_probe, t_pos.is_some());
+    {
+        let bearing_names: Vec<&str> = lay.bearings.iter().map(|b| b.name.as_str()).collect();
+        observer.begin(fs_probe, &bearing_names);
+    }
     let mut phase = Phase::LeadIn;
     let mut skipped = 0u64;
     let mut skipped_lines = vec![];
@@ -818,6 +832,7 @@ pub fn analyze(
         }
         last_good_seq = Some(seq);
         trailing_bad = 0;
+        observer.row(seq, t, speed_of(v));
         info.last_line = row.line;
         info.end_s = t;
         info.speed_rpm_end = speed_of(v).or(info.speed_rpm_end);
