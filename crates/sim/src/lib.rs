@@ -14,7 +14,15 @@
 //! - [`reduction`]: modal reduction on free-free modes up to a cut-off;
 //! - [`summary`]: mass properties for `touchdown rig check`;
 //! - [`unbalance`]: steady-state unbalance response (frequency domain);
-//! - [`amb`]: bias-linearised AMB actuator gains from the magnet geometry.
+//! - [`amb`]: AMB actuator force laws (bias-linearised, nonlinear) and the
+//!   PID controller of one axis;
+//! - [`closed_loop`]: the rotor with its AMB loops linearised: closed-loop
+//!   eigenvalues and modes, unbalance response;
+//! - [`integrator`]: adaptive time integration with dense output
+//!   (Dormand-Prince 5(4)) behind the [`integrator::DenseStepper`] API;
+//! - [`machine`]: the levitated machine in the time domain (modal rotor, AMB
+//!   loops, gravity, unbalance, spin) and [`machine::Simulation`], a stream
+//!   of samples at exactly `fs`.
 //!
 //! Conventions: SI units; `z` along the shaft axis; `x`, `y` lateral,
 //! right-handed; nodal DOF `[x, y, theta_x, theta_y]` with `theta_y = dx/dz`
@@ -24,7 +32,10 @@
 pub mod amb;
 pub mod assembly;
 pub mod beam;
+pub mod closed_loop;
 pub mod disk;
+pub mod integrator;
+pub mod machine;
 pub mod mesh;
 pub mod modal;
 pub mod reduction;
@@ -33,6 +44,8 @@ pub mod summary;
 pub mod unbalance;
 
 pub use assembly::{Dof, LinearSystem, ModelError, RotorModel};
+pub use closed_loop::{ClosedLoop, ClosedLoopModes};
+pub use machine::{Machine, MachineOptions, Sample, Scenario, SimError, Simulation, Start};
 pub use modal::{
     damped_modes, undamped_modes, DampedMode, DampedModes, DampedOptions, ModalError,
     UndampedModes, Whirl,

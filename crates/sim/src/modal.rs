@@ -252,9 +252,7 @@ pub fn damped_modes(
     a.view_mut((n, 0), (n, n)).copy_from(&(-&minv_k / scale));
     a.view_mut((n, n), (n, n)).copy_from(&(-&minv_d));
     let d = nalgebra::linalg::balancing::balance_parlett_reinsch(&mut a);
-    let schur = nalgebra::linalg::Schur::try_new(a.clone(), f64::EPSILON, 0)
-        .ok_or(ModalError::NoConvergence)?;
-    let roots = schur.complex_eigenvalues();
+    let roots = eigenvalues(&a)?;
 
     let zero_tol = options.zero_tolerance * scale;
     let round_off = 1024.0 * f64::EPSILON * a.norm();
@@ -354,7 +352,22 @@ pub fn damped_modes(
     })
 }
 
-fn normalise(v: DVector<C64>) -> DVector<C64> {
+/// Eigenvalues of a (balanced) real matrix by the Schur decomposition, with
+/// a bounded number of iterations: the QR iteration at the tightest
+/// tolerance can stall on matrices with decoupled exact roots (e.g. a
+/// controller state that nothing reads), so looser tolerances (1e-14, 1e-13
+/// relative) are tried before giving up.
+pub(crate) fn eigenvalues(a: &DMatrix<f64>) -> Result<Vec<C64>, ModalError> {
+    let max_niter = 100 * a.nrows().max(10);
+    for eps in [f64::EPSILON, 1e-14, 1e-13] {
+        if let Some(schur) = nalgebra::linalg::Schur::try_new(a.clone(), eps, max_niter) {
+            return Ok(schur.complex_eigenvalues().iter().copied().collect());
+        }
+    }
+    Err(ModalError::NoConvergence)
+}
+
+pub(crate) fn normalise(v: DVector<C64>) -> DVector<C64> {
     let norm = v.norm();
     if norm > 0.0 {
         v / C64::new(norm, 0.0)
@@ -366,7 +379,7 @@ fn normalise(v: DVector<C64>) -> DVector<C64> {
 /// Inverse iteration for the eigenvector of `a` nearest `root`; returns the
 /// refined root and the eigenvector (unit norm). The shift is moved off the
 /// root by a relative 1e-10 so that `a - sigma I` is not exactly singular.
-fn inverse_iteration(a: &DMatrix<C64>, root: C64, seed: u64) -> (C64, DVector<C64>) {
+pub(crate) fn inverse_iteration(a: &DMatrix<C64>, root: C64, seed: u64) -> (C64, DVector<C64>) {
     let m = a.nrows();
     let sigma = root + C64::new(1e-10, 1e-10) * root.norm();
     let mut shifted = a.clone();
@@ -419,13 +432,16 @@ fn translation_pairs(system: &LinearSystem) -> Vec<(usize, usize)> {
 
 /// `(sum |X + iY|^2, sum |X - iY|^2)` over nodes (4x the squared radii).
 fn orbit_radii_sq(system: &LinearSystem, shape: &DVector<C64>) -> (f64, f64) {
+    orbit_radii_sq_pairs(&translation_pairs(system), shape)
+}
+
+/// `(sum |X + iY|^2, sum |X - iY|^2)` over the given `(x row, y row)` pairs.
+pub(crate) fn orbit_radii_sq_pairs(pairs: &[(usize, usize)], shape: &DVector<C64>) -> (f64, f64) {
     let i = C64::new(0.0, 1.0);
-    translation_pairs(system)
-        .into_iter()
-        .fold((0.0, 0.0), |(f, b), (ix, iy)| {
-            let (x, y) = (shape[ix], shape[iy]);
-            (f + (x + i * y).norm_sqr(), b + (x - i * y).norm_sqr())
-        })
+    pairs.iter().copied().fold((0.0, 0.0), |(f, b), (ix, iy)| {
+        let (x, y) = (shape[ix], shape[iy]);
+        (f + (x + i * y).norm_sqr(), b + (x - i * y).norm_sqr())
+    })
 }
 
 /// Given two vectors spanning a double root's eigenspace, the combinations
@@ -435,12 +451,20 @@ fn circular_split(
     v1: &DVector<C64>,
     v2: &DVector<C64>,
 ) -> Option<(DVector<C64>, DVector<C64>)> {
+    circular_split_pairs(&translation_pairs(system), v1, v2)
+}
+
+/// [`circular_split`] over the given `(x row, y row)` pairs.
+pub(crate) fn circular_split_pairs(
+    pairs: &[(usize, usize)],
+    v1: &DVector<C64>,
+    v2: &DVector<C64>,
+) -> Option<(DVector<C64>, DVector<C64>)> {
     let i = C64::new(0.0, 1.0);
-    let pairs = translation_pairs(system);
     // Gram matrices of the forward and backward components of (v1, v2).
     let gram = |sign: f64| {
         let mut h = [[C64::new(0.0, 0.0); 2]; 2];
-        for &(ix, iy) in &pairs {
+        for &(ix, iy) in pairs {
             let c = [v1[ix] + sign * i * v1[iy], v2[ix] + sign * i * v2[iy]];
             for r in 0..2 {
                 for s in 0..2 {

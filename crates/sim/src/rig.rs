@@ -110,6 +110,62 @@ pub struct Rig {
     /// Unbalance planes.
     #[serde(default)]
     pub unbalance: Vec<UnbalancePlane>,
+    /// The drive that holds the set speed before the drop.
+    #[serde(default)]
+    pub drive: Drive,
+    /// Aerodynamic (windage) drag torque on the spin, always acting.
+    #[serde(default)]
+    pub drag: Drag,
+}
+
+/// The spin drive: a PI speed loop with a torque limit,
+/// `T = clamp(kp (w_set - w) + ki integral(w_set - w) dt, -T_max, T_max)`
+/// (see [`crate::machine`]). The integral starts at the drag torque of the
+/// set speed, so a rotor started at the set speed stays there.
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Drive {
+    /// Proportional gain of the speed loop, N*m*s/rad.
+    #[serde(default = "default_drive_kp")]
+    pub speed_kp_n_m_s: f64,
+    /// Integral gain of the speed loop, N*m/rad.
+    #[serde(default = "default_drive_ki")]
+    pub speed_ki_n_m: f64,
+    /// Largest drive torque magnitude, N*m.
+    #[serde(default = "default_drive_torque")]
+    pub torque_limit_n_m: f64,
+}
+
+fn default_drive_kp() -> f64 {
+    0.2
+}
+fn default_drive_ki() -> f64 {
+    1.0
+}
+fn default_drive_torque() -> f64 {
+    2.0
+}
+
+impl Default for Drive {
+    fn default() -> Self {
+        Drive {
+            speed_kp_n_m_s: default_drive_kp(),
+            speed_ki_n_m: default_drive_ki(),
+            torque_limit_n_m: default_drive_torque(),
+        }
+    }
+}
+
+/// Aerodynamic drag torque `T = c1 w + c2 w |w|` against the spin.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Drag {
+    /// Linear coefficient `c1`, N*m*s/rad.
+    #[serde(default)]
+    pub c1_n_m_s: f64,
+    /// Quadratic coefficient `c2`, N*m*s^2/rad^2.
+    #[serde(default)]
+    pub c2_n_m_s2: f64,
 }
 
 fn default_gravity() -> [f64; 3] {
@@ -245,8 +301,24 @@ pub struct AmbPlane {
     /// Coil current decay time constant after switch-off, s (0 = instant).
     #[serde(default)]
     pub coil_current_decay_s: f64,
+    /// Force law of the actuator in time simulations: `"linearised"`
+    /// (`F = k_i i + k_s x`, the default) or `"nonlinear"` (the two-magnet
+    /// force, see [`crate::amb::AmbAxis::force`]).
+    #[serde(default)]
+    pub force_model: AmbForceModel,
     /// The controller of this plane (same gains on both axes).
     pub controller: PidController,
+}
+
+/// Force law of an AMB axis.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum AmbForceModel {
+    /// Bias-current linearised `F = k_i i + k_s x`.
+    #[default]
+    Linearised,
+    /// The full force of the opposed magnet pair.
+    Nonlinear,
 }
 
 /// A PID position controller with a filtered derivative, acting on the
@@ -576,6 +648,11 @@ impl Rig {
             non_negative(&format!("{key}.cxx_n_s_m"), b.cxx_n_s_m)?;
             non_negative(&format!("{key}.cyy_n_s_m"), b.cyy_n_s_m)?;
         }
+        non_negative("drive.speed_kp_n_m_s", self.drive.speed_kp_n_m_s)?;
+        non_negative("drive.speed_ki_n_m", self.drive.speed_ki_n_m)?;
+        non_negative("drive.torque_limit_n_m", self.drive.torque_limit_n_m)?;
+        non_negative("drag.c1_n_m_s", self.drag.c1_n_m_s)?;
+        non_negative("drag.c2_n_m_s2", self.drag.c2_n_m_s2)?;
         for (i, u) in self.unbalance.iter().enumerate() {
             let key = format!("unbalance[{i}]");
             if let Some(name) = &u.name {

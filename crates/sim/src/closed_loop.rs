@@ -1,0 +1,393 @@
+//! Linear analysis of the levitated machine: the rotor (full FE model, or
+//! any [`LinearSystem`]) with its AMB control loops linearised.
+//!
+//! Each AMB axis adds the actuator force `F = k_s x_a + k_i i` at its
+//! actuator node and three controller states (see [`crate::amb`]): the
+//! integral `z`, the derivative filter `d` and the amplifier current `i`,
+//! driven by the displacement `x_s` at its sensor node (non-collocated).
+//! Saturation, switch-off and the nonlinear force law are not part of the
+//! linearisation (it holds while the currents stay inside their limits).
+//!
+//! # State matrix
+//!
+//! With `w = q' / s` (`s` a frequency scale, as in [`crate::modal`]):
+//! ```text
+//! q' = s w
+//! w' = M^-1 ( -(K - sum k_s b_a b_a^T) q - (C + Omega G) s w + sum k_i b_a i ) / s
+//! z' = c_s q
+//! d' = wf (c_s q - d)
+//! i' = wa ( -(kp + kd wf) c_s q - ki z + kd wf d - i )
+//! ```
+//! (`b_a`, `c_s` pick the actuator and sensor translation of the axis). The
+//! roots `lambda` of this matrix are the closed-loop eigenvalues; damped
+//! frequency, damping ratio, log decrement and whirl follow as in
+//! [`crate::modal`] (whirl from the displacement part of the eigenvector).
+//!
+//! # Which roots are modes
+//!
+//! Real roots (overdamped: `|Im lambda| <= 1e-9 |lambda|`) are listed apart
+//! ([`ClosedLoopModes::real_roots`]), as are zero roots (rigid-body motion
+//! of a rotor without supports). Of the oscillatory roots, those with a
+//! damping ratio of at least [`OVERDAMPED_ZETA`] are also treated as
+//! overdamped (high FE modes under stiffness-proportional damping, and
+//! controller poles, come out with `zeta` near 1) and are counted in
+//! [`ClosedLoopModes::overdamped`], and a frequency cut-off
+//! ([`crate::modal::DampedOptions::max_frequency_hz`]) leaves out the FE
+//! modes far above the speeds of interest. Stability is judged on every
+//! root, listed or not.
+//!
+//! # Unbalance response
+//!
+//! At spin `Omega` the controller acts as the complex gain
+//! `H(i Omega)` of [`crate::amb::AmbAxis::controller_tf`], so the
+//! steady state `Q` of [`crate::unbalance`] solves
+//! ```text
+//! ( K - Omega^2 M + i Omega (C + Omega G) - sum k_s b_a b_a^T + sum k_i H(i Omega) b_a c_s^T ) Q = F
+//! ```
+//! (Schweitzer & Maslen 2009, ch. 8 and 12; Friswell et al. 2010, ch. 6).
+
+use nalgebra::{Complex, DMatrix, DVector};
+
+use crate::amb::AmbAxis;
+use crate::assembly::{Dof, LinearSystem, ModelError, RotorModel};
+use crate::modal::{
+    circular_split_pairs, eigenvalues, inverse_iteration, normalise, orbit_radii_sq_pairs,
+    DampedMode, DampedOptions, ModalError, Whirl,
+};
+use crate::rig::Rig;
+use crate::unbalance::{unbalance_force, ResponseError, SteadyState, UnbalanceLoad};
+
+type C64 = Complex<f64>;
+
+/// Oscillatory roots with at least this damping ratio count as overdamped
+/// and are not listed as modes.
+pub const OVERDAMPED_ZETA: f64 = 0.999;
+
+/// One linearised AMB axis acting on a linear system.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct AmbLoop {
+    /// Actuator and controller.
+    pub axis: AmbAxis,
+    /// Row of the actuator's translation in the system.
+    pub actuator_row: usize,
+    /// Row of the sensor's translation in the system.
+    pub sensor_row: usize,
+}
+
+/// A linear system with AMB loops closed around it.
+#[derive(Debug, Clone)]
+pub struct ClosedLoop {
+    /// The rotor and its passive supports.
+    pub system: LinearSystem,
+    /// The AMB axes (two per radial plane).
+    pub loops: Vec<AmbLoop>,
+}
+
+/// The closed-loop roots at one spin speed.
+#[derive(Debug, Clone)]
+pub struct ClosedLoopModes {
+    /// Spin speed, rad/s.
+    pub spin_rad_s: f64,
+    /// Oscillatory, not overdamped modes up to the frequency cut-off,
+    /// ascending in frequency.
+    pub modes: Vec<DampedMode>,
+    /// Real non-zero roots, 1/s, ascending.
+    pub real_roots: Vec<f64>,
+    /// Oscillatory roots left out as overdamped (`zeta >= OVERDAMPED_ZETA`).
+    pub overdamped: usize,
+    /// Zero roots (rigid-body motion of an unsupported rotor).
+    pub zero_roots: usize,
+    /// Largest real part of any non-zero root, 1/s.
+    pub max_real_part: f64,
+    /// Roots growing faster than round-off explains (see
+    /// [`crate::modal::DampedModes::unstable_roots`]).
+    pub unstable_roots: usize,
+    /// The unstable roots, most unstable first.
+    pub unstable: Vec<C64>,
+}
+
+impl ClosedLoopModes {
+    /// True when no root grows.
+    pub fn is_stable(&self) -> bool {
+        self.unstable_roots == 0
+    }
+}
+
+impl ClosedLoop {
+    /// The rig's rotor (full FE model) on its linear bearings with its AMB
+    /// loops closed.
+    pub fn of_rig(rig: &Rig, model: &RotorModel) -> Result<ClosedLoop, ModelError> {
+        let system = model.on_rig_bearings(rig)?;
+        let mut loops = Vec::new();
+        for amb in &rig.ambs {
+            let axis = AmbAxis::of(amb);
+            let a_node = model.node_at(amb.z_m)?;
+            let sensor = rig
+                .sensors
+                .iter()
+                .find(|s| s.name == amb.sensor)
+                .ok_or_else(|| crate::rig::RigError::Invalid {
+                    key: format!("ambs.{}.sensor", amb.name),
+                    reason: format!("no sensor plane named {:?}", amb.sensor),
+                })?;
+            let s_node = model.node_at(sensor.z_m)?;
+            for dof in [Dof::X, Dof::Y] {
+                let actuator_row = system
+                    .row_of(a_node, dof)
+                    .ok_or(ModelError::BadDof(crate::assembly::dof_index(a_node, dof)))?;
+                let sensor_row = system
+                    .row_of(s_node, dof)
+                    .ok_or(ModelError::BadDof(crate::assembly::dof_index(s_node, dof)))?;
+                loops.push(AmbLoop {
+                    axis,
+                    actuator_row,
+                    sensor_row,
+                });
+            }
+        }
+        Ok(ClosedLoop { system, loops })
+    }
+
+    /// Number of states of the first-order model.
+    pub fn state_count(&self) -> usize {
+        2 * self.system.dof_count() + 3 * self.loops.len()
+    }
+
+    /// The (unbalanced, unscaled-by-balancing) state matrix at
+    /// `spin_rad_s`, with the frequency scale `s` used (see the module docs).
+    pub fn state_matrix(&self, spin_rad_s: f64) -> Result<(DMatrix<f64>, f64), ModalError> {
+        let sys = &self.system;
+        let n = sys.dof_count();
+        if n == 0 {
+            return Err(ModalError::Empty);
+        }
+        let chol = sys
+            .mass
+            .clone()
+            .cholesky()
+            .ok_or(ModalError::MassNotPositiveDefinite)?;
+        let mut k = sys.stiffness.clone();
+        for l in &self.loops {
+            k[(l.actuator_row, l.actuator_row)] -= l.axis.gains.position_stiffness_n_m;
+        }
+        let minv_k = chol.solve(&k);
+        let minv_d = chol.solve(&(&sys.damping + spin_rad_s * &sys.gyroscopic));
+        let scale = {
+            let max_diag = (0..n).fold(0.0f64, |a, i| a.max(minv_k[(i, i)].abs()));
+            if max_diag > 0.0 {
+                max_diag.sqrt()
+            } else {
+                1.0
+            }
+        };
+        let m = self.state_count();
+        let mut a = DMatrix::<f64>::zeros(m, m);
+        for i in 0..n {
+            a[(i, n + i)] = scale;
+        }
+        a.view_mut((n, 0), (n, n)).copy_from(&(-&minv_k / scale));
+        a.view_mut((n, n), (n, n)).copy_from(&(-&minv_d));
+        for (j, l) in self.loops.iter().enumerate() {
+            let (iz, id, ii) = (2 * n + 3 * j, 2 * n + 3 * j + 1, 2 * n + 3 * j + 2);
+            let p = &l.axis.pid;
+            let (wf, wa) = (p.derivative_filter_pole_rad_s, l.axis.amplifier_pole_rad_s);
+            // Actuator force k_i i at the actuator row: M^-1 b_a k_i / s.
+            let mut b = DVector::<f64>::zeros(n);
+            b[l.actuator_row] = l.axis.gains.current_gain_n_a / scale;
+            let col = chol.solve(&b);
+            for r in 0..n {
+                a[(n + r, ii)] = col[r];
+            }
+            let s = l.sensor_row;
+            a[(iz, s)] = 1.0;
+            a[(id, s)] = wf;
+            a[(id, id)] = -wf;
+            a[(ii, s)] = -wa * (p.kp_a_m + p.kd_a_s_m * wf);
+            a[(ii, iz)] = -wa * p.ki_a_m_s;
+            a[(ii, id)] = wa * p.kd_a_s_m * wf;
+            a[(ii, ii)] = -wa;
+        }
+        Ok((a, scale))
+    }
+
+    /// Closed-loop roots and modes at `spin_rad_s` (see the module docs for
+    /// which roots are listed).
+    pub fn modes(
+        &self,
+        spin_rad_s: f64,
+        options: &DampedOptions,
+    ) -> Result<ClosedLoopModes, ModalError> {
+        let n = self.system.dof_count();
+        let (mut a, scale) = self.state_matrix(spin_rad_s)?;
+        let d = nalgebra::linalg::balancing::balance_parlett_reinsch(&mut a);
+        let roots = eigenvalues(&a)?;
+
+        let zero_tol = options.zero_tolerance * scale;
+        let round_off = 1024.0 * f64::EPSILON * a.norm();
+        let mut zero_roots = 0;
+        let mut real_roots = Vec::new();
+        let mut max_real_part = f64::NEG_INFINITY;
+        let mut unstable = Vec::new();
+        let mut overdamped = 0;
+        let mut oscillatory: Vec<C64> = Vec::new();
+        for &r in roots.iter() {
+            if r.norm() <= zero_tol {
+                zero_roots += 1;
+                continue;
+            }
+            max_real_part = max_real_part.max(r.re);
+            if r.re > 1e-9 * r.norm() + round_off {
+                unstable.push(r);
+            }
+            if r.im.abs() <= 1e-9 * r.norm() {
+                real_roots.push(r.re);
+            } else if r.im > 0.0 {
+                if -r.re / r.norm() >= OVERDAMPED_ZETA {
+                    overdamped += 1;
+                    continue;
+                }
+                let f_hz = r.im / (2.0 * std::f64::consts::PI);
+                if options.max_frequency_hz.is_none_or(|fmax| f_hz <= fmax) {
+                    oscillatory.push(r);
+                }
+            }
+        }
+        if zero_roots == roots.len() {
+            max_real_part = 0.0;
+        }
+        real_roots.sort_by(f64::total_cmp);
+        oscillatory.sort_by(|p, q| p.im.total_cmp(&q.im));
+        unstable.sort_by(|p, q| q.re.total_cmp(&p.re));
+
+        let pairs = translation_pairs(&self.system);
+        let a_c: DMatrix<C64> = a.map(|v| C64::new(v, 0.0));
+        let mut vectors: Vec<(C64, DVector<C64>)> = Vec::with_capacity(oscillatory.len());
+        for (k, &root) in oscillatory.iter().enumerate() {
+            let (lambda, v) = inverse_iteration(&a_c, root, k as u64);
+            let q = DVector::from_fn(n, |i, _| v[i] * d[i]);
+            vectors.push((lambda, normalise(q)));
+        }
+        let mut k = 0;
+        while k + 1 < vectors.len() {
+            let (l1, l2) = (vectors[k].0, vectors[k + 1].0);
+            if (l1 - l2).norm() <= 1e-7 * l1.norm() {
+                let v2 = vectors[k + 1].1.clone();
+                if let Some((fwd, bwd)) = circular_split_pairs(&pairs, &vectors[k].1, &v2) {
+                    vectors[k].1 = fwd;
+                    vectors[k + 1].1 = bwd;
+                }
+                k += 2;
+            } else {
+                k += 1;
+            }
+        }
+        let mut modes: Vec<DampedMode> = vectors
+            .into_iter()
+            .map(|(lambda, shape)| {
+                let (fwd, bwd) = orbit_radii_sq_pairs(&pairs, &shape);
+                let forward_fraction = if fwd + bwd > 0.0 {
+                    fwd / (fwd + bwd)
+                } else {
+                    0.5
+                };
+                let whirl = if spin_rad_s == 0.0 || (fwd - bwd).abs() <= 1e-6 * (fwd + bwd) {
+                    Whirl::None
+                } else if (fwd > bwd) == (spin_rad_s > 0.0) {
+                    Whirl::Forward
+                } else {
+                    Whirl::Backward
+                };
+                DampedMode {
+                    eigenvalue: lambda,
+                    frequency_hz: lambda.im / (2.0 * std::f64::consts::PI),
+                    damping_ratio: -lambda.re / lambda.norm(),
+                    log_decrement: -2.0 * std::f64::consts::PI * lambda.re / lambda.im,
+                    whirl,
+                    forward_fraction,
+                    shape,
+                }
+            })
+            .collect();
+        modes.sort_by(|p, q| p.frequency_hz.total_cmp(&q.frequency_hz));
+        Ok(ClosedLoopModes {
+            spin_rad_s,
+            modes,
+            real_roots,
+            overdamped,
+            zero_roots,
+            max_real_part,
+            unstable_roots: unstable.len(),
+            unstable,
+        })
+    }
+
+    /// The closed-loop eigenvector nearest `root` at `spin_rad_s`, as a
+    /// physical state `[q; q'; per loop (z, d, i)]` (complex, unit norm of
+    /// the displacement part), with the refined root.
+    pub fn eigenvector(
+        &self,
+        spin_rad_s: f64,
+        root: C64,
+    ) -> Result<(C64, DVector<C64>), ModalError> {
+        let n = self.system.dof_count();
+        let (mut a, scale) = self.state_matrix(spin_rad_s)?;
+        let d = nalgebra::linalg::balancing::balance_parlett_reinsch(&mut a);
+        let a_c: DMatrix<C64> = a.map(|v| C64::new(v, 0.0));
+        let (lambda, v) = inverse_iteration(&a_c, root, 7);
+        let mut x = DVector::from_fn(v.len(), |i, _| v[i] * d[i]);
+        for i in n..2 * n {
+            x[i] *= scale;
+        }
+        let norm = x.rows(0, n).norm();
+        if norm > 0.0 {
+            x /= C64::new(norm, 0.0);
+        }
+        Ok((lambda, x))
+    }
+
+    /// Steady-state unbalance response with the AMB loops closed (see the
+    /// module docs).
+    pub fn unbalance_response(
+        &self,
+        loads: &[UnbalanceLoad],
+        spin_rad_s: f64,
+    ) -> Result<SteadyState, ResponseError> {
+        let sys = &self.system;
+        let n = sys.dof_count();
+        let w = spin_rad_s;
+        let force = unbalance_force(&sys.dofs, loads, w)?;
+        let mut z = DMatrix::<C64>::from_fn(n, n, |r, c| {
+            C64::new(
+                sys.stiffness[(r, c)] - w * w * sys.mass[(r, c)],
+                w * (sys.damping[(r, c)] + w * sys.gyroscopic[(r, c)]),
+            )
+        });
+        for l in &self.loops {
+            let h = l.axis.controller_tf(C64::new(0.0, w));
+            z[(l.actuator_row, l.actuator_row)] -= l.axis.gains.position_stiffness_n_m;
+            z[(l.actuator_row, l.sensor_row)] += l.axis.gains.current_gain_n_a * h;
+        }
+        let amplitudes = z
+            .lu()
+            .solve(&force)
+            .filter(|q| q.iter().all(|c| c.re.is_finite() && c.im.is_finite()))
+            .ok_or(ResponseError::Singular(w))?;
+        Ok(SteadyState {
+            spin_rad_s: w,
+            amplitudes,
+            dofs: sys.dofs.clone(),
+        })
+    }
+}
+
+fn translation_pairs(system: &LinearSystem) -> Vec<(usize, usize)> {
+    let mut pairs = Vec::new();
+    for (i, &(node, dof)) in system.dofs.iter().enumerate() {
+        if dof == Dof::X {
+            if let Some(j) = system.row_of(node, Dof::Y) {
+                pairs.push((i, j));
+            }
+        }
+    }
+    pairs
+}

@@ -1,0 +1,623 @@
+//! Time integration: adaptive, error-controlled one-step methods with dense
+//! output, behind a small API so that other methods (a stiff
+//! Rosenbrock/implicit method for the drop's friction, issue 4) can be added
+//! beside the explicit one.
+//!
+//! # The API
+//!
+//! - [`OdeSystem`]: a first-order system `y' = f(t, y)` of fixed dimension,
+//!   evaluated into a caller-owned buffer (no allocation per evaluation).
+//!   `&mut self` so that a system may keep scratch buffers.
+//! - [`DenseStepper`]: a method that takes one accepted step at a time
+//!   ([`DenseStepper::step`], never beyond a given `t_max`, so that
+//!   discontinuities such as the AMB switch-off are step boundaries), and
+//!   interpolates the solution anywhere inside the last accepted step
+//!   ([`DenseStepper::interpolate`]). [`DenseStepper::restart`] starts again
+//!   from a new state (after a discontinuity in `f` or a jump in `y`).
+//! - [`Sampler`]: turns accepted steps into samples at exactly
+//!   `t_k = t0 + k / fs` however the internal steps fall (the sample times
+//!   are computed from `k`, not accumulated, so they do not drift).
+//!
+//! # Dormand-Prince 5(4)
+//!
+//! [`Dopri5`] is the explicit embedded Runge-Kutta pair of Dormand & Prince
+//! (1980) with local extrapolation (the 5th-order solution is propagated),
+//! the FSAL property (7 stages, 6 evaluations per step), the PI step-size
+//! controller and the 4th-order continuous extension of Hairer, Norsett &
+//! Wanner, *Solving Ordinary Differential Equations I* (2nd ed., 1993),
+//! sec. II.4 (step control), II.5 (the method, table 5.2), II.6 (dense
+//! output, the `DOPRI5` code's `CONTD5`). The error of a step is measured in
+//! the weighted RMS norm
+//! ```text
+//! err = sqrt( (1/n) sum_i ( e_i / (atol_i + rtol max(|y_i|, |y_new,i|)) )^2 )
+//! ```
+//! and a step is accepted when `err <= 1`; the next step is
+//! `h_new = h * clamp(0.9 err^-(0.2 - 0.75 beta) err_old^beta, 0.2, 10)` with
+//! `beta = 0.04` (after a rejection the step may not grow).
+//!
+//! Stability: the method's stability region reaches about `-3.3` on the
+//! negative real axis, so a step is limited to about `3.3 / |lambda_max|`.
+//! For the levitated machine of part 1 the fastest roots are the AMB
+//! derivative filter (1e4 rad/s), the amplifier (about 9.4e3 rad/s) and the
+//! highest kept rotor mode; the step limit (about 0.3 ms) is longer than the
+//! 0.1 ms sampling interval, so an explicit method is the efficient choice
+//! here and no L-stable method is needed yet. The drop (part 2) adds the
+//! inner-race friction eigenvalue near 1e5 1/s; there a Rosenbrock method
+//! implementing [`DenseStepper`] (with the Jacobian from
+//! [`OdeSystem::jacobian`]) is the right tool.
+//!
+//! # Determinism
+//!
+//! The integrators use no threads, no randomness and no data-dependent
+//! iteration order: the same system, initial state and tolerances give
+//! bitwise identical results on the same build and machine.
+
+/// A first-order ODE system `y' = f(t, y)`.
+pub trait OdeSystem {
+    /// Number of states.
+    fn dim(&self) -> usize;
+
+    /// Writes `f(t, y)` into `dy` (`y.len() == dy.len() == dim()`).
+    fn rhs(&mut self, t: f64, y: &[f64], dy: &mut [f64]);
+
+    /// The Jacobian `df/dy` at `(t, y)`, column-major into `jac`
+    /// (`dim() x dim()`), for implicit and Rosenbrock methods. The default
+    /// is forward differences with steps `sqrt(eps) max(|y_j|, 1e-8)`
+    /// (Hairer & Wanner, *Solving ODE II*, sec. IV.8); a system with an
+    /// analytic Jacobian should override it.
+    fn jacobian(&mut self, t: f64, y: &[f64], jac: &mut [f64]) {
+        let n = y.len();
+        let mut y1 = y.to_vec();
+        let mut f0 = vec![0.0; n];
+        let mut f1 = vec![0.0; n];
+        self.rhs(t, y, &mut f0);
+        for j in 0..n {
+            let h = f64::EPSILON.sqrt() * y[j].abs().max(1e-8);
+            y1[j] = y[j] + h;
+            self.rhs(t, &y1, &mut f1);
+            y1[j] = y[j];
+            for i in 0..n {
+                jac[j * n + i] = (f1[i] - f0[i]) / h;
+            }
+        }
+    }
+}
+
+/// Tolerances of an error-controlled method.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Tolerances {
+    /// Relative tolerance (dimensionless).
+    pub rtol: f64,
+    /// Absolute tolerance of each state, in that state's unit. A single
+    /// entry applies to every state.
+    pub atol: Vec<f64>,
+}
+
+impl Tolerances {
+    /// The same absolute tolerance for every state.
+    pub fn uniform(rtol: f64, atol: f64) -> Self {
+        Tolerances {
+            rtol,
+            atol: vec![atol],
+        }
+    }
+
+    fn atol(&self, i: usize) -> f64 {
+        if self.atol.len() == 1 {
+            self.atol[0]
+        } else {
+            self.atol[i]
+        }
+    }
+
+    /// Every tolerance halved (for convergence studies).
+    pub fn scaled(&self, factor: f64) -> Self {
+        Tolerances {
+            rtol: self.rtol * factor,
+            atol: self.atol.iter().map(|a| a * factor).collect(),
+        }
+    }
+}
+
+/// Why integration stopped.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum IntegratorError {
+    /// The step size fell below what the time's precision can represent
+    /// (the solution is blowing up or the problem is too stiff for the
+    /// method).
+    #[error("step size {h:e} s at t = {t} s is too small (the solution diverges or is too stiff for the method)")]
+    StepTooSmall {
+        /// Time of the failure, s.
+        t: f64,
+        /// The step size, s.
+        h: f64,
+    },
+    /// A state became NaN or infinite.
+    #[error("the state is not finite at t = {t} s")]
+    NotFinite {
+        /// Time of the failure, s.
+        t: f64,
+    },
+    /// More steps than allowed.
+    #[error("more than {0} steps")]
+    TooManySteps(u64),
+    /// Tolerances that are not positive, or of the wrong length.
+    #[error("bad tolerances: {0}")]
+    BadTolerances(String),
+}
+
+/// Counters of a stepper.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct StepStats {
+    /// Accepted steps.
+    pub accepted: u64,
+    /// Rejected steps.
+    pub rejected: u64,
+    /// Evaluations of `f`.
+    pub evaluations: u64,
+}
+
+/// An adaptive one-step method with dense output.
+pub trait DenseStepper {
+    /// Current time (end of the last accepted step), s.
+    fn t(&self) -> f64;
+    /// Current state.
+    fn y(&self) -> &[f64];
+    /// Start of the last accepted step, s (equal to [`Self::t`] before the
+    /// first step).
+    fn t_prev(&self) -> f64;
+    /// Restarts from `(t, y)` (after a discontinuity). The step size is
+    /// chosen afresh.
+    fn restart<S: OdeSystem>(&mut self, system: &mut S, t: f64, y: &[f64]);
+    /// Takes one accepted step, not beyond `t_max` (rejected attempts are
+    /// retried internally). Returns the new time.
+    fn step<S: OdeSystem>(&mut self, system: &mut S, t_max: f64) -> Result<f64, IntegratorError>;
+    /// The solution at `t` in `[t_prev, t]` of the last step, into `out`.
+    fn interpolate(&self, t: f64, out: &mut [f64]);
+    /// Counters.
+    fn stats(&self) -> StepStats;
+}
+
+// Dormand-Prince 5(4) coefficients (Hairer, Norsett & Wanner 1993, table II.5.2).
+const C2: f64 = 1.0 / 5.0;
+const C3: f64 = 3.0 / 10.0;
+const C4: f64 = 4.0 / 5.0;
+const C5: f64 = 8.0 / 9.0;
+const A21: f64 = 1.0 / 5.0;
+const A31: f64 = 3.0 / 40.0;
+const A32: f64 = 9.0 / 40.0;
+const A41: f64 = 44.0 / 45.0;
+const A42: f64 = -56.0 / 15.0;
+const A43: f64 = 32.0 / 9.0;
+const A51: f64 = 19372.0 / 6561.0;
+const A52: f64 = -25360.0 / 2187.0;
+const A53: f64 = 64448.0 / 6561.0;
+const A54: f64 = -212.0 / 729.0;
+const A61: f64 = 9017.0 / 3168.0;
+const A62: f64 = -355.0 / 33.0;
+const A63: f64 = 46732.0 / 5247.0;
+const A64: f64 = 49.0 / 176.0;
+const A65: f64 = -5103.0 / 18656.0;
+const A71: f64 = 35.0 / 384.0;
+const A73: f64 = 500.0 / 1113.0;
+const A74: f64 = 125.0 / 192.0;
+const A75: f64 = -2187.0 / 6784.0;
+const A76: f64 = 11.0 / 84.0;
+const E1: f64 = 71.0 / 57600.0;
+const E3: f64 = -71.0 / 16695.0;
+const E4: f64 = 71.0 / 1920.0;
+const E5: f64 = -17253.0 / 339200.0;
+const E6: f64 = 22.0 / 525.0;
+const E7: f64 = -1.0 / 40.0;
+// Dense output (DOPRI5's CONTD5).
+const D1: f64 = -12715105075.0 / 11282082432.0;
+const D3: f64 = 87487479700.0 / 32700410799.0;
+const D4: f64 = -10690763975.0 / 1880347072.0;
+const D5: f64 = 701980252875.0 / 199316789632.0;
+const D6: f64 = -1453857185.0 / 822651844.0;
+const D7: f64 = 69997945.0 / 29380423.0;
+
+/// The Dormand-Prince 5(4) method with dense output (see the module docs).
+#[derive(Debug, Clone)]
+pub struct Dopri5 {
+    tol: Tolerances,
+    /// Largest step allowed, s.
+    pub h_max: f64,
+    /// Maximum number of steps (accepted plus rejected) per `step` call
+    /// sequence; guards against a runaway integration.
+    pub max_steps: u64,
+    t: f64,
+    t_old: f64,
+    h: f64,
+    err_old: f64,
+    y: Vec<f64>,
+    y_new: Vec<f64>,
+    y_stage: Vec<f64>,
+    k: [Vec<f64>; 7],
+    cont: [Vec<f64>; 5],
+    stats: StepStats,
+    started: bool,
+}
+
+impl Dopri5 {
+    /// A stepper for a system of `dim` states with tolerances `tol` and the
+    /// step limit `h_max` (s). Call [`DenseStepper::restart`] before the
+    /// first step.
+    pub fn new(dim: usize, tol: Tolerances, h_max: f64) -> Result<Self, IntegratorError> {
+        if !(tol.rtol > 0.0 && tol.rtol.is_finite()) {
+            return Err(IntegratorError::BadTolerances(format!(
+                "rtol must be > 0, got {}",
+                tol.rtol
+            )));
+        }
+        if !(tol.atol.len() == 1 || tol.atol.len() == dim) {
+            return Err(IntegratorError::BadTolerances(format!(
+                "atol has {} entries for {dim} states",
+                tol.atol.len()
+            )));
+        }
+        if let Some(a) = tol.atol.iter().find(|a| !(**a > 0.0 && a.is_finite())) {
+            return Err(IntegratorError::BadTolerances(format!(
+                "atol must be > 0, got {a}"
+            )));
+        }
+        if h_max.is_nan() || h_max <= 0.0 {
+            return Err(IntegratorError::BadTolerances(format!(
+                "h_max must be > 0, got {h_max}"
+            )));
+        }
+        let v = || vec![0.0; dim];
+        Ok(Dopri5 {
+            tol,
+            h_max,
+            max_steps: u64::MAX,
+            t: 0.0,
+            t_old: 0.0,
+            h: 0.0,
+            err_old: 1e-4,
+            y: v(),
+            y_new: v(),
+            y_stage: v(),
+            k: [v(), v(), v(), v(), v(), v(), v()],
+            cont: [v(), v(), v(), v(), v()],
+            stats: StepStats::default(),
+            started: false,
+        })
+    }
+
+    /// The tolerances.
+    pub fn tolerances(&self) -> &Tolerances {
+        &self.tol
+    }
+
+    fn scale(&self, i: usize, a: f64, b: f64) -> f64 {
+        self.tol.atol(i) + self.tol.rtol * a.abs().max(b.abs())
+    }
+
+    /// Initial step size (Hairer, Norsett & Wanner 1993, sec. II.4, the
+    /// `HINIT` algorithm), using `k[0] = f(t, y)`.
+    fn initial_step<S: OdeSystem>(&mut self, system: &mut S) -> f64 {
+        let n = self.y.len();
+        let (mut d0, mut d1) = (0.0, 0.0);
+        for i in 0..n {
+            let sk = self.scale(i, self.y[i], self.y[i]);
+            d0 += (self.y[i] / sk).powi(2);
+            d1 += (self.k[0][i] / sk).powi(2);
+        }
+        let (d0, d1) = ((d0 / n as f64).sqrt(), (d1 / n as f64).sqrt());
+        let mut h0 = if d0 < 1e-10 || d1 < 1e-10 {
+            1e-6
+        } else {
+            0.01 * d0 / d1
+        };
+        h0 = h0.min(self.h_max);
+        for i in 0..n {
+            self.y_stage[i] = self.y[i] + h0 * self.k[0][i];
+        }
+        system.rhs(self.t + h0, &self.y_stage, &mut self.k[1]);
+        self.stats.evaluations += 1;
+        let mut d2 = 0.0;
+        for i in 0..n {
+            let sk = self.scale(i, self.y[i], self.y[i]);
+            d2 += ((self.k[1][i] - self.k[0][i]) / sk).powi(2);
+        }
+        let d2 = (d2 / n as f64).sqrt() / h0;
+        let h1 = if d1.max(d2) <= 1e-15 {
+            (h0 * 1e-3).max(1e-6)
+        } else {
+            (0.01 / d1.max(d2)).powf(0.2)
+        };
+        (100.0 * h0).min(h1).min(self.h_max)
+    }
+}
+
+impl DenseStepper for Dopri5 {
+    fn t(&self) -> f64 {
+        self.t
+    }
+
+    fn y(&self) -> &[f64] {
+        &self.y
+    }
+
+    fn t_prev(&self) -> f64 {
+        self.t_old
+    }
+
+    fn restart<S: OdeSystem>(&mut self, system: &mut S, t: f64, y: &[f64]) {
+        self.t = t;
+        self.t_old = t;
+        self.y.copy_from_slice(y);
+        system.rhs(t, &self.y, &mut self.k[0]);
+        self.stats.evaluations += 1;
+        self.h = self.initial_step(system);
+        self.err_old = 1e-4;
+        // Dense output of a zero-length step: the constant state.
+        self.cont[0].copy_from_slice(y);
+        for c in &mut self.cont[1..] {
+            c.iter_mut().for_each(|v| *v = 0.0);
+        }
+        self.started = true;
+    }
+
+    fn step<S: OdeSystem>(&mut self, system: &mut S, t_max: f64) -> Result<f64, IntegratorError> {
+        const BETA: f64 = 0.04;
+        const EXPO1: f64 = 0.2 - BETA * 0.75;
+        let n = self.y.len();
+        if !self.started {
+            let y = self.y.clone();
+            self.restart(system, self.t, &y);
+        }
+        let mut rejected_last = false;
+        let mut attempts = 0u64;
+        loop {
+            attempts += 1;
+            if attempts > self.max_steps {
+                return Err(IntegratorError::TooManySteps(self.max_steps));
+            }
+            let remaining = t_max - self.t;
+            if remaining <= 0.0 {
+                return Ok(self.t);
+            }
+            let mut h = self.h.min(self.h_max);
+            // Land exactly on t_max, and avoid a sliver of a last step.
+            let last = h >= remaining || h * 1.01 >= remaining;
+            if last {
+                h = remaining;
+            }
+            if h <= 8.0 * f64::EPSILON * self.t.abs().max(1e-300) {
+                return Err(IntegratorError::StepTooSmall { t: self.t, h });
+            }
+            let t = self.t;
+            let y = &self.y;
+            let [k1, k2, k3, k4, k5, k6, k7] = &mut self.k;
+            let ys = &mut self.y_stage;
+            for i in 0..n {
+                ys[i] = y[i] + h * A21 * k1[i];
+            }
+            system.rhs(t + C2 * h, ys, k2);
+            for i in 0..n {
+                ys[i] = y[i] + h * (A31 * k1[i] + A32 * k2[i]);
+            }
+            system.rhs(t + C3 * h, ys, k3);
+            for i in 0..n {
+                ys[i] = y[i] + h * (A41 * k1[i] + A42 * k2[i] + A43 * k3[i]);
+            }
+            system.rhs(t + C4 * h, ys, k4);
+            for i in 0..n {
+                ys[i] = y[i] + h * (A51 * k1[i] + A52 * k2[i] + A53 * k3[i] + A54 * k4[i]);
+            }
+            system.rhs(t + C5 * h, ys, k5);
+            for i in 0..n {
+                ys[i] = y[i]
+                    + h * (A61 * k1[i] + A62 * k2[i] + A63 * k3[i] + A64 * k4[i] + A65 * k5[i]);
+            }
+            let t_new = if last { t_max } else { t + h };
+            system.rhs(t_new, ys, k6);
+            let yn = &mut self.y_new;
+            for i in 0..n {
+                yn[i] = y[i]
+                    + h * (A71 * k1[i] + A73 * k3[i] + A74 * k4[i] + A75 * k5[i] + A76 * k6[i]);
+            }
+            system.rhs(t_new, yn, k7);
+            self.stats.evaluations += 6;
+
+            let mut err = 0.0;
+            let mut finite = true;
+            for i in 0..n {
+                let e = h
+                    * (E1 * k1[i] + E3 * k3[i] + E4 * k4[i] + E5 * k5[i] + E6 * k6[i] + E7 * k7[i]);
+                let sk = self.tol.atol(i) + self.tol.rtol * y[i].abs().max(yn[i].abs());
+                err += (e / sk) * (e / sk);
+                finite &= yn[i].is_finite();
+            }
+            let err = (err / n as f64).sqrt();
+            if !finite || !err.is_finite() {
+                // Retry with a much smaller step; a state that is infinite
+                // at every step size is reported.
+                self.stats.rejected += 1;
+                self.h = h * 0.1;
+                if self.h <= 8.0 * f64::EPSILON * self.t.abs().max(1e-300) {
+                    return Err(IntegratorError::NotFinite { t: self.t });
+                }
+                rejected_last = true;
+                continue;
+            }
+            let fac11 = err.powf(EXPO1);
+            if err <= 1.0 {
+                // Accept: the PI controller picks the next step.
+                let fac = (fac11 / self.err_old.powf(BETA) / 0.9).clamp(0.1, 5.0);
+                let mut h_next = h / fac;
+                if rejected_last {
+                    h_next = h_next.min(h);
+                }
+                self.err_old = err.max(1e-4);
+                // Dense output coefficients for [t, t_new].
+                for i in 0..n {
+                    let ydiff = yn[i] - y[i];
+                    let bspl = h * k1[i] - ydiff;
+                    self.cont[0][i] = y[i];
+                    self.cont[1][i] = ydiff;
+                    self.cont[2][i] = bspl;
+                    self.cont[3][i] = ydiff - h * k7[i] - bspl;
+                    self.cont[4][i] = h
+                        * (D1 * k1[i]
+                            + D3 * k3[i]
+                            + D4 * k4[i]
+                            + D5 * k5[i]
+                            + D6 * k6[i]
+                            + D7 * k7[i]);
+                }
+                self.k.swap(0, 6);
+                std::mem::swap(&mut self.y, &mut self.y_new);
+                self.t_old = t;
+                self.t = t_new;
+                // Keep the step the controller chose even when this step
+                // was shortened to land on t_max.
+                self.h = if last { h_next.max(self.h) } else { h_next };
+                self.h = self.h.min(self.h_max);
+                self.stats.accepted += 1;
+                return Ok(self.t);
+            }
+            self.stats.rejected += 1;
+            self.h = h / (fac11 / 0.9).min(5.0);
+            rejected_last = true;
+        }
+    }
+
+    fn interpolate(&self, t: f64, out: &mut [f64]) {
+        let h = self.t - self.t_old;
+        let theta = if h > 0.0 { (t - self.t_old) / h } else { 0.0 };
+        let theta1 = 1.0 - theta;
+        let [c0, c1, c2, c3, c4] = &self.cont;
+        for i in 0..out.len() {
+            out[i] = c0[i] + theta * (c1[i] + theta1 * (c2[i] + theta * (c3[i] + theta1 * c4[i])));
+        }
+    }
+
+    fn stats(&self) -> StepStats {
+        self.stats
+    }
+}
+
+/// Output times `t_k = t0 + k / fs`, `k = 0, 1, ...`, from the accepted
+/// steps of a [`DenseStepper`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Sampler {
+    /// Time of sample 0, s.
+    pub t0: f64,
+    /// Sampling rate, Hz.
+    pub fs_hz: f64,
+    /// Index of the next sample to produce.
+    pub next: u64,
+}
+
+impl Sampler {
+    /// A sampler starting at `t0` with sample 0.
+    pub fn new(t0: f64, fs_hz: f64) -> Self {
+        Sampler { t0, fs_hz, next: 0 }
+    }
+
+    /// Time of sample `k`, s.
+    pub fn time_of(&self, k: u64) -> f64 {
+        self.t0 + k as f64 / self.fs_hz
+    }
+
+    /// Time of the next sample, s.
+    pub fn next_time(&self) -> f64 {
+        self.time_of(self.next)
+    }
+
+    /// Calls `emit(k, t_k, y(t_k))` for every sample inside the last step of
+    /// `stepper` (`t_prev < t_k <= t`, and `t_k = t_prev` for the very first
+    /// sample), interpolating into `buf`.
+    pub fn drain<D: DenseStepper>(
+        &mut self,
+        stepper: &D,
+        buf: &mut [f64],
+        emit: impl FnMut(u64, f64, &[f64]),
+    ) {
+        self.drain_until(stepper, buf, stepper.t(), true, emit);
+    }
+
+    /// As [`Sampler::drain`], but only samples up to `t_limit` (inclusive or
+    /// not; never beyond the step): at a discontinuity the samples at the
+    /// switch time are left for the restarted stepper, so that they show the
+    /// state after the switch.
+    pub fn drain_until<D: DenseStepper>(
+        &mut self,
+        stepper: &D,
+        buf: &mut [f64],
+        t_limit: f64,
+        inclusive: bool,
+        mut emit: impl FnMut(u64, f64, &[f64]),
+    ) {
+        let t_end = stepper.t().min(t_limit);
+        loop {
+            let tk = self.next_time();
+            if tk > t_end || (!inclusive && tk >= t_limit) {
+                break;
+            }
+            if tk == stepper.t() {
+                buf.copy_from_slice(stepper.y());
+            } else {
+                stepper.interpolate(tk, buf);
+            }
+            emit(self.next, tk, buf);
+            self.next += 1;
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Harmonic oscillator `x'' = -w^2 x`.
+    struct Oscillator(f64);
+    impl OdeSystem for Oscillator {
+        fn dim(&self) -> usize {
+            2
+        }
+        fn rhs(&mut self, _t: f64, y: &[f64], dy: &mut [f64]) {
+            dy[0] = y[1];
+            dy[1] = -self.0 * self.0 * y[0];
+        }
+    }
+
+    fn run(tol: f64) -> (Vec<f64>, StepStats) {
+        let w = 2.0 * std::f64::consts::PI * 50.0;
+        let mut sys = Oscillator(w);
+        let mut st = Dopri5::new(2, Tolerances::uniform(tol, tol), 1.0).unwrap();
+        st.restart(&mut sys, 0.0, &[1.0, 0.0]);
+        let mut sampler = Sampler::new(0.0, 10_000.0);
+        let mut buf = [0.0; 2];
+        let mut err = Vec::new();
+        while st.t() < 0.2 {
+            st.step(&mut sys, 0.2).unwrap();
+            sampler.drain(&st, &mut buf, |_, t, y| err.push(y[0] - (w * t).cos()));
+        }
+        (err, st.stats())
+    }
+
+    #[test]
+    fn dense_output_tracks_the_exact_solution_and_converges() {
+        let (e1, s1) = run(1e-6);
+        let (e2, s2) = run(1e-9);
+        assert_eq!(e1.len(), 2001);
+        let m1 = e1.iter().fold(0.0f64, |a, e| a.max(e.abs()));
+        let m2 = e2.iter().fold(0.0f64, |a, e| a.max(e.abs()));
+        println!("max error {m1:.2e} ({s1:?}), {m2:.2e} ({s2:?})");
+        assert!(m1 < 1e-4 && m2 < 1e-7 && m2 < m1 / 100.0);
+        assert!(s2.accepted > s1.accepted);
+    }
+
+    #[test]
+    fn default_jacobian_is_the_matrix() {
+        let mut sys = Oscillator(3.0);
+        let mut jac = [0.0; 4];
+        sys.jacobian(0.0, &[0.5, 0.1], &mut jac);
+        assert!((jac[0]).abs() < 1e-6 && (jac[1] + 9.0).abs() < 1e-6);
+        assert!((jac[2] - 1.0).abs() < 1e-6 && jac[3].abs() < 1e-6);
+    }
+}

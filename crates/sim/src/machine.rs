@@ -1,0 +1,1109 @@
+//! The levitated machine in the time domain: the modal-reduced flexible
+//! rotor, its AMB control loops, gravity, unbalance and the spin, as one
+//! first-order system for [`crate::integrator`]; and [`Simulation`], which
+//! runs a [`Scenario`] and streams [`Sample`]s at exactly the rig's `fs`.
+//!
+//! # Model
+//!
+//! Rotor: the free-free modes `Phi` (n x r, mass-normalised, rigid-body
+//! modes included) up to [`MachineOptions::modal_cutoff_hz`]
+//! ([`crate::reduction`]); physical DOF `q = Phi eta`. The rig's linear
+//! bearings are projected into the reduced matrices; AMB, unbalance and
+//! gravity forces are physical forces at their nodes, projected with the
+//! rows of `Phi` (part 2 adds the backup-bearing contacts the same way):
+//! ```text
+//! eta'' = Phi^T (f_g + f_amb + f_u) - K_r eta - (C_r + w G_r) eta'
+//! ```
+//! with `K_r = diag(omega_k^2) + Phi^T K_b Phi`, `C_r = Phi^T (C + C_b) Phi`,
+//! `G_r = Phi^T G Phi` scaled by the *current* spin speed `w` (a state).
+//!
+//! Gravity: `f_g = M u_g`, `u_g` the rigid translation field with `g_x` on
+//! every `x` DOF and `g_y` on every `y` DOF (exact for the consistent mass
+//! matrix); the axial component is not modelled (lateral model).
+//!
+//! Unbalance `u = m e` at rotor angle `beta` on a rotor at angle `phi`
+//! (`phi' = w`, `theta = phi + beta`) loads its node with
+//! `F_x = u (w^2 cos theta + w' sin theta)`,
+//! `F_y = u (w^2 sin theta - w' cos theta)` (the frequency-domain convention
+//! of [`crate::unbalance`] at constant speed).
+//!
+//! AMBs: per plane and axis the controller and actuator of [`crate::amb`],
+//! reading the displacement at the sensor node, acting at the actuator node.
+//!
+//! Spin: `J_p w' = T_drive - T_drag` with the polar inertia `J_p` of the
+//! whole rotor ([`crate::RigSummary`]), the drag `T_drag = c1 w + c2 w |w|`
+//! always acting, and the drive a PI speed loop with a torque limit,
+//! `T_drive = clamp(kp (w_set - w) + x_w, -T_max, T_max)`,
+//! `x_w' = ki (w_set - w)` (conditional integration while saturated), which
+//! stops at [`Scenario::drive_off_s`]. The loop starts with `x_w` at the
+//! drag torque of the set speed, so a rotor started at the set speed holds
+//! it exactly. The lateral motion's reaction on the spin (gyroscopic work,
+//! unbalance torque) is neglected: it is of second order in the
+//! displacements. The rotor angle `phi` is a state (part 2 needs it for the
+//! unbalance phase and non-circular surfaces).
+//!
+//! # State layout ([`Layout`])
+//!
+//! `[eta (r), eta' (r), per AMB plane and axis (x, y): z, d, i, w, phi, x_w]`.
+
+use std::collections::VecDeque;
+
+use nalgebra::{Complex, DMatrix, DVector};
+
+use crate::amb::AmbAxis;
+use crate::assembly::{dof_index, Dof, ModelError, RotorModel};
+use crate::integrator::{DenseStepper, Dopri5, IntegratorError, OdeSystem, Sampler, Tolerances};
+use crate::reduction::{ModalBasis, ReductionError};
+use crate::rig::{Drag, Drive, Rig, RigError};
+use crate::summary::RigSummary;
+use crate::unbalance::Orbit;
+
+type C64 = Complex<f64>;
+
+/// Why a machine could not be built or a simulation failed.
+#[derive(Debug, thiserror::Error)]
+pub enum SimError {
+    /// The rig or its model is unusable.
+    #[error(transparent)]
+    Model(#[from] ModelError),
+    /// The modal reduction failed.
+    #[error(transparent)]
+    Reduction(#[from] ReductionError),
+    /// The integrator gave up.
+    #[error("integration failed: {0}")]
+    Integrator(#[from] IntegratorError),
+    /// A scenario value is impossible; `key` names it.
+    #[error("{key}: {reason}")]
+    Scenario {
+        /// The scenario field, e.g. `duration_s`.
+        key: &'static str,
+        /// What is wrong.
+        reason: String,
+    },
+    /// The static equilibrium under gravity could not be solved (no AMB
+    /// and no bearing holds the rotor).
+    #[error("no static equilibrium: the rotor is not held (no AMBs or bearings carry it)")]
+    NoEquilibrium,
+    /// The levitated rotor left its AMB air gap: the closed loop is unstable
+    /// (or the AMBs cannot carry the load).
+    #[error("closed loop unstable: at t = {t_s:.6} s the rotor at AMB {plane} is {displacement_m:.3e} m off centre, beyond the {air_gap_m:.3e} m air gap")]
+    Unstable {
+        /// Time, s.
+        t_s: f64,
+        /// The AMB plane.
+        plane: String,
+        /// Radial displacement at the plane, m.
+        displacement_m: f64,
+        /// The air gap, m.
+        air_gap_m: f64,
+    },
+}
+
+/// Options of the model (not of a particular run).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MachineOptions {
+    /// Free-free modes up to this frequency are kept, Hz (rigid-body modes
+    /// always). The default 2000 Hz keeps the unbalance response at the
+    /// bearing planes of the default rig within 0.1 % of the full model up
+    /// to 7200 rpm (see the modal-reduction tests).
+    pub modal_cutoff_hz: f64,
+}
+
+impl Default for MachineOptions {
+    fn default() -> Self {
+        MachineOptions {
+            modal_cutoff_hz: 2000.0,
+        }
+    }
+}
+
+/// What a point of interest on the rotor is.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum PointKind {
+    /// A backup-bearing plane.
+    BackupBearing,
+    /// A sensor plane.
+    Sensor,
+    /// An AMB actuator plane.
+    Amb,
+    /// An unbalance plane.
+    Unbalance,
+}
+
+/// A plane of the rotor whose displacement the model evaluates.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Point {
+    /// Name of the plane (unnamed unbalance planes get `unbalance[i]`).
+    pub name: String,
+    /// What it is.
+    pub kind: PointKind,
+    /// Mesh node.
+    pub node: usize,
+    /// Axial position, m.
+    pub z_m: f64,
+}
+
+/// Index arithmetic of the state vector (see the module docs).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Layout {
+    /// Number of modal coordinates `r`.
+    pub modes: usize,
+    /// Number of AMB planes.
+    pub amb_planes: usize,
+}
+
+impl Layout {
+    /// Modal coordinate `j`.
+    pub fn eta(&self, j: usize) -> usize {
+        j
+    }
+    /// Modal velocity `j`.
+    pub fn eta_dot(&self, j: usize) -> usize {
+        self.modes + j
+    }
+    /// Integral state of AMB `plane`, `axis` (0 = x, 1 = y), m*s.
+    pub fn amb_integral(&self, plane: usize, axis: usize) -> usize {
+        2 * self.modes + 6 * plane + 3 * axis
+    }
+    /// Derivative-filter state, m.
+    pub fn amb_filter(&self, plane: usize, axis: usize) -> usize {
+        self.amb_integral(plane, axis) + 1
+    }
+    /// Control current, A.
+    pub fn amb_current(&self, plane: usize, axis: usize) -> usize {
+        self.amb_integral(plane, axis) + 2
+    }
+    /// Spin speed `w`, rad/s.
+    pub fn spin(&self) -> usize {
+        2 * self.modes + 6 * self.amb_planes
+    }
+    /// Rotor angle `phi`, rad.
+    pub fn angle(&self) -> usize {
+        self.spin() + 1
+    }
+    /// Drive integral `x_w`, N*m.
+    pub fn drive_integral(&self) -> usize {
+        self.spin() + 2
+    }
+    /// Number of states.
+    pub fn dim(&self) -> usize {
+        self.spin() + 3
+    }
+}
+
+#[derive(Debug, Clone)]
+struct AmbRt {
+    name: String,
+    axis: AmbAxis,
+    amb_point: usize,
+    sensor_point: usize,
+    setpoint: [f64; 2],
+}
+
+/// The levitated machine as an [`OdeSystem`] (see the module docs).
+#[derive(Debug, Clone)]
+pub struct Machine {
+    layout: Layout,
+    /// Reduced stiffness (row-major r x r) or its diagonal.
+    k: Matrix,
+    c: Matrix,
+    g: Vec<f64>,
+    gravity: Vec<f64>,
+    points: Vec<Point>,
+    /// Rows of `Phi` at the points: `rows[(2 p + axis) * r + j]`.
+    rows: Vec<f64>,
+    ambs: Vec<AmbRt>,
+    unbalance: Vec<(usize, f64, f64)>,
+    polar_inertia: f64,
+    total_mass: f64,
+    drive: Drive,
+    drag: Drag,
+    fs_hz: f64,
+    basis: ModalBasis,
+    /// `Phi^T M` (r x n): modal coordinates of a physical displacement.
+    projector: DMatrix<f64>,
+    mode_frequencies_rad_s: Vec<f64>,
+    // Run-time settings (from the scenario).
+    speed_set: f64,
+    /// Switch-off time of the AMBs (for the coil decay), s.
+    amb_off: f64,
+    /// The AMBs are on. Switches are flags set at the step boundaries, not
+    /// comparisons with `t`, so that the stages of the step that ends at a
+    /// switch time see the state before it (a hybrid system integrated
+    /// piecewise).
+    amb_on: bool,
+    /// The drive is on.
+    drive_on: bool,
+    /// Points whose displacement the right-hand side needs.
+    rhs_points: std::ops::Range<usize>,
+    // Scratch.
+    disp: Vec<f64>,
+    force: Vec<f64>,
+}
+
+#[derive(Debug, Clone)]
+enum Matrix {
+    Diagonal(Vec<f64>),
+    Dense(Vec<f64>),
+}
+
+impl Matrix {
+    fn from(m: &DMatrix<f64>) -> Matrix {
+        let r = m.nrows();
+        let scale = m.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+        let off = (0..r)
+            .flat_map(|i| (0..r).filter(move |&j| j != i).map(move |j| (i, j)))
+            .fold(0.0f64, |a, (i, j)| a.max(m[(i, j)].abs()));
+        if off <= 1e-13 * scale {
+            Matrix::Diagonal((0..r).map(|i| m[(i, i)]).collect())
+        } else {
+            Matrix::Dense((0..r * r).map(|k| m[(k / r, k % r)]).collect())
+        }
+    }
+
+    /// `out -= self * x`.
+    #[inline]
+    fn sub_mul(&self, x: &[f64], out: &mut [f64]) {
+        match self {
+            Matrix::Diagonal(d) => {
+                for ((o, d), x) in out.iter_mut().zip(d).zip(x) {
+                    *o -= d * x;
+                }
+            }
+            Matrix::Dense(m) => {
+                let r = x.len();
+                for (i, o) in out.iter_mut().enumerate() {
+                    *o -= dot(&m[i * r..(i + 1) * r], x);
+                }
+            }
+        }
+    }
+
+    fn entry(&self, i: usize, j: usize, r: usize) -> f64 {
+        match self {
+            Matrix::Diagonal(d) => {
+                if i == j {
+                    d[i]
+                } else {
+                    0.0
+                }
+            }
+            Matrix::Dense(m) => m[i * r + j],
+        }
+    }
+}
+
+#[inline]
+fn dot(a: &[f64], b: &[f64]) -> f64 {
+    // Four partial sums: faster, and still a fixed order (deterministic).
+    let mut s = [0.0f64; 4];
+    let chunks = a.len() / 4;
+    for c in 0..chunks {
+        let k = 4 * c;
+        s[0] += a[k] * b[k];
+        s[1] += a[k + 1] * b[k + 1];
+        s[2] += a[k + 2] * b[k + 2];
+        s[3] += a[k + 3] * b[k + 3];
+    }
+    let mut tail = 0.0;
+    for k in 4 * chunks..a.len() {
+        tail += a[k] * b[k];
+    }
+    (s[0] + s[1]) + (s[2] + s[3]) + tail
+}
+
+impl Machine {
+    /// Builds the machine of a rig (validated first).
+    pub fn from_rig(rig: &Rig, options: &MachineOptions) -> Result<Machine, SimError> {
+        if !(options.modal_cutoff_hz > 0.0 && options.modal_cutoff_hz.is_finite()) {
+            return Err(SimError::Scenario {
+                key: "modal_cutoff_hz",
+                reason: format!("must be > 0, got {}", options.modal_cutoff_hz),
+            });
+        }
+        let model = RotorModel::from_rig(rig)?;
+        let system = model.on_rig_bearings(rig)?;
+        let basis = ModalBasis::free_free(&model, options.modal_cutoff_hz)?;
+        let reduced = basis.reduce(&system)?;
+        let r = basis.mode_count();
+        let layout = Layout {
+            modes: r,
+            amb_planes: rig.ambs.len(),
+        };
+
+        let mut points = Vec::new();
+        let mut add = |name: String, kind, z_m: f64| -> Result<usize, SimError> {
+            let node = model.node_at(z_m)?;
+            points.push(Point {
+                name,
+                kind,
+                node,
+                z_m,
+            });
+            Ok(points.len() - 1)
+        };
+        for b in &rig.backup_bearings {
+            add(b.name.clone(), PointKind::BackupBearing, b.z_m)?;
+        }
+        let mut sensor_points = Vec::new();
+        for s in &rig.sensors {
+            sensor_points.push((
+                s.name.clone(),
+                add(s.name.clone(), PointKind::Sensor, s.z_m)?,
+            ));
+        }
+        let mut ambs = Vec::new();
+        for (i, a) in rig.ambs.iter().enumerate() {
+            let amb_point = add(a.name.clone(), PointKind::Amb, a.z_m)?;
+            let sensor_point = sensor_points
+                .iter()
+                .find(|(n, _)| *n == a.sensor)
+                .map(|(_, p)| *p)
+                .ok_or_else(|| {
+                    ModelError::Rig(RigError::Invalid {
+                        key: format!("ambs[{i}].sensor"),
+                        reason: format!("no sensor plane named {:?}", a.sensor),
+                    })
+                })?;
+            ambs.push(AmbRt {
+                name: a.name.clone(),
+                axis: AmbAxis::of(a),
+                amb_point,
+                sensor_point,
+                setpoint: [a.setpoint_x_m, a.setpoint_y_m],
+            });
+        }
+        let mut unbalance = Vec::new();
+        for (i, u) in rig.unbalance.iter().enumerate() {
+            let name = u.name.clone().unwrap_or_else(|| format!("unbalance[{i}]"));
+            let p = add(name, PointKind::Unbalance, u.z_m)?;
+            unbalance.push((p, u.magnitude_kg_m, u.phase_deg.to_radians()));
+        }
+        let mut rows = vec![0.0; 2 * points.len() * r];
+        for (p, point) in points.iter().enumerate() {
+            for (axis, dof) in [Dof::X, Dof::Y].into_iter().enumerate() {
+                let row = dof_index(point.node, dof);
+                for j in 0..r {
+                    rows[(2 * p + axis) * r + j] = basis.shapes[(row, j)];
+                }
+            }
+        }
+        // Gravity: f_g = M u_g, projected.
+        let n = model.dof_count();
+        let mut ug = DVector::<f64>::zeros(n);
+        for node in 0..model.mesh.node_count() {
+            ug[dof_index(node, Dof::X)] = rig.gravity_m_s2[0];
+            ug[dof_index(node, Dof::Y)] = rig.gravity_m_s2[1];
+        }
+        let fg = &model.mass * ug;
+        let gravity: Vec<f64> = (basis.shapes.transpose() * fg).iter().copied().collect();
+        let projector = basis.shapes.transpose() * &model.mass;
+        let summary = RigSummary::of(rig)?;
+        let g = (0..r * r)
+            .map(|k| reduced.gyroscopic[(k / r, k % r)])
+            .collect();
+        let np = points.len();
+        Ok(Machine {
+            layout,
+            k: Matrix::from(&reduced.stiffness),
+            c: Matrix::from(&reduced.damping),
+            g,
+            gravity,
+            points,
+            rows,
+            ambs,
+            unbalance,
+            polar_inertia: summary.polar_inertia_kg_m2,
+            total_mass: summary.total_mass_kg,
+            drive: rig.drive,
+            drag: rig.drag,
+            fs_hz: rig.fs_hz,
+            mode_frequencies_rad_s: basis.frequencies_rad_s.clone(),
+            basis,
+            projector,
+            speed_set: 0.0,
+            amb_off: f64::INFINITY,
+            amb_on: true,
+            drive_on: true,
+            rhs_points: rig.backup_bearings.len()
+                ..rig.backup_bearings.len() + rig.sensors.len() + rig.ambs.len(),
+            disp: vec![0.0; 2 * np],
+            force: vec![0.0; r],
+        })
+    }
+
+    /// The state layout.
+    pub fn layout(&self) -> Layout {
+        self.layout
+    }
+
+    /// The points of interest, in order: backup bearings, sensors, AMB
+    /// planes, unbalance planes.
+    pub fn points(&self) -> &[Point] {
+        &self.points
+    }
+
+    /// Indices into [`Machine::points`] of the given kind.
+    pub fn points_of(&self, kind: PointKind) -> Vec<usize> {
+        (0..self.points.len())
+            .filter(|&p| self.points[p].kind == kind)
+            .collect()
+    }
+
+    /// The modal basis.
+    pub fn basis(&self) -> &ModalBasis {
+        &self.basis
+    }
+
+    /// Natural frequencies of the kept free-free modes, rad/s.
+    pub fn mode_frequencies_rad_s(&self) -> &[f64] {
+        &self.mode_frequencies_rad_s
+    }
+
+    /// Polar moment of inertia of the rotor, kg*m^2.
+    pub fn polar_inertia_kg_m2(&self) -> f64 {
+        self.polar_inertia
+    }
+
+    /// The rig's output sampling rate, Hz.
+    pub fn fs_hz(&self) -> f64 {
+        self.fs_hz
+    }
+
+    /// Modal coordinates `eta = Phi^T M q` of a physical displacement `q`
+    /// (the least-squares fit in the mass metric).
+    pub fn modal_coordinates(&self, q: &DVector<f64>) -> Vec<f64> {
+        (&self.projector * q).iter().copied().collect()
+    }
+
+    /// Displacement `(x, y)` of point `p` for the modal coordinates `eta`, m.
+    pub fn point_displacement(&self, p: usize, eta: &[f64]) -> [f64; 2] {
+        let r = self.layout.modes;
+        [
+            dot(&self.rows[2 * p * r..(2 * p + 1) * r], &eta[..r]),
+            dot(&self.rows[(2 * p + 1) * r..(2 * p + 2) * r], &eta[..r]),
+        ]
+    }
+
+    /// Bias factor `b(t)` of the AMB coils (1 while on).
+    fn bias_factor(&self, t: f64, axis: &AmbAxis) -> f64 {
+        if self.amb_on {
+            1.0
+        } else if axis.decay_s > 0.0 {
+            (-(t - self.amb_off) / axis.decay_s).exp()
+        } else {
+            0.0
+        }
+    }
+
+    /// The drag torque at `w`, N*m.
+    fn drag_torque(&self, w: f64) -> f64 {
+        self.drag.c1_n_m_s * w + self.drag.c2_n_m_s2 * w * w.abs()
+    }
+
+    /// Steady-state unbalance orbits of every point at constant spin
+    /// `spin_rad_s`, from the reduced model with the AMB loops linearised
+    /// (frequency domain, as [`crate::closed_loop`] does on the full model).
+    pub fn harmonic_unbalance(&self, spin_rad_s: f64) -> Option<Vec<Orbit>> {
+        let r = self.layout.modes;
+        let w = spin_rad_s;
+        let i = C64::new(0.0, 1.0);
+        let row = |p: usize, axis: usize| &self.rows[(2 * p + axis) * r..(2 * p + axis + 1) * r];
+        let mut z = DMatrix::<C64>::from_fn(r, r, |a, b| {
+            let m = if a == b { 1.0 } else { 0.0 };
+            C64::new(
+                self.k.entry(a, b, r) - w * w * m,
+                w * (self.c.entry(a, b, r) + w * self.g[a * r + b]),
+            )
+        });
+        for amb in &self.ambs {
+            let h = amb.axis.controller_tf(C64::new(0.0, w));
+            for axis in 0..2 {
+                let (ra, rs) = (row(amb.amb_point, axis), row(amb.sensor_point, axis));
+                for a in 0..r {
+                    for b in 0..r {
+                        z[(a, b)] += -amb.axis.gains.position_stiffness_n_m * ra[a] * ra[b]
+                            + amb.axis.gains.current_gain_n_a * h * ra[a] * rs[b];
+                    }
+                }
+            }
+        }
+        let mut f = DVector::<C64>::zeros(r);
+        for &(p, u, beta) in &self.unbalance {
+            let fx = C64::from_polar(u * w * w, beta);
+            let fy = -i * fx;
+            for a in 0..r {
+                f[a] += fx * row(p, 0)[a] + fy * row(p, 1)[a];
+            }
+        }
+        let eta = z.lu().solve(&f)?;
+        Some(
+            (0..self.points.len())
+                .map(|p| Orbit {
+                    x: (0..r).map(|a| eta[a] * row(p, 0)[a]).sum(),
+                    y: (0..r).map(|a| eta[a] * row(p, 1)[a]).sum(),
+                })
+                .collect(),
+        )
+    }
+
+    /// The static equilibrium under gravity with the AMB loops linearised:
+    /// sensors at their set-points (integral action) or, without integral
+    /// gain, where the proportional gain balances the load; the drive at the
+    /// set speed. Returns the full state vector.
+    pub fn equilibrium(&self, speed_rad_s: f64) -> Result<Vec<f64>, SimError> {
+        let r = self.layout.modes;
+        let na = self.ambs.len();
+        let m = r + 2 * na;
+        let mut a = DMatrix::<f64>::zeros(m, m);
+        let mut rhs = DVector::<f64>::zeros(m);
+        for i in 0..r {
+            for j in 0..r {
+                a[(i, j)] = self.k.entry(i, j, r);
+            }
+            rhs[i] = self.gravity[i];
+        }
+        let row = |p: usize, axis: usize| &self.rows[(2 * p + axis) * r..(2 * p + axis + 1) * r];
+        for (k, amb) in self.ambs.iter().enumerate() {
+            let gi = amb.axis.gains;
+            let pid = amb.axis.pid;
+            for axis in 0..2 {
+                let c = r + 2 * k + axis;
+                let (ra, rs) = (row(amb.amb_point, axis), row(amb.sensor_point, axis));
+                // K eta - Phi_a^T (k_s x_a + k_i i) = f_g, i = -(kp e + ki z).
+                for i in 0..r {
+                    for j in 0..r {
+                        a[(i, j)] -= ra[i] * gi.position_stiffness_n_m * ra[j];
+                        a[(i, j)] += ra[i] * gi.current_gain_n_a * pid.kp_a_m * rs[j];
+                    }
+                    a[(i, c)] += ra[i] * gi.current_gain_n_a * pid.ki_a_m_s;
+                    rhs[i] += ra[i] * gi.current_gain_n_a * pid.kp_a_m * amb.setpoint[axis];
+                }
+                if pid.ki_a_m_s > 0.0 {
+                    // z' = e = 0: the sensor sits at its set-point.
+                    for j in 0..r {
+                        a[(c, j)] = rs[j];
+                    }
+                    rhs[c] = amb.setpoint[axis];
+                } else {
+                    a[(c, c)] = 1.0;
+                }
+            }
+        }
+        let sol = a.lu().solve(&rhs).ok_or(SimError::NoEquilibrium)?;
+        if !sol.iter().all(|v| v.is_finite()) {
+            return Err(SimError::NoEquilibrium);
+        }
+        let l = self.layout;
+        let mut y = vec![0.0; l.dim()];
+        y[..r].copy_from_slice(&sol.as_slice()[..r]);
+        for (k, amb) in self.ambs.iter().enumerate() {
+            for axis in 0..2 {
+                let z = sol[r + 2 * k + axis];
+                let e = self.point_displacement(amb.sensor_point, &y)[axis] - amb.setpoint[axis];
+                y[l.amb_integral(k, axis)] = z;
+                y[l.amb_filter(k, axis)] = e;
+                y[l.amb_current(k, axis)] = amb.axis.command(e, z, e);
+            }
+        }
+        y[l.spin()] = speed_rad_s;
+        y[l.drive_integral()] = self.drag_torque(speed_rad_s);
+        Ok(y)
+    }
+
+    fn sample_of(&self, index: u64, t: f64, y: &[f64]) -> Sample {
+        let l = self.layout;
+        let of = |kind| -> Vec<[f64; 2]> {
+            self.points
+                .iter()
+                .enumerate()
+                .filter(|(_, p)| p.kind == kind)
+                .map(|(i, _)| self.point_displacement(i, y))
+                .collect()
+        };
+        let mut amb_currents = Vec::with_capacity(self.ambs.len());
+        let mut amb_forces = Vec::with_capacity(self.ambs.len());
+        for (k, amb) in self.ambs.iter().enumerate() {
+            let b = self.bias_factor(t, &amb.axis);
+            let xa = self.point_displacement(amb.amb_point, y);
+            let i = [y[l.amb_current(k, 0)], y[l.amb_current(k, 1)]];
+            amb_currents.push(i);
+            amb_forces.push([
+                amb.axis.force(xa[0], i[0], b),
+                amb.axis.force(xa[1], i[1], b),
+            ]);
+        }
+        Sample {
+            index,
+            t_s: t,
+            speed_rad_s: y[l.spin()],
+            angle_rad: y[l.angle()],
+            amb_on: self.amb_on,
+            backup_bearings: of(PointKind::BackupBearing),
+            sensors: of(PointKind::Sensor),
+            ambs: of(PointKind::Amb),
+            amb_currents,
+            amb_forces,
+        }
+    }
+
+    /// The AMB planes' name, air gap and whether the rotor at `y` is beyond it.
+    fn outside_air_gap(&self, y: &[f64]) -> Option<(String, f64, f64)> {
+        self.ambs.iter().find_map(|amb| {
+            let [x, yy] = self.point_displacement(amb.amb_point, y);
+            let rad = x.hypot(yy);
+            (rad >= amb.axis.air_gap_m || !rad.is_finite())
+                .then(|| (amb.name.clone(), rad, amb.axis.air_gap_m))
+        })
+    }
+}
+
+impl OdeSystem for Machine {
+    fn dim(&self) -> usize {
+        self.layout.dim()
+    }
+
+    fn rhs(&mut self, t: f64, y: &[f64], dy: &mut [f64]) {
+        let l = self.layout;
+        let r = l.modes;
+        let (eta, eta_dot) = (&y[..r], &y[r..2 * r]);
+        // Only the points the forces need (sensors and actuators).
+        for k in 2 * self.rhs_points.start..2 * self.rhs_points.end {
+            self.disp[k] = dot(&self.rows[k * r..(k + 1) * r], eta);
+        }
+        // Spin.
+        let w = y[l.spin()];
+        let phi = y[l.angle()];
+        let (torque, dxw) = if self.drive_on {
+            let ew = self.speed_set - w;
+            let u = self.drive.speed_kp_n_m_s * ew + y[l.drive_integral()];
+            let tmax = self.drive.torque_limit_n_m;
+            let winding = (u > tmax && ew > 0.0) || (u < -tmax && ew < 0.0);
+            (
+                u.clamp(-tmax, tmax),
+                if winding {
+                    0.0
+                } else {
+                    self.drive.speed_ki_n_m * ew
+                },
+            )
+        } else {
+            (0.0, 0.0)
+        };
+        let dw = (torque - self.drag_torque(w)) / self.polar_inertia;
+        dy[l.spin()] = dw;
+        dy[l.angle()] = w;
+        dy[l.drive_integral()] = dxw;
+
+        // Forces in modal coordinates.
+        self.force.copy_from_slice(&self.gravity);
+        let amb_on = self.amb_on;
+        for k in 0..self.ambs.len() {
+            let amb = &self.ambs[k];
+            let axis_p = amb.axis;
+            let b = self.bias_factor(t, &axis_p);
+            for axis in 0..2 {
+                let (iz, id, ii) = (
+                    l.amb_integral(k, axis),
+                    l.amb_filter(k, axis),
+                    l.amb_current(k, axis),
+                );
+                let current = y[ii];
+                if amb_on {
+                    let e = self.disp[2 * amb.sensor_point + axis] - amb.setpoint[axis];
+                    let u = axis_p.command(e, y[iz], y[id]);
+                    let lim = axis_p.pid.current_limit_a;
+                    let winding = (u > lim && e < 0.0) || (u < -lim && e > 0.0);
+                    dy[iz] = if winding { 0.0 } else { e };
+                    dy[id] = axis_p.pid.derivative_filter_pole_rad_s * (e - y[id]);
+                    dy[ii] = axis_p.amplifier_pole_rad_s * (u.clamp(-lim, lim) - current);
+                } else {
+                    dy[iz] = 0.0;
+                    dy[id] = 0.0;
+                    dy[ii] = if axis_p.decay_s > 0.0 {
+                        -current / axis_p.decay_s
+                    } else {
+                        0.0
+                    };
+                }
+                let f = axis_p.force(self.disp[2 * amb.amb_point + axis], current, b);
+                let row =
+                    &self.rows[(2 * amb.amb_point + axis) * r..(2 * amb.amb_point + axis + 1) * r];
+                for (fo, ph) in self.force.iter_mut().zip(row) {
+                    *fo += f * ph;
+                }
+            }
+        }
+        for &(p, u, beta) in &self.unbalance {
+            let (s, c) = (phi + beta).sin_cos();
+            let fx = u * (w * w * c + dw * s);
+            let fy = u * (w * w * s - dw * c);
+            let (rx, ry) = (
+                &self.rows[2 * p * r..(2 * p + 1) * r],
+                &self.rows[(2 * p + 1) * r..(2 * p + 2) * r],
+            );
+            for j in 0..r {
+                self.force[j] += fx * rx[j] + fy * ry[j];
+            }
+        }
+        // eta'' = f - K eta - C eta' - w G eta'.
+        dy[..r].copy_from_slice(eta_dot);
+        let acc = &mut dy[r..2 * r];
+        acc.copy_from_slice(&self.force);
+        self.k.sub_mul(eta, acc);
+        self.c.sub_mul(eta_dot, acc);
+        for (i, a) in acc.iter_mut().enumerate() {
+            *a -= w * dot(&self.g[i * r..(i + 1) * r], eta_dot);
+        }
+    }
+}
+
+/// One output sample of a simulation.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Sample {
+    /// Sample index `k` (`t = k / fs`).
+    pub index: u64,
+    /// Time, s.
+    pub t_s: f64,
+    /// Spin speed, rad/s.
+    pub speed_rad_s: f64,
+    /// Rotor angle, rad (not wrapped).
+    pub angle_rad: f64,
+    /// True while the AMBs are on.
+    pub amb_on: bool,
+    /// Rotor-centre displacement `(x, y)` at each backup-bearing plane, m.
+    pub backup_bearings: Vec<[f64; 2]>,
+    /// Displacement at each sensor plane, m (what the sensors read).
+    pub sensors: Vec<[f64; 2]>,
+    /// Displacement at each AMB actuator plane, m.
+    pub ambs: Vec<[f64; 2]>,
+    /// Control current of each AMB plane `(i_x, i_y)`, A.
+    pub amb_currents: Vec<[f64; 2]>,
+    /// Actuator force of each AMB plane on the rotor `(F_x, F_y)`, N.
+    pub amb_forces: Vec<[f64; 2]>,
+}
+
+/// How a run starts.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub enum Start {
+    /// At the static equilibrium under gravity ([`Machine::equilibrium`]).
+    #[default]
+    Equilibrium,
+    /// Rotor centred and at rest, controllers at zero, spin at the set speed.
+    Centred,
+    /// A given state vector ([`Layout`]).
+    State(Vec<f64>),
+}
+
+/// The stated accuracy of a run: a sampled displacement is meant to be
+/// within `displacement_atol_m + rtol * (largest displacement of the run)`
+/// of the exact solution of the model. The integrator's local (per-step)
+/// tolerances are these times [`LOCAL_TOLERANCE_FACTOR`], since the global
+/// error of an oscillating solution accumulates the local errors of many
+/// steps (the integrator tests measure it).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SimTolerances {
+    /// Relative tolerance.
+    pub rtol: f64,
+    /// Absolute tolerance of a displacement, m; the other states' absolute
+    /// tolerances follow from it (see [`Simulation::new`]).
+    pub displacement_atol_m: f64,
+}
+
+/// Local (per-step) tolerances of the integrator relative to the stated
+/// [`SimTolerances`].
+pub const LOCAL_TOLERANCE_FACTOR: f64 = 0.05;
+
+impl Default for SimTolerances {
+    fn default() -> Self {
+        SimTolerances {
+            rtol: 1e-6,
+            displacement_atol_m: 1e-10,
+        }
+    }
+}
+
+/// A run of the machine.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Scenario {
+    /// Drive set speed, rpm (also the initial speed).
+    pub speed_rpm: f64,
+    /// Length of the run, s; samples at `t = 0, 1/fs, ...` up to it.
+    pub duration_s: f64,
+    /// AMB switch-off time, s (none: always on).
+    pub amb_off_s: Option<f64>,
+    /// Drive switch-off time, s (none: always on).
+    pub drive_off_s: Option<f64>,
+    /// Initial state.
+    pub start: Start,
+    /// Integrator tolerances.
+    pub tolerances: SimTolerances,
+    /// Output rate, Hz (none: the rig's `fs_hz`).
+    pub fs_hz: Option<f64>,
+}
+
+impl Scenario {
+    /// Levitated at `speed_rpm` for `duration_s`, from equilibrium.
+    pub fn levitated(speed_rpm: f64, duration_s: f64) -> Self {
+        Scenario {
+            speed_rpm,
+            duration_s,
+            amb_off_s: None,
+            drive_off_s: None,
+            start: Start::Equilibrium,
+            tolerances: SimTolerances::default(),
+            fs_hz: None,
+        }
+    }
+}
+
+/// A running simulation: an iterator over its samples (produced while it
+/// runs, so a consumer can stream them), each `Ok(Sample)` or, once, the
+/// error that stopped it.
+#[derive(Debug, Clone)]
+pub struct Simulation {
+    machine: Machine,
+    stepper: Dopri5,
+    sampler: Sampler,
+    breaks: Vec<f64>,
+    duration: f64,
+    queue: VecDeque<Sample>,
+    buf: Vec<f64>,
+    done: bool,
+    drive_off: f64,
+}
+
+impl Simulation {
+    /// Starts a run. Absolute tolerances: `atol_m sqrt(m_total)` on the
+    /// modal coordinates (mass-normalised modes: `|Phi| ~ 1/sqrt(m)`),
+    /// times `1e3 1/s` on their velocities, `atol_m * 1 s` on the integral
+    /// states, `atol_m` on the filter states, `kp atol_m` on the currents,
+    /// `1e-9 w_set + 1e-9` on the speed, `1e-9` rad on the angle and `1e-9`
+    /// N*m on the drive integral.
+    pub fn new(mut machine: Machine, scenario: &Scenario) -> Result<Simulation, SimError> {
+        let fs = scenario.fs_hz.unwrap_or(machine.fs_hz);
+        let bad = |key, reason: String| Err(SimError::Scenario { key, reason });
+        if !(fs > 0.0 && fs.is_finite()) {
+            return bad("fs_hz", format!("must be > 0, got {fs}"));
+        }
+        if !scenario.speed_rpm.is_finite() {
+            return bad(
+                "speed_rpm",
+                format!("must be finite, got {}", scenario.speed_rpm),
+            );
+        }
+        if !(scenario.duration_s > 0.0 && scenario.duration_s.is_finite()) {
+            return bad(
+                "duration_s",
+                format!("must be > 0, got {}", scenario.duration_s),
+            );
+        }
+        for (key, v) in [
+            ("amb_off_s", scenario.amb_off_s),
+            ("drive_off_s", scenario.drive_off_s),
+        ] {
+            if let Some(v) = v {
+                if !(v >= 0.0 && v.is_finite()) {
+                    return bad(key, format!("must be >= 0, got {v}"));
+                }
+            }
+        }
+        let tol = scenario.tolerances;
+        if !(tol.rtol > 0.0 && tol.displacement_atol_m > 0.0) {
+            return bad("tolerances", format!("must be > 0, got {tol:?}"));
+        }
+        let speed = scenario.speed_rpm * std::f64::consts::PI / 30.0;
+        machine.speed_set = speed;
+        machine.amb_off = scenario.amb_off_s.unwrap_or(f64::INFINITY);
+        machine.amb_on = true;
+        machine.drive_on = true;
+        let l = machine.layout;
+        let y0 = match &scenario.start {
+            Start::Equilibrium => machine.equilibrium(speed)?,
+            Start::Centred => {
+                let mut y = vec![0.0; l.dim()];
+                y[l.spin()] = speed;
+                y[l.drive_integral()] = machine.drag_torque(speed);
+                y
+            }
+            Start::State(y) => {
+                if y.len() != l.dim() {
+                    return bad(
+                        "start",
+                        format!("state has {} entries, the machine {}", y.len(), l.dim()),
+                    );
+                }
+                y.clone()
+            }
+        };
+        let mass_scale = machine.total_mass.sqrt();
+        let a = tol.displacement_atol_m * LOCAL_TOLERANCE_FACTOR;
+        let mut atol = vec![0.0; l.dim()];
+        for j in 0..l.modes {
+            atol[l.eta(j)] = a * mass_scale;
+            atol[l.eta_dot(j)] = a * mass_scale * 1e3;
+        }
+        for (k, amb) in machine.ambs.iter().enumerate() {
+            for axis in 0..2 {
+                atol[l.amb_integral(k, axis)] = a;
+                atol[l.amb_filter(k, axis)] = a;
+                atol[l.amb_current(k, axis)] = a * amb.axis.pid.kp_a_m.max(1.0);
+            }
+        }
+        atol[l.spin()] = 1e-9 * speed.abs() + 1e-9;
+        atol[l.angle()] = 1e-9;
+        atol[l.drive_integral()] = 1e-9;
+        let mut stepper = Dopri5::new(
+            l.dim(),
+            Tolerances {
+                rtol: tol.rtol * LOCAL_TOLERANCE_FACTOR,
+                atol,
+            },
+            1e-3,
+        )?;
+        // Switches at t = 0.
+        let mut y0 = y0;
+        machine.drive_on = scenario.drive_off_s.is_none_or(|t| t > 0.0);
+        if machine.amb_off <= 0.0 {
+            machine.amb_on = false;
+            for (k, amb) in machine.ambs.iter().enumerate() {
+                if amb.axis.decay_s == 0.0 {
+                    for axis in 0..2 {
+                        y0[l.amb_current(k, axis)] = 0.0;
+                    }
+                }
+            }
+        }
+        stepper.restart(&mut machine, 0.0, &y0);
+        let mut breaks: Vec<f64> = [scenario.amb_off_s, scenario.drive_off_s]
+            .into_iter()
+            .flatten()
+            .filter(|&b| b > 0.0 && b < scenario.duration_s)
+            .collect();
+        breaks.push(scenario.duration_s);
+        breaks.sort_by(f64::total_cmp);
+        breaks.dedup();
+        let drive_off = scenario.drive_off_s.unwrap_or(f64::INFINITY);
+        let sim = Simulation {
+            drive_off,
+            buf: vec![0.0; l.dim()],
+            machine,
+            stepper,
+            sampler: Sampler::new(0.0, fs),
+            breaks,
+            duration: scenario.duration_s,
+            queue: VecDeque::new(),
+            done: false,
+        };
+        Ok(sim)
+    }
+
+    /// The machine.
+    pub fn machine(&self) -> &Machine {
+        &self.machine
+    }
+
+    /// Integrator counters so far.
+    pub fn stats(&self) -> crate::integrator::StepStats {
+        self.stepper.stats()
+    }
+
+    /// Switches at time `t` (the AMBs, the drive) and the state jumps they
+    /// cause: an instant AMB switch-off zeroes the coil currents.
+    fn apply_switches(&mut self, t: f64) {
+        if t >= self.drive_off {
+            self.machine.drive_on = false;
+        }
+        if t >= self.machine.amb_off && self.machine.amb_on {
+            self.machine.amb_on = false;
+            let l = self.machine.layout;
+            let mut y = self.stepper.y().to_vec();
+            let mut changed = false;
+            for (k, amb) in self.machine.ambs.iter().enumerate() {
+                if amb.axis.decay_s == 0.0 {
+                    for axis in 0..2 {
+                        y[l.amb_current(k, axis)] = 0.0;
+                        changed = true;
+                    }
+                }
+            }
+            if changed {
+                self.stepper.restart(&mut self.machine, t, &y);
+            }
+        }
+    }
+
+    /// Runs to the end, calling `on_sample` for each sample as it comes.
+    pub fn run(mut self, mut on_sample: impl FnMut(&Sample)) -> Result<Simulation, SimError> {
+        for s in self.by_ref() {
+            on_sample(&s?);
+        }
+        Ok(self)
+    }
+
+    fn advance(&mut self) -> Result<(), SimError> {
+        let target = self.breaks[0];
+        self.stepper.step(&mut self.machine, target)?;
+        let machine = &self.machine;
+        let queue = &mut self.queue;
+        let duration = self.duration;
+        // Samples at a switch time show the state after the switch: they
+        // are left for the restarted stepper.
+        let last_break = self.breaks.len() == 1;
+        self.sampler.drain_until(
+            &self.stepper,
+            &mut self.buf,
+            target,
+            last_break,
+            |k, t, y| {
+                if t <= duration {
+                    queue.push_back(machine.sample_of(k, t, y));
+                }
+            },
+        );
+        let t = self.stepper.t();
+        if machine.amb_on {
+            if let Some((plane, displacement_m, air_gap_m)) =
+                machine.outside_air_gap(self.stepper.y())
+            {
+                return Err(SimError::Unstable {
+                    t_s: t,
+                    plane,
+                    displacement_m,
+                    air_gap_m,
+                });
+            }
+        }
+        if t >= target {
+            self.breaks.remove(0);
+            if self.breaks.is_empty() {
+                self.done = true;
+            } else {
+                self.apply_switches(t);
+                let y = self.stepper.y().to_vec();
+                self.stepper.restart(&mut self.machine, t, &y);
+            }
+        }
+        Ok(())
+    }
+}
+
+impl Iterator for Simulation {
+    type Item = Result<Sample, SimError>;
+
+    fn next(&mut self) -> Option<Self::Item> {
+        loop {
+            if let Some(s) = self.queue.pop_front() {
+                return Some(Ok(s));
+            }
+            if self.done {
+                return None;
+            }
+            if let Err(e) = self.advance() {
+                self.done = true;
+                self.queue.clear();
+                return Some(Err(e));
+            }
+        }
+    }
+}
