@@ -5,7 +5,11 @@
 //! * [`orbit_plot`]: the rotor-centre orbit inside each backup bearing's
 //!   clearance circle, coloured by time, one square panel per bearing;
 //! * [`vval_plot`]: the sliding-window Vval over time with the tumbling
-//!   windows as bars and an optional setpoint, one panel per bearing.
+//!   windows as bars and an optional setpoint, one panel per bearing;
+//! * [`campbell_plot`]: a rig's Campbell diagram (closed-loop damped natural
+//!   frequencies over speed by whirl direction, with the synchronous line);
+//! * [`unbalance_plot`]: steady-state unbalance response amplitude and
+//!   phase over speed per plane.
 //!
 //! The output format follows the file extension (`.png` or `.svg`, see
 //! [`OutputFormat::from_path`]). Text is drawn with Noto Sans embedded in the
@@ -42,6 +46,7 @@
 
 #![warn(missing_docs)]
 
+mod campbell;
 pub mod decimate;
 mod draw;
 mod error;
@@ -52,6 +57,7 @@ mod vval;
 
 use std::path::Path;
 
+pub use campbell::{campbell_plot, unbalance_plot, CampbellPoint, ResponseTrace, WhirlDirection};
 pub use error::PlotError;
 pub use font::register_embedded_font;
 pub use orbit::{orbit_canvas_size, orbit_plot};

@@ -356,6 +356,15 @@ impl ClosedLoop {
         let n = sys.dof_count();
         let w = spin_rad_s;
         let force = unbalance_force(&sys.dofs, loads, w)?;
+        if w == 0.0 {
+            // No spin, no unbalance force (and the integral action makes
+            // the dynamic stiffness infinite there).
+            return Ok(SteadyState {
+                spin_rad_s: w,
+                amplitudes: DVector::zeros(n),
+                dofs: sys.dofs.clone(),
+            });
+        }
         let mut z = DMatrix::<C64>::from_fn(n, n, |r, c| {
             C64::new(
                 sys.stiffness[(r, c)] - w * w * sys.mass[(r, c)],
