@@ -7,6 +7,7 @@
 mod analyze;
 mod logargs;
 mod plot;
+mod rig;
 
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
@@ -25,6 +26,9 @@ enum Command {
     /// Orbit and Vval plots of a drop log (PNG or SVG).
     #[command(subcommand)]
     Plot(plot::PlotCommand),
+    /// Rig files: check, closed-loop modes (Campbell), unbalance response, simulation benchmark.
+    #[command(subcommand)]
+    Rig(rig::RigCommand),
 }
 
 /// An error with the exit status it calls for.
@@ -51,6 +55,7 @@ fn main() -> ExitCode {
     let result = match cli.command {
         Command::Analyze(args) => analyze::run(&args),
         Command::Plot(cmd) => plot::run(&cmd),
+        Command::Rig(cmd) => rig::run(&cmd),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

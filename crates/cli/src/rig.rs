@@ -1,0 +1,692 @@
+//! `touchdown rig check|modes|unbalance|bench`: a rig file's summary, its
+//! closed-loop modes (Campbell table and diagram), its steady-state
+//! unbalance response, and the time-simulation benchmark.
+//!
+//! Exit status: 0 on success; 2 on a bad rig or bad option (the message
+//! names the key); 1 when a file cannot be read or written; 3 from
+//! `rig modes` when the closed loop is unstable at any speed asked for
+//! (the output is still printed, and stderr says which roots grow).
+
+use std::f64::consts::PI;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use crate::Failure;
+use anyhow::anyhow;
+use clap::{Args, Subcommand};
+use serde_json::{json, Value};
+use touchdown_sim::closed_loop::OVERDAMPED_ZETA;
+use touchdown_sim::{
+    ClosedLoop, DampedOptions, Machine, MachineOptions, Rig, RigError, RigSummary, RotorModel,
+    Scenario, Simulation, UnbalanceLoad, Whirl,
+};
+
+#[derive(Subcommand, Debug)]
+pub enum RigCommand {
+    /// Validate a rig file and print its mass properties and mesh.
+    Check(CheckArgs),
+    /// Closed-loop damped natural frequencies, damping and whirl per speed
+    /// (Campbell table and diagram). Exit status 3 if the loop is unstable.
+    Modes(ModesArgs),
+    /// Steady-state unbalance response (amplitude, phase) at every named plane.
+    Unbalance(UnbalanceArgs),
+    /// Benchmark the time simulation: levitated run, wall time and real-time factor.
+    Bench(BenchArgs),
+}
+
+#[derive(Args, Debug)]
+pub struct CheckArgs {
+    /// Rig file (TOML).
+    pub rig: PathBuf,
+    /// Print one JSON object instead of the summary.
+    #[arg(long)]
+    pub json: bool,
+}
+
+#[derive(Args, Debug)]
+pub struct ModesArgs {
+    /// Rig file (TOML).
+    pub rig: PathBuf,
+    /// Spin speeds, rpm: a list `0,1000,3000` or a range `A:B:N` (N speeds
+    /// from A to B).
+    #[arg(
+        long,
+        value_name = "RPM",
+        default_value = "0,1000,3000,6000",
+        allow_hyphen_values = true
+    )]
+    pub speeds_rpm: String,
+    /// Modes above this damped frequency are left out, Hz.
+    #[arg(long, value_name = "HZ", default_value_t = 2000.0)]
+    pub max_freq_hz: f64,
+    /// Print `{"speeds_rpm": [...], "modes": [[{"freq_hz", "damping_ratio",
+    /// "log_dec", "whirl"}, ...], ...]}` instead of the tables.
+    #[arg(long)]
+    pub json: bool,
+    /// Draw the Campbell diagram to this file (.png or .svg).
+    #[arg(long, value_name = "FILE")]
+    pub plot: Option<PathBuf>,
+}
+
+#[derive(Args, Debug)]
+pub struct UnbalanceArgs {
+    /// Rig file (TOML).
+    pub rig: PathBuf,
+    /// Spin speeds, rpm: a range `A:B:N` (N speeds from A to B) or a list.
+    #[arg(long, value_name = "RPM", allow_hyphen_values = true)]
+    pub speeds_rpm: String,
+    /// Print one JSON object instead of the table.
+    #[arg(long)]
+    pub json: bool,
+    /// Draw amplitude and phase over speed to this file (.png or .svg).
+    #[arg(long, value_name = "FILE")]
+    pub plot: Option<PathBuf>,
+}
+
+#[derive(Args, Debug)]
+pub struct BenchArgs {
+    /// Rig file (TOML).
+    pub rig: PathBuf,
+    /// Spin speed, rpm.
+    #[arg(long, default_value_t = 6000.0)]
+    pub speed_rpm: f64,
+    /// Simulated time per run, s.
+    #[arg(long, default_value_t = 1.0)]
+    pub duration_s: f64,
+    /// Runs; the fastest is reported (and the median).
+    #[arg(long, default_value_t = 5)]
+    pub repeat: usize,
+    /// Modal cut-off of the reduced rotor, Hz.
+    #[arg(long, default_value_t = MachineOptions::default().modal_cutoff_hz)]
+    pub modal_cutoff_hz: f64,
+    /// Print one JSON object.
+    #[arg(long)]
+    pub json: bool,
+}
+
+fn bad(msg: impl std::fmt::Display) -> Failure {
+    Failure {
+        status: 2,
+        error: anyhow!("{msg}"),
+    }
+}
+
+/// Reads and validates a rig: I/O errors exit 1, everything else 2.
+fn load(path: &Path) -> Result<Rig, Failure> {
+    Rig::from_file(path).map_err(|e| {
+        let status = if matches!(e, RigError::Io { .. }) {
+            1
+        } else {
+            2
+        };
+        Failure {
+            status,
+            error: anyhow!("{}: {e}", path.display()),
+        }
+    })
+}
+
+/// Parses `a,b,c` or `A:B:N` into speeds, rpm.
+pub fn parse_speeds(text: &str) -> Result<Vec<f64>, Failure> {
+    let num = |s: &str| -> Result<f64, Failure> {
+        let v: f64 = s
+            .trim()
+            .parse()
+            .map_err(|_| bad(format!("--speeds-rpm: {s:?} is not a number")))?;
+        if v.is_finite() {
+            Ok(v)
+        } else {
+            Err(bad(format!("--speeds-rpm: {s:?} is not finite")))
+        }
+    };
+    let speeds = if text.contains(':') {
+        let parts: Vec<&str> = text.split(':').collect();
+        if parts.len() != 3 {
+            return Err(bad(format!("--speeds-rpm: {text:?}: a range is A:B:N")));
+        }
+        let (a, b) = (num(parts[0])?, num(parts[1])?);
+        let n: usize = parts[2].trim().parse().map_err(|_| {
+            bad(format!(
+                "--speeds-rpm: N = {:?} is not a whole number",
+                parts[2]
+            ))
+        })?;
+        if n == 0 || (n == 1 && a != b) {
+            return Err(bad(format!(
+                "--speeds-rpm: N = {n}: need at least 2 speeds from {a} to {b}"
+            )));
+        }
+        if n > 100_000 {
+            return Err(bad(format!("--speeds-rpm: N = {n} is more than 100000")));
+        }
+        if n == 1 {
+            vec![a]
+        } else {
+            (0..n)
+                .map(|k| a + (b - a) * k as f64 / (n - 1) as f64)
+                .collect()
+        }
+    } else {
+        text.split(',').map(num).collect::<Result<Vec<_>, _>>()?
+    };
+    if speeds.is_empty() {
+        return Err(bad("--speeds-rpm: no speeds"));
+    }
+    Ok(speeds)
+}
+
+fn rad_s(rpm: f64) -> f64 {
+    rpm * PI / 30.0
+}
+
+pub fn run(cmd: &RigCommand) -> Result<(), Failure> {
+    match cmd {
+        RigCommand::Check(a) => check(a),
+        RigCommand::Modes(a) => modes(a),
+        RigCommand::Unbalance(a) => unbalance(a),
+        RigCommand::Bench(a) => bench(a),
+    }
+}
+
+fn check(args: &CheckArgs) -> Result<(), Failure> {
+    let rig = load(&args.rig)?;
+    let s = RigSummary::of(&rig).map_err(bad)?;
+    let name = rig
+        .name
+        .clone()
+        .unwrap_or_else(|| args.rig.display().to_string());
+    if args.json {
+        let v = json!({
+            "name": name,
+            "length_m": s.length_m,
+            "shaft_mass_kg": s.shaft_mass_kg,
+            "disk_mass_kg": s.disk_mass_kg,
+            "total_mass_kg": s.total_mass_kg,
+            "centre_of_gravity_z_m": s.centre_of_gravity_z_m,
+            "polar_inertia_kg_m2": s.polar_inertia_kg_m2,
+            "diametral_inertia_cg_kg_m2": s.diametral_inertia_cg_kg_m2,
+            "nodes": s.node_count,
+            "elements": s.element_count,
+            "dof": 4 * s.node_count,
+            "ambs": rig.ambs.len(),
+            "sensors": rig.sensors.len(),
+            "backup_bearings": rig.backup_bearings.len(),
+            "bearings": rig.bearings.len(),
+            "disks": rig.disks.len(),
+            "unbalance_planes": rig.unbalance.len(),
+            "fs_hz": rig.fs_hz,
+        });
+        println!("{}", serde_json::to_string_pretty(&v)?);
+        return Ok(());
+    }
+    println!("rig {name}: OK");
+    println!("  shaft length           {:.4} m", s.length_m);
+    println!(
+        "  mass                   {:.4} kg (shaft {:.4} kg, disks {:.4} kg)",
+        s.total_mass_kg, s.shaft_mass_kg, s.disk_mass_kg
+    );
+    println!(
+        "  centre of gravity      z = {:.4} m",
+        s.centre_of_gravity_z_m
+    );
+    println!(
+        "  polar inertia          {:.4e} kg*m^2",
+        s.polar_inertia_kg_m2
+    );
+    println!(
+        "  diametral inertia      {:.4e} kg*m^2 (about the centre of gravity)",
+        s.diametral_inertia_cg_kg_m2
+    );
+    println!(
+        "  mesh                   {} nodes, {} elements, {} DOF",
+        s.node_count,
+        s.element_count,
+        4 * s.node_count
+    );
+    println!(
+        "  planes                 {} disks, {} AMBs, {} sensors, {} backup bearings, {} linear bearings, {} unbalance",
+        rig.disks.len(),
+        rig.ambs.len(),
+        rig.sensors.len(),
+        rig.backup_bearings.len(),
+        rig.bearings.len(),
+        rig.unbalance.len()
+    );
+    println!("  output sampling rate   {} Hz", rig.fs_hz);
+    Ok(())
+}
+
+fn whirl_of(w: Whirl) -> touchdown_plot::WhirlDirection {
+    match w {
+        Whirl::Forward => touchdown_plot::WhirlDirection::Forward,
+        Whirl::Backward => touchdown_plot::WhirlDirection::Backward,
+        Whirl::None => touchdown_plot::WhirlDirection::None,
+    }
+}
+
+fn modes(args: &ModesArgs) -> Result<(), Failure> {
+    let speeds = parse_speeds(&args.speeds_rpm)?;
+    if !(args.max_freq_hz > 0.0 && args.max_freq_hz.is_finite()) {
+        return Err(bad(format!(
+            "--max-freq-hz: must be > 0, got {}",
+            args.max_freq_hz
+        )));
+    }
+    if let Some(p) = &args.plot {
+        touchdown_plot::OutputFormat::from_path(p)?;
+    }
+    let rig = load(&args.rig)?;
+    let model = RotorModel::from_rig(&rig).map_err(bad)?;
+    let cl = ClosedLoop::of_rig(&rig, &model).map_err(bad)?;
+    let options = DampedOptions {
+        max_frequency_hz: Some(args.max_freq_hz),
+        ..Default::default()
+    };
+    let mut results = Vec::with_capacity(speeds.len());
+    for &rpm in &speeds {
+        let m = cl.modes(rad_s(rpm), &options).map_err(bad)?;
+        results.push(m);
+    }
+    let mut unstable = false;
+    for (rpm, m) in speeds.iter().zip(&results) {
+        if !m.is_stable() {
+            unstable = true;
+            let roots: Vec<String> = m
+                .unstable
+                .iter()
+                .take(6)
+                .map(|r| {
+                    format!(
+                        "{:+.4} {:+.4}i 1/s ({:.2} Hz)",
+                        r.re,
+                        r.im,
+                        r.im.abs() / (2.0 * PI)
+                    )
+                })
+                .collect();
+            eprintln!(
+                "touchdown: WARNING: CLOSED LOOP UNSTABLE at {rpm} rpm: {} growing root(s): {}",
+                m.unstable_roots,
+                roots.join(", ")
+            );
+        }
+    }
+    if args.json {
+        let out = ModesJson {
+            speeds_rpm: speeds.clone(),
+            modes: results
+                .iter()
+                .map(|m| {
+                    m.modes
+                        .iter()
+                        .map(|md| ModeJson {
+                            freq_hz: md.frequency_hz,
+                            damping_ratio: md.damping_ratio,
+                            log_dec: md.log_decrement,
+                            whirl: md.whirl.as_str(),
+                        })
+                        .collect()
+                })
+                .collect(),
+        };
+        println!("{}", serde_json::to_string_pretty(&out)?);
+    } else {
+        let name = rig
+            .name
+            .clone()
+            .unwrap_or_else(|| args.rig.display().to_string());
+        println!(
+            "rig {name}: closed-loop modes up to {} Hz ({} AMB axes linearised; zero roots and overdamped roots with zeta >= {OVERDAMPED_ZETA} left out)",
+            args.max_freq_hz,
+            cl.loops.len()
+        );
+        for (rpm, m) in speeds.iter().zip(&results) {
+            println!();
+            println!(
+                "{rpm} rpm: {}{}",
+                if m.is_stable() { "stable" } else { "UNSTABLE" },
+                if m.real_roots.is_empty() {
+                    String::new()
+                } else {
+                    format!(", {} real roots", m.real_roots.len())
+                }
+            );
+            println!(
+                "  {:>4}  {:>10}  {:>9}  {:>9}  whirl",
+                "mode", "freq Hz", "zeta", "log dec"
+            );
+            for (k, md) in m.modes.iter().enumerate() {
+                println!(
+                    "  {:>4}  {:>10.3}  {:>9.5}  {:>9.5}  {}{}",
+                    k + 1,
+                    md.frequency_hz,
+                    md.damping_ratio,
+                    md.log_decrement,
+                    md.whirl.as_str(),
+                    if md.damping_ratio < 0.0 {
+                        "  UNSTABLE"
+                    } else {
+                        ""
+                    }
+                );
+            }
+        }
+        // Campbell table: mode rank against speed.
+        println!();
+        println!("Campbell table (Hz; F forward, B backward, - none):");
+        print!("  {:>4}", "mode");
+        for rpm in &speeds {
+            print!("  {:>12}", format!("{rpm} rpm"));
+        }
+        println!();
+        let rows = results.iter().map(|m| m.modes.len()).max().unwrap_or(0);
+        for k in 0..rows {
+            print!("  {:>4}", k + 1);
+            for m in &results {
+                match m.modes.get(k) {
+                    Some(md) => {
+                        let tag = match md.whirl {
+                            Whirl::Forward => "F",
+                            Whirl::Backward => "B",
+                            Whirl::None => "-",
+                        };
+                        print!("  {:>10.2} {tag}", md.frequency_hz);
+                    }
+                    None => print!("  {:>12}", ""),
+                }
+            }
+            println!();
+        }
+    }
+    if let Some(p) = &args.plot {
+        let points: Vec<touchdown_plot::CampbellPoint> = speeds
+            .iter()
+            .zip(&results)
+            .flat_map(|(&rpm, m)| {
+                m.modes.iter().map(move |md| touchdown_plot::CampbellPoint {
+                    speed_rpm: rpm,
+                    freq_hz: md.frequency_hz,
+                    whirl: whirl_of(md.whirl),
+                    damping_ratio: md.damping_ratio,
+                })
+            })
+            .collect();
+        let name = rig
+            .name
+            .clone()
+            .unwrap_or_else(|| args.rig.display().to_string());
+        touchdown_plot::campbell_plot(p, &format!("{name}: Campbell diagram"), &points)?;
+        eprintln!("touchdown: wrote {}", p.display());
+    }
+    if unstable {
+        return Err(Failure {
+            status: 3,
+            error: anyhow!("the closed loop is unstable (see the warnings above)"),
+        });
+    }
+    Ok(())
+}
+
+/// `rig modes --json`, keys in the documented order.
+#[derive(serde::Serialize)]
+struct ModesJson {
+    speeds_rpm: Vec<f64>,
+    modes: Vec<Vec<ModeJson>>,
+}
+
+#[derive(serde::Serialize)]
+struct ModeJson {
+    freq_hz: f64,
+    damping_ratio: f64,
+    log_dec: f64,
+    whirl: &'static str,
+}
+
+/// A named plane of the rig and its node.
+struct Plane {
+    name: String,
+    kind: &'static str,
+    z_m: f64,
+    node: usize,
+}
+
+fn planes(rig: &Rig, model: &RotorModel) -> Result<Vec<Plane>, Failure> {
+    let mut out = Vec::new();
+    let mut add = |name: String, kind, z_m: f64| -> Result<(), Failure> {
+        let node = model.node_at(z_m).map_err(bad)?;
+        out.push(Plane {
+            name,
+            kind,
+            z_m,
+            node,
+        });
+        Ok(())
+    };
+    for b in &rig.backup_bearings {
+        add(b.name.clone(), "backup_bearing", b.z_m)?;
+    }
+    for s in &rig.sensors {
+        add(s.name.clone(), "sensor", s.z_m)?;
+    }
+    for a in &rig.ambs {
+        add(a.name.clone(), "amb", a.z_m)?;
+    }
+    for b in &rig.bearings {
+        add(b.name.clone(), "bearing", b.z_m)?;
+    }
+    for d in &rig.disks {
+        add(d.name.clone(), "disk", d.z_m)?;
+    }
+    for (i, u) in rig.unbalance.iter().enumerate() {
+        let name = u.name.clone().unwrap_or_else(|| format!("unbalance[{i}]"));
+        add(name, "unbalance", u.z_m)?;
+    }
+    Ok(out)
+}
+
+fn unbalance(args: &UnbalanceArgs) -> Result<(), Failure> {
+    let speeds = parse_speeds(&args.speeds_rpm)?;
+    if let Some(p) = &args.plot {
+        touchdown_plot::OutputFormat::from_path(p)?;
+    }
+    let rig = load(&args.rig)?;
+    if rig.unbalance.is_empty() {
+        return Err(bad(format!(
+            "{}: unbalance: the rig has no unbalance planes",
+            args.rig.display()
+        )));
+    }
+    let model = RotorModel::from_rig(&rig).map_err(bad)?;
+    let cl = ClosedLoop::of_rig(&rig, &model).map_err(bad)?;
+    let loads = UnbalanceLoad::of_rig_planes(&model, &rig.unbalance).map_err(bad)?;
+    let planes = planes(&rig, &model)?;
+    // [plane][speed] orbit
+    let mut orbits = vec![Vec::with_capacity(speeds.len()); planes.len()];
+    for &rpm in &speeds {
+        let ss = cl.unbalance_response(&loads, rad_s(rpm)).map_err(bad)?;
+        for (p, plane) in planes.iter().enumerate() {
+            orbits[p].push(ss.orbit_at(plane.node));
+        }
+    }
+    if args.json {
+        let planes_json: Vec<Value> = planes
+            .iter()
+            .zip(&orbits)
+            .map(|(p, o)| {
+                json!({
+                    "name": p.name,
+                    "kind": p.kind,
+                    "z_m": p.z_m,
+                    "amplitude_m": o.iter().map(|o| o.semi_major_m()).collect::<Vec<_>>(),
+                    "x_amplitude_m": o.iter().map(|o| o.amplitude_x_m()).collect::<Vec<_>>(),
+                    "x_phase_deg": o.iter().map(|o| o.phase_x_deg()).collect::<Vec<_>>(),
+                    "y_amplitude_m": o.iter().map(|o| o.amplitude_y_m()).collect::<Vec<_>>(),
+                    "y_phase_deg": o.iter().map(|o| o.phase_y_deg()).collect::<Vec<_>>(),
+                    "forward_radius_m": o.iter().map(|o| o.forward_radius_m()).collect::<Vec<_>>(),
+                    "backward_radius_m": o.iter().map(|o| o.backward_radius_m()).collect::<Vec<_>>(),
+                })
+            })
+            .collect();
+        println!(
+            "{}",
+            serde_json::to_string_pretty(&json!({"speeds_rpm": speeds, "planes": planes_json}))?
+        );
+    } else {
+        let name = rig
+            .name
+            .clone()
+            .unwrap_or_else(|| args.rig.display().to_string());
+        println!(
+            "rig {name}: steady-state unbalance response, AMB loops linearised (amplitude: semi-major axis of the orbit; phase of x and y relative to the rotor angle)"
+        );
+        for (p, o) in planes.iter().zip(&orbits) {
+            println!();
+            println!("{} ({}, z = {} m):", p.name, p.kind, p.z_m);
+            println!(
+                "  {:>10}  {:>12}  {:>10}  {:>12}  {:>10}  {:>12}",
+                "rpm", "ampl um", "|x| um", "x phase deg", "|y| um", "y phase deg"
+            );
+            for (rpm, o) in speeds.iter().zip(o) {
+                println!(
+                    "  {:>10.1}  {:>12.4}  {:>10.4}  {:>12.2}  {:>10.4}  {:>12.2}",
+                    rpm,
+                    1e6 * o.semi_major_m(),
+                    1e6 * o.amplitude_x_m(),
+                    o.phase_x_deg(),
+                    1e6 * o.amplitude_y_m(),
+                    o.phase_y_deg()
+                );
+            }
+        }
+    }
+    if let Some(path) = &args.plot {
+        let traces: Vec<touchdown_plot::ResponseTrace> = planes
+            .iter()
+            .zip(&orbits)
+            .filter(|(p, _)| p.kind != "unbalance" && p.kind != "disk")
+            .map(|(p, o)| touchdown_plot::ResponseTrace {
+                plane: p.name.clone(),
+                speed_rpm: speeds.clone(),
+                amplitude_m: o.iter().map(|o| o.semi_major_m()).collect(),
+                phase_deg: o.iter().map(|o| o.phase_x_deg()).collect(),
+            })
+            .collect();
+        let name = rig
+            .name
+            .clone()
+            .unwrap_or_else(|| args.rig.display().to_string());
+        touchdown_plot::unbalance_plot(path, &format!("{name}: unbalance response"), &traces)?;
+        eprintln!("touchdown: wrote {}", path.display());
+    }
+    Ok(())
+}
+
+fn bench(args: &BenchArgs) -> Result<(), Failure> {
+    if !(args.duration_s > 0.0 && args.duration_s.is_finite()) {
+        return Err(bad(format!(
+            "--duration-s: must be > 0, got {}",
+            args.duration_s
+        )));
+    }
+    if args.repeat == 0 {
+        return Err(bad("--repeat: must be >= 1"));
+    }
+    let rig = load(&args.rig)?;
+    let options = MachineOptions {
+        modal_cutoff_hz: args.modal_cutoff_hz,
+    };
+    let t_build = Instant::now();
+    let machine = Machine::from_rig(&rig, &options).map_err(bad)?;
+    let build_s = t_build.elapsed().as_secs_f64();
+    let layout = machine.layout();
+    let scenario = Scenario::levitated(args.speed_rpm, args.duration_s);
+    let mut walls = Vec::with_capacity(args.repeat);
+    let mut samples = 0u64;
+    let mut stats = None;
+    let mut checksum = 0.0;
+    for _ in 0..args.repeat {
+        let sim = Simulation::new(machine.clone(), &scenario).map_err(bad)?;
+        let t0 = Instant::now();
+        let mut n = 0u64;
+        let mut sum = 0.0;
+        let sim = sim
+            .run(|s| {
+                n += 1;
+                sum += s.backup_bearings.iter().flatten().sum::<f64>();
+            })
+            .map_err(bad)?;
+        walls.push(t0.elapsed().as_secs_f64());
+        samples = n;
+        checksum = sum;
+        stats = Some(sim.stats());
+    }
+    let mut sorted = walls.clone();
+    sorted.sort_by(f64::total_cmp);
+    let best = sorted[0];
+    let median = sorted[sorted.len() / 2];
+    let stats = stats.unwrap_or_default();
+    if args.json {
+        println!(
+            "{}",
+            serde_json::to_string_pretty(&json!({
+                "speed_rpm": args.speed_rpm,
+                "duration_s": args.duration_s,
+                "samples": samples,
+                "modes": layout.modes,
+                "states": layout.dim(),
+                "build_s": build_s,
+                "wall_s_best": best,
+                "wall_s_median": median,
+                "real_time_factor_best": args.duration_s / best,
+                "real_time_factor_median": args.duration_s / median,
+                "steps_accepted": stats.accepted,
+                "steps_rejected": stats.rejected,
+                "evaluations": stats.evaluations,
+                "checksum": checksum,
+            }))?
+        );
+    } else {
+        println!(
+            "{} s levitated at {} rpm, {} samples at {} Hz; reduced rotor: {} modes, {} states (model built in {:.3} s)",
+            args.duration_s,
+            args.speed_rpm,
+            samples,
+            rig.fs_hz,
+            layout.modes,
+            layout.dim(),
+            build_s
+        );
+        println!(
+            "  wall time {:.4} s best, {:.4} s median of {}: real-time factor {:.1}x best, {:.1}x median",
+            best,
+            median,
+            args.repeat,
+            args.duration_s / best,
+            args.duration_s / median
+        );
+        println!(
+            "  {} steps ({} rejected), {} evaluations, {:.2} us per evaluation",
+            stats.accepted,
+            stats.rejected,
+            stats.evaluations,
+            1e6 * best / stats.evaluations.max(1) as f64
+        );
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn speeds_parse_as_list_or_range() {
+        let ok = |s| parse_speeds(s).ok().unwrap();
+        assert_eq!(ok("0,1000,3000"), vec![0.0, 1000.0, 3000.0]);
+        assert_eq!(ok("1000:3000:3"), vec![1000.0, 2000.0, 3000.0]);
+        assert_eq!(ok("500:500:1"), vec![500.0]);
+        for bad in ["", "1,x", "1:2", "1:2:0", "1:2:1", "nan", "1:2:x"] {
+            assert!(parse_speeds(bad).is_err(), "{bad:?}");
+        }
+    }
+}

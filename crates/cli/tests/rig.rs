@@ -1,0 +1,303 @@
+//! `touchdown rig ...` as a user runs it: the real binary on real rig files.
+
+use serde_json::Value;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn touchdown(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_touchdown"))
+        .args(args)
+        .output()
+        .expect("run touchdown")
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).to_string()
+}
+
+fn stdout(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stdout).to_string()
+}
+
+fn default_rig() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../configs/rigs/default.toml")
+}
+
+fn default_text() -> String {
+    std::fs::read_to_string(default_rig()).unwrap()
+}
+
+fn write(dir: &Path, name: &str, text: &str) -> PathBuf {
+    let p = dir.join(name);
+    std::fs::write(&p, text).unwrap();
+    p
+}
+
+#[test]
+fn check_prints_the_summary_and_refuses_bad_keys() {
+    let rig = default_rig();
+    let o = touchdown(&["rig", "check", rig.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let out = stdout(&o);
+    assert!(out.contains("9.2644 kg"), "{out}");
+    assert!(out.contains("z = 0.3500 m"), "{out}");
+    assert!(out.contains("1.1400e-2 kg*m^2"), "{out}");
+    assert!(out.contains("39 nodes, 38 elements"), "{out}");
+
+    let o = touchdown(&["rig", "check", rig.to_str().unwrap(), "--json"]);
+    let v: Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert!((v["total_mass_kg"].as_f64().unwrap() - 9.26439).abs() < 1e-4);
+    assert_eq!(v["nodes"], 39);
+
+    let dir = tempfile::tempdir().unwrap();
+    for (from, to, key) in [
+        ("mass_kg = 3.0", "mass_kg = -3.0", "disks[1].mass_kg"),
+        ("z_m = 0.35\nmass_kg", "z_m = 0.95\nmass_kg", "disks[1].z_m"),
+        (
+            "inner_diameter_m = 0.0",
+            "inner_diameter_m = 0.04",
+            "shaft[0].inner_diameter_m",
+        ),
+        ("kp_a_m = 1.277e4", "kp_a_mm = 1.277e4", "kp_a_mm"),
+    ] {
+        let text = default_text().replacen(from, to, 1);
+        assert_ne!(text, default_text(), "{from}");
+        let p = write(dir.path(), "bad.toml", &text);
+        let o = touchdown(&["rig", "check", p.to_str().unwrap()]);
+        assert_eq!(o.status.code(), Some(2), "{key}: {}", stderr(&o));
+        assert!(stderr(&o).contains(key), "{key}: {}", stderr(&o));
+    }
+    let o = touchdown(&["rig", "check", "/nonexistent/rig.toml"]);
+    assert_eq!(o.status.code(), Some(1));
+}
+
+#[test]
+fn modes_json_has_the_documented_shape_and_physics() {
+    let dir = tempfile::tempdir().unwrap();
+    let plot = dir.path().join("campbell.svg");
+    let rig = default_rig();
+    let o = touchdown(&[
+        "rig",
+        "modes",
+        rig.to_str().unwrap(),
+        "--speeds-rpm",
+        "0,1000,3000,6000",
+        "--json",
+        "--plot",
+        plot.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let text = stdout(&o);
+    // Keys in the documented order.
+    let (s, m) = (
+        text.find("\"speeds_rpm\"").unwrap(),
+        text.find("\"modes\"").unwrap(),
+    );
+    assert!(s < m);
+    let v: Value = serde_json::from_str(&text).unwrap();
+    let obj = v.as_object().unwrap();
+    assert_eq!(obj.len(), 2);
+    let speeds: Vec<f64> = v["speeds_rpm"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|x| x.as_f64().unwrap())
+        .collect();
+    assert_eq!(speeds, vec![0.0, 1000.0, 3000.0, 6000.0]);
+    let modes = v["modes"].as_array().unwrap();
+    assert_eq!(modes.len(), 4);
+    for (k, list) in modes.iter().enumerate() {
+        let list = list.as_array().unwrap();
+        assert!(list.len() >= 6);
+        let f: Vec<f64> = list
+            .iter()
+            .map(|m| m["freq_hz"].as_f64().unwrap())
+            .collect();
+        assert!(f.windows(2).all(|w| w[0] <= w[1]), "sorted by frequency");
+        for m in list {
+            let keys: Vec<&str> = m.as_object().unwrap().keys().map(|k| k.as_str()).collect();
+            assert_eq!(keys.len(), 4);
+            let zeta = m["damping_ratio"].as_f64().unwrap();
+            let log_dec = m["log_dec"].as_f64().unwrap();
+            // delta = 2 pi zeta / sqrt(1 - zeta^2)
+            let want = 2.0 * std::f64::consts::PI * zeta / (1.0 - zeta * zeta).sqrt();
+            assert!((log_dec - want).abs() < 1e-9 * want.abs().max(1.0));
+            let whirl = m["whirl"].as_str().unwrap();
+            if k == 0 {
+                assert_eq!(whirl, "none");
+            } else {
+                assert!(whirl == "forward" || whirl == "backward");
+            }
+        }
+        if k > 0 {
+            // Gyroscopic splitting of the conical pair: backward below forward.
+            assert_eq!(list[2]["whirl"], "backward");
+            assert_eq!(list[3]["whirl"], "forward");
+        }
+    }
+    let conical = |k: usize, i: usize| modes[k][i]["freq_hz"].as_f64().unwrap();
+    assert!(conical(3, 3) - conical(3, 2) > conical(1, 3) - conical(1, 2));
+    assert!(std::fs::read_to_string(&plot).unwrap().contains("<svg"));
+
+    // The human table has the Campbell table.
+    let o = touchdown(&[
+        "rig",
+        "modes",
+        rig.to_str().unwrap(),
+        "--speeds-rpm",
+        "0:6000:3",
+    ]);
+    assert!(o.status.success());
+    assert!(stdout(&o).contains("Campbell table"));
+    assert!(stdout(&o).contains("3000 rpm"));
+}
+
+#[test]
+fn modes_of_a_free_rotor_leave_out_the_rigid_body_modes() {
+    // A free-free uniform beam, L/D = 50: the first listed mode is the first
+    // bending mode, 22.373 sqrt(E I / (rho A L^4)) / (2 pi) (Euler-Bernoulli).
+    let (l, d, e, rho) = (1.0f64, 0.02f64, 211e9f64, 7810.0f64);
+    let text = format!(
+        "fs_hz = 10000.0\n[mesh]\nmax_element_length_m = 0.02\n[materials.steel]\ndensity_kg_m3 = {rho}\nyoungs_modulus_pa = {e}\nshear_modulus_pa = 81.2e9\n[[shaft]]\nz_start_m = 0.0\nz_end_m = {l}\nouter_diameter_m = {d}\nmaterial = \"steel\"\n"
+    );
+    let dir = tempfile::tempdir().unwrap();
+    let p = write(dir.path(), "beam.toml", &text);
+    let o = touchdown(&[
+        "rig",
+        "modes",
+        p.to_str().unwrap(),
+        "--speeds-rpm",
+        "0",
+        "--json",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let v: Value = serde_json::from_slice(&o.stdout).unwrap();
+    let f1 = v["modes"][0][0]["freq_hz"].as_f64().unwrap();
+    let (a, i) = (
+        std::f64::consts::PI * d * d / 4.0,
+        std::f64::consts::PI * d.powi(4) / 64.0,
+    );
+    let eb = 22.373 * (e * i / (rho * a * l.powi(4))).sqrt() / (2.0 * std::f64::consts::PI);
+    println!("first listed mode {f1:.3} Hz, Euler-Bernoulli {eb:.3} Hz");
+    assert!((f1 / eb - 1.0).abs() < 0.005);
+}
+
+#[test]
+fn an_unstable_closed_loop_is_reported_loudly() {
+    let dir = tempfile::tempdir().unwrap();
+    let text = default_text().replace("kd_a_s_m = 16.15", "kd_a_s_m = 2.0");
+    let p = write(dir.path(), "unstable.toml", &text);
+    let o = touchdown(&[
+        "rig",
+        "modes",
+        p.to_str().unwrap(),
+        "--speeds-rpm",
+        "0,3000",
+        "--json",
+    ]);
+    assert_eq!(o.status.code(), Some(3), "{}", stderr(&o));
+    assert!(stderr(&o).contains("UNSTABLE"), "{}", stderr(&o));
+    // The JSON is still printed, with the negative damping.
+    let v: Value = serde_json::from_slice(&o.stdout).unwrap();
+    let negative = v["modes"][0]
+        .as_array()
+        .unwrap()
+        .iter()
+        .any(|m| m["damping_ratio"].as_f64().unwrap() < 0.0);
+    assert!(negative);
+}
+
+#[test]
+fn unbalance_gives_every_named_plane_and_bad_speeds_exit_2() {
+    let dir = tempfile::tempdir().unwrap();
+    let plot = dir.path().join("unbalance.png");
+    let rig = default_rig();
+    let o = touchdown(&[
+        "rig",
+        "unbalance",
+        rig.to_str().unwrap(),
+        "--speeds-rpm",
+        "100:7200:72",
+        "--json",
+        "--plot",
+        plot.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let v: Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(v["speeds_rpm"].as_array().unwrap().len(), 72);
+    let planes = v["planes"].as_array().unwrap();
+    let names: Vec<&str> = planes.iter().map(|p| p["name"].as_str().unwrap()).collect();
+    for n in [
+        "bb_left",
+        "bb_right",
+        "sensor_left",
+        "sensor_right",
+        "amb_left",
+        "amb_right",
+        "central_disk",
+        "unbalance_disk",
+    ] {
+        assert!(names.contains(&n), "{n}");
+    }
+    let bb = &planes[0];
+    let amp: Vec<f64> = bb["amplitude_m"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|x| x.as_f64().unwrap())
+        .collect();
+    // The response peaks at the first critical speed: the synchronous
+    // crossing of the 32.3 Hz translational mode (rig modes), about 1940 rpm.
+    let speeds: Vec<f64> = v["speeds_rpm"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|x| x.as_f64().unwrap())
+        .collect();
+    let peak = (0..amp.len())
+        .max_by(|&a, &b| amp[a].total_cmp(&amp[b]))
+        .unwrap();
+    println!("peak {:.2} um at {} rpm", 1e6 * amp[peak], speeds[peak]);
+    assert!((speeds[peak] / (60.0 * 32.29) - 1.0).abs() < 0.1);
+    // Inside the backup-bearing clearance everywhere up to 7200 rpm.
+    assert!(amp.iter().all(|a| *a < 0.25e-3));
+    // Isotropic rotor: circular forward orbit, y lags x by 90 deg.
+    let xp = bb["x_phase_deg"][50].as_f64().unwrap();
+    let yp = bb["y_phase_deg"][50].as_f64().unwrap();
+    let lag = (xp - yp).rem_euclid(360.0);
+    assert!((lag - 90.0).abs() < 1e-6, "{lag}");
+    assert!(std::fs::metadata(&plot).unwrap().len() > 1000);
+
+    for bad in ["1:2", "a,b", "100:200:0"] {
+        let o = touchdown(&[
+            "rig",
+            "unbalance",
+            rig.to_str().unwrap(),
+            "--speeds-rpm",
+            bad,
+        ]);
+        assert_eq!(o.status.code(), Some(2), "{bad}");
+        assert!(stderr(&o).contains("--speeds-rpm"));
+    }
+    let o = touchdown(&["rig", "modes", rig.to_str().unwrap(), "--plot", "x.gif"]);
+    assert_eq!(o.status.code(), Some(2));
+}
+
+#[test]
+fn bench_runs_a_short_simulation() {
+    let rig = default_rig();
+    let o = touchdown(&[
+        "rig",
+        "bench",
+        rig.to_str().unwrap(),
+        "--duration-s",
+        "0.05",
+        "--repeat",
+        "1",
+        "--json",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let v: Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(v["samples"], 501);
+    assert!(v["real_time_factor_best"].as_f64().unwrap() > 0.0);
+}
