@@ -214,6 +214,8 @@ pub struct Machine {
     rows: Vec<f64>,
     ambs: Vec<AmbRt>,
     unbalance: Vec<(usize, f64, f64)>,
+    /// `(sin beta, cos beta)` of each unbalance.
+    unbalance_trig: Vec<(f64, f64)>,
     polar_inertia: f64,
     total_mass: f64,
     drive: Drive,
@@ -293,7 +295,7 @@ impl Matrix {
     }
 }
 
-#[inline]
+#[inline(always)]
 fn dot(a: &[f64], b: &[f64]) -> f64 {
     // Four partial sums: faster, and still a fixed order (deterministic).
     let mut s = [0.0f64; 4];
@@ -405,13 +407,33 @@ impl Machine {
         let np = points.len();
         Ok(Machine {
             layout,
-            k: Matrix::from(&reduced.stiffness),
-            c: Matrix::from(&reduced.damping),
+            // Without linear bearings the reduced stiffness and Rayleigh
+            // damping are diagonal by construction (mass-normalised
+            // free-free modes): use the exact diagonals, not the projection
+            // with its round-off.
+            k: if rig.bearings.is_empty() {
+                Matrix::Diagonal(basis.frequencies_rad_s.iter().map(|w| w * w).collect())
+            } else {
+                Matrix::from(&reduced.stiffness)
+            },
+            c: if rig.bearings.is_empty() {
+                let d = rig.material_damping;
+                Matrix::Diagonal(
+                    basis
+                        .frequencies_rad_s
+                        .iter()
+                        .map(|w| d.alpha_per_s + d.beta_s * w * w)
+                        .collect(),
+                )
+            } else {
+                Matrix::from(&reduced.damping)
+            },
             g,
             gravity,
             points,
             rows,
             ambs,
+            unbalance_trig: unbalance.iter().map(|u| u.2.sin_cos()).collect(),
             unbalance,
             polar_inertia: summary.polar_inertia_kg_m2,
             total_mass: summary.total_mass_kg,
@@ -734,8 +756,14 @@ impl OdeSystem for Machine {
                 }
             }
         }
-        for &(p, u, beta) in &self.unbalance {
-            let (s, c) = (phi + beta).sin_cos();
+        let (sin_phi, cos_phi) = if self.unbalance.is_empty() {
+            (0.0, 1.0)
+        } else {
+            phi.sin_cos()
+        };
+        for (&(p, u, _), &(sb, cb)) in self.unbalance.iter().zip(&self.unbalance_trig) {
+            // sin/cos of phi + beta from those of phi (one sin_cos per call).
+            let (s, c) = (sin_phi * cb + cos_phi * sb, cos_phi * cb - sin_phi * sb);
             let fx = u * (w * w * c + dw * s);
             let fy = u * (w * w * s - dw * c);
             let (rx, ry) = (
