@@ -27,6 +27,14 @@ pub enum RigCommand {
     Check(CheckArgs),
     /// Closed-loop damped natural frequencies, damping and whirl per speed
     /// (Campbell table and diagram). Exit status 3 if the loop is unstable.
+    ///
+    /// The full FE rotor with every AMB axis linearised (actuator gains,
+    /// PID with filtered derivative, amplifier lag, non-collocated sensor).
+    /// Left out of the list (stability is judged on every root): zero roots
+    /// (rigid-body modes of an unsupported rotor), overdamped roots (real,
+    /// or oscillatory with damping ratio >= 0.999: high FE modes under
+    /// stiffness-proportional damping, controller poles), and modes above
+    /// --max-freq-hz.
     Modes(ModesArgs),
     /// Steady-state unbalance response (amplitude, phase) at every named plane.
     Unbalance(UnbalanceArgs),

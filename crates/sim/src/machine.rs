@@ -633,6 +633,39 @@ impl Machine {
         Ok(y)
     }
 
+    /// The integrator's per-state tolerances for the stated accuracy `tol`
+    /// of a run at `speed_rad_s` (see [`SimTolerances`]): relative
+    /// `rtol f`, absolute `atol_m f sqrt(m_total)` on the modal coordinates
+    /// (mass-normalised modes: `|Phi| ~ 1/sqrt(m)`), times `1e3 1/s` on
+    /// their velocities, `atol_m f * 1 s` on the integral states,
+    /// `atol_m f` on the filter states, `kp atol_m f` on the currents,
+    /// `1e-9 w + 1e-9` on the speed, `1e-9` rad on the angle and `1e-9` N*m
+    /// on the drive integral, with `f` = [`LOCAL_TOLERANCE_FACTOR`].
+    pub fn tolerances(&self, tol: &SimTolerances, speed_rad_s: f64) -> Tolerances {
+        let l = self.layout;
+        let mass_scale = self.total_mass.sqrt();
+        let a = tol.displacement_atol_m * LOCAL_TOLERANCE_FACTOR;
+        let mut atol = vec![0.0; l.dim()];
+        for j in 0..l.modes {
+            atol[l.eta(j)] = a * mass_scale;
+            atol[l.eta_dot(j)] = a * mass_scale * 1e3;
+        }
+        for (k, amb) in self.ambs.iter().enumerate() {
+            for axis in 0..2 {
+                atol[l.amb_integral(k, axis)] = a;
+                atol[l.amb_filter(k, axis)] = a;
+                atol[l.amb_current(k, axis)] = a * amb.axis.pid.kp_a_m.max(1.0);
+            }
+        }
+        atol[l.spin()] = 1e-9 * speed_rad_s.abs() + 1e-9;
+        atol[l.angle()] = 1e-9;
+        atol[l.drive_integral()] = 1e-9;
+        Tolerances {
+            rtol: tol.rtol * LOCAL_TOLERANCE_FACTOR,
+            atol,
+        }
+    }
+
     fn sample_of(&self, index: u64, t: f64, y: &[f64]) -> Sample {
         let l = self.layout;
         let of = |kind| -> Vec<[f64; 2]> {
@@ -840,7 +873,7 @@ pub struct SimTolerances {
 
 /// Local (per-step) tolerances of the integrator relative to the stated
 /// [`SimTolerances`].
-pub const LOCAL_TOLERANCE_FACTOR: f64 = 0.05;
+pub const LOCAL_TOLERANCE_FACTOR: f64 = 0.02;
 
 impl Default for SimTolerances {
     fn default() -> Self {
@@ -889,9 +922,9 @@ impl Scenario {
 /// runs, so a consumer can stream them), each `Ok(Sample)` or, once, the
 /// error that stopped it.
 #[derive(Debug, Clone)]
-pub struct Simulation {
+pub struct Simulation<D = Dopri5> {
     machine: Machine,
-    stepper: Dopri5,
+    stepper: D,
     sampler: Sampler,
     breaks: Vec<f64>,
     duration: f64,
@@ -901,14 +934,23 @@ pub struct Simulation {
     drive_off: f64,
 }
 
-impl Simulation {
-    /// Starts a run. Absolute tolerances: `atol_m sqrt(m_total)` on the
-    /// modal coordinates (mass-normalised modes: `|Phi| ~ 1/sqrt(m)`),
-    /// times `1e3 1/s` on their velocities, `atol_m * 1 s` on the integral
-    /// states, `atol_m` on the filter states, `kp atol_m` on the currents,
-    /// `1e-9 w_set + 1e-9` on the speed, `1e-9` rad on the angle and `1e-9`
-    /// N*m on the drive integral.
-    pub fn new(mut machine: Machine, scenario: &Scenario) -> Result<Simulation, SimError> {
+impl Simulation<Dopri5> {
+    /// Starts a run with the Dormand-Prince 5(4) method (steps of at most
+    /// 1 ms) and the tolerances of [`Machine::tolerances`].
+    pub fn new(machine: Machine, scenario: &Scenario) -> Result<Simulation, SimError> {
+        Simulation::with_stepper(machine, scenario, |dim, tol| Dopri5::new(dim, tol, 1e-3))
+    }
+}
+
+impl<D: DenseStepper> Simulation<D> {
+    /// Starts a run with another method: `make(dim, tolerances)` builds the
+    /// stepper (e.g. a stiff method for part 2's contacts) from the state
+    /// dimension and the per-state tolerances of [`Machine::tolerances`].
+    pub fn with_stepper(
+        mut machine: Machine,
+        scenario: &Scenario,
+        make: impl FnOnce(usize, Tolerances) -> Result<D, IntegratorError>,
+    ) -> Result<Simulation<D>, SimError> {
         let fs = scenario.fs_hz.unwrap_or(machine.fs_hz);
         let bad = |key, reason: String| Err(SimError::Scenario { key, reason });
         if !(fs > 0.0 && fs.is_finite()) {
@@ -964,31 +1006,7 @@ impl Simulation {
                 y.clone()
             }
         };
-        let mass_scale = machine.total_mass.sqrt();
-        let a = tol.displacement_atol_m * LOCAL_TOLERANCE_FACTOR;
-        let mut atol = vec![0.0; l.dim()];
-        for j in 0..l.modes {
-            atol[l.eta(j)] = a * mass_scale;
-            atol[l.eta_dot(j)] = a * mass_scale * 1e3;
-        }
-        for (k, amb) in machine.ambs.iter().enumerate() {
-            for axis in 0..2 {
-                atol[l.amb_integral(k, axis)] = a;
-                atol[l.amb_filter(k, axis)] = a;
-                atol[l.amb_current(k, axis)] = a * amb.axis.pid.kp_a_m.max(1.0);
-            }
-        }
-        atol[l.spin()] = 1e-9 * speed.abs() + 1e-9;
-        atol[l.angle()] = 1e-9;
-        atol[l.drive_integral()] = 1e-9;
-        let mut stepper = Dopri5::new(
-            l.dim(),
-            Tolerances {
-                rtol: tol.rtol * LOCAL_TOLERANCE_FACTOR,
-                atol,
-            },
-            1e-3,
-        )?;
+        let mut stepper = make(l.dim(), machine.tolerances(&tol, speed))?;
         // Switches at t = 0.
         let mut y0 = y0;
         machine.drive_on = scenario.drive_off_s.is_none_or(|t| t > 0.0);
@@ -1062,7 +1080,7 @@ impl Simulation {
     }
 
     /// Runs to the end, calling `on_sample` for each sample as it comes.
-    pub fn run(mut self, mut on_sample: impl FnMut(&Sample)) -> Result<Simulation, SimError> {
+    pub fn run(mut self, mut on_sample: impl FnMut(&Sample)) -> Result<Simulation<D>, SimError> {
         for s in self.by_ref() {
             on_sample(&s?);
         }
@@ -1116,7 +1134,7 @@ impl Simulation {
     }
 }
 
-impl Iterator for Simulation {
+impl<D: DenseStepper> Iterator for Simulation<D> {
     type Item = Result<Sample, SimError>;
 
     fn next(&mut self) -> Option<Self::Item> {

@@ -351,7 +351,7 @@ fn static_equilibrium_without_integral_gain_has_the_proportional_sag() {
     let predicted = machine.point_displacement(sensor, &eq)[1];
     // Start at 95 % of the predicted state (rotor higher, less current),
     // then let the proportional loop find its equilibrium (the loop works
-    // near its 3 A current limit there, so the step is kept small).
+    // near its 4 A current limit there, so the step is kept small).
     let mut scenario = Scenario::levitated(0.0, 1.0);
     scenario.start = Start::State(eq.iter().map(|v| 0.95 * v).collect());
     let samples = run(&rig, &scenario);
@@ -694,4 +694,31 @@ fn the_drive_holds_the_set_speed_against_drag() {
         assert!(rel(s.speed_rad_s, w).abs() < 1e-9);
         assert!((s.angle_rad - w * s.t_s).abs() < 1e-6);
     }
+}
+
+#[test]
+fn samples_do_not_depend_on_where_the_steps_fall() {
+    // The same run with steps capped at 37 us (not a divisor of the 100 us
+    // sampling interval) through the stepper API: the dense output at the
+    // sample times agrees with the free-stepping run to the stated tolerance.
+    use touchdown_sim::integrator::Dopri5;
+    let rig = default_rig();
+    let scenario = Scenario::levitated(6000.0, 0.2);
+    let a = backup_trace(&run(&rig, &scenario));
+    let machine = Machine::from_rig(&rig, &MachineOptions::default()).unwrap();
+    let sim = Simulation::with_stepper(machine, &scenario, |dim, tol| Dopri5::new(dim, tol, 37e-6))
+        .unwrap();
+    let steps = sim.clone().run(|_| {}).unwrap().stats().accepted;
+    let b = backup_trace(&sim.collect::<Result<Vec<_>, _>>().unwrap());
+    let peak = a.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    let tol = scenario.tolerances.displacement_atol_m + scenario.tolerances.rtol * peak;
+    let diff = a
+        .iter()
+        .zip(&b)
+        .fold(0.0f64, |m, (x, y)| m.max((x - y).abs()));
+    println!(
+        "{steps} steps of <= 37 us: max difference {diff:.2e} m (stated tolerance {tol:.2e} m)"
+    );
+    assert!(steps >= 5400);
+    assert!(diff < tol);
 }
