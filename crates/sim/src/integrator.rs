@@ -389,9 +389,20 @@ impl DenseStepper for Dopri5 {
                 return Err(IntegratorError::StepTooSmall { t: self.t, h });
             }
             let t = self.t;
-            let y = &self.y;
+            // Re-sliced to length n so that the stage loops carry no bounds
+            // checks (and vectorise).
+            let y = &self.y[..n];
             let [k1, k2, k3, k4, k5, k6, k7] = &mut self.k;
-            let ys = &mut self.y_stage;
+            let (k1, k2, k3, k4, k5, k6, k7) = (
+                &mut k1[..n],
+                &mut k2[..n],
+                &mut k3[..n],
+                &mut k4[..n],
+                &mut k5[..n],
+                &mut k6[..n],
+                &mut k7[..n],
+            );
+            let ys = &mut self.y_stage[..n];
             for i in 0..n {
                 ys[i] = y[i] + h * A21 * k1[i];
             }
@@ -414,7 +425,7 @@ impl DenseStepper for Dopri5 {
             }
             let t_new = if last { t_max } else { t + h };
             system.rhs(t_new, ys, k6);
-            let yn = &mut self.y_new;
+            let yn = &mut self.y_new[..n];
             for i in 0..n {
                 yn[i] = y[i]
                     + h * (A71 * k1[i] + A73 * k3[i] + A74 * k4[i] + A75 * k5[i] + A76 * k6[i]);
