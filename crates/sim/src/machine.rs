@@ -507,6 +507,16 @@ impl Machine {
         ]
     }
 
+    /// Velocity `(x', y')` of point `p` for the state `y` ([`Layout`]), m/s.
+    pub fn point_velocity(&self, p: usize, y: &[f64]) -> [f64; 2] {
+        let r = self.layout.modes;
+        let v = &y[r..2 * r];
+        [
+            dot(&self.rows[2 * p * r..(2 * p + 1) * r], v),
+            dot(&self.rows[(2 * p + 1) * r..(2 * p + 2) * r], v),
+        ]
+    }
+
     /// Bias factor `b(t)` of the AMB coils (1 while on).
     fn bias_factor(&self, t: f64, axis: &AmbAxis) -> f64 {
         if self.amb_on {
@@ -921,7 +931,7 @@ impl Scenario {
 /// A running simulation: an iterator over its samples (produced while it
 /// runs, so a consumer can stream them), each `Ok(Sample)` or, once, the
 /// error that stopped it.
-#[derive(Debug, Clone)]
+#[derive(Debug)]
 pub struct Simulation<D = Dopri5> {
     machine: Machine,
     stepper: D,
@@ -932,6 +942,27 @@ pub struct Simulation<D = Dopri5> {
     buf: Vec<f64>,
     done: bool,
     drive_off: f64,
+    /// An error met while samples before it were still queued.
+    error: Option<SimError>,
+}
+
+impl<D: Clone> Clone for Simulation<D> {
+    /// A copy that continues from the same point (a pending error is not
+    /// copied: the copy of a failed run just ends).
+    fn clone(&self) -> Self {
+        Simulation {
+            machine: self.machine.clone(),
+            stepper: self.stepper.clone(),
+            sampler: self.sampler,
+            breaks: self.breaks.clone(),
+            duration: self.duration,
+            queue: self.queue.clone(),
+            buf: self.buf.clone(),
+            done: self.done,
+            drive_off: self.drive_off,
+            error: None,
+        }
+    }
 }
 
 impl Simulation<Dopri5> {
@@ -1040,6 +1071,7 @@ impl<D: DenseStepper> Simulation<D> {
             duration: scenario.duration_s,
             queue: VecDeque::new(),
             done: false,
+            error: None,
         };
         Ok(sim)
     }
@@ -1142,13 +1174,16 @@ impl<D: DenseStepper> Iterator for Simulation<D> {
             if let Some(s) = self.queue.pop_front() {
                 return Some(Ok(s));
             }
+            if let Some(e) = self.error.take() {
+                return Some(Err(e));
+            }
             if self.done {
                 return None;
             }
             if let Err(e) = self.advance() {
+                // The samples before the failure come first, then the error.
                 self.done = true;
-                self.queue.clear();
-                return Some(Err(e));
+                self.error = Some(e);
             }
         }
     }

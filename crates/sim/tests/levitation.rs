@@ -502,11 +502,24 @@ fn an_unstable_closed_loop_is_detected() {
         let machine = Machine::from_rig(&rig, &MachineOptions::default()).unwrap();
         // From the (unstable) equilibrium: the unbalance starts the growth.
         let scenario = Scenario::levitated(3000.0, 5.0);
-        let result: Result<Vec<Sample>, SimError> =
-            Simulation::new(machine, &scenario).unwrap().collect();
-        match result {
-            Err(e @ SimError::Unstable { .. }) => println!("  time simulation: {e}"),
-            other => panic!("{what}: not detected: {:?}", other.map(|v| v.len())),
+        let mut delivered = 0;
+        let mut error = None;
+        for item in Simulation::new(machine, &scenario).unwrap() {
+            match item {
+                Ok(_) => delivered += 1,
+                Err(e) => {
+                    error = Some(e);
+                    break;
+                }
+            }
+        }
+        match error {
+            Some(e @ SimError::Unstable { .. }) => {
+                println!("  time simulation: {e} ({delivered} samples delivered before it)");
+                // The samples up to the failure are streamed first.
+                assert!(delivered > 100);
+            }
+            other => panic!("{what}: not detected: {other:?} after {delivered} samples"),
         }
     }
     // The default loop is stable at every speed of interest.
