@@ -10,6 +10,7 @@ mod logargs;
 mod monitor;
 mod plot;
 mod replay;
+mod rig;
 mod study;
 
 use clap::{Parser, Subcommand};
@@ -39,6 +40,9 @@ enum Command {
     /// Benchmarks of the live path on this machine.
     #[command(subcommand)]
     Bench(bench::BenchCommand),
+    /// Rig files: check, closed-loop modes (Campbell), unbalance response, simulation benchmark.
+    #[command(subcommand)]
+    Rig(rig::RigCommand),
 }
 
 /// An error with the exit status it calls for.
@@ -72,6 +76,7 @@ fn main() -> ExitCode {
         Command::Monitor(args) => monitor::run(&args),
         Command::Replay(args) => replay::run(&args),
         Command::Bench(cmd) => bench::run(&cmd),
+        Command::Rig(cmd) => rig::run(&cmd),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

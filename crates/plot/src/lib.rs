@@ -8,7 +8,11 @@
 //!   windows as bars and an optional setpoint, one panel per bearing;
 //! * for parametric studies, [`heatmap_plot`] (a metric over two axes, a
 //!   panel per value of a third, log axes where the sweep is logarithmic)
-//!   and [`line_plot`] (metrics over one axis, replicate spread as bands).
+//!   and [`line_plot`] (metrics over one axis, replicate spread as bands);
+//! * [`campbell_plot`]: a rig's Campbell diagram (closed-loop damped natural
+//!   frequencies over speed by whirl direction, with the synchronous line);
+//! * [`unbalance_plot`]: steady-state unbalance response amplitude and
+//!   phase over speed per plane.
 //!
 //! The output format follows the file extension (`.png` or `.svg`, see
 //! [`OutputFormat::from_path`]). Text is drawn with Noto Sans embedded in the
@@ -45,6 +49,7 @@
 
 #![warn(missing_docs)]
 
+mod campbell;
 pub mod decimate;
 mod draw;
 mod error;
@@ -56,6 +61,7 @@ mod vval;
 
 use std::path::Path;
 
+pub use campbell::{campbell_plot, unbalance_plot, CampbellPoint, ResponseTrace, WhirlDirection};
 pub use error::PlotError;
 pub use font::register_embedded_font;
 pub use orbit::{orbit_canvas_size, orbit_plot};

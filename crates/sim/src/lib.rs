@@ -14,7 +14,15 @@
 //! - [`reduction`]: modal reduction on free-free modes up to a cut-off;
 //! - [`summary`]: mass properties for `touchdown rig check`;
 //! - [`unbalance`]: steady-state unbalance response (frequency domain);
-//! - [`amb`]: bias-linearised AMB actuator gains from the magnet geometry.
+//! - [`amb`]: AMB actuator force laws (bias-linearised, nonlinear) and the
+//!   PID controller of one axis;
+//! - [`closed_loop`]: the rotor with its AMB loops linearised: closed-loop
+//!   eigenvalues and modes, unbalance response;
+//! - [`integrator`]: adaptive time integration with dense output
+//!   (Dormand-Prince 5(4)) behind the [`integrator::DenseStepper`] API;
+//! - [`machine`]: the levitated machine in the time domain (modal rotor, AMB
+//!   loops, gravity, unbalance, spin) and [`machine::Simulation`], a stream
+//!   of samples at exactly `fs`.
 //!
 //! And the pieces of the drop (issue 4), each a pure force law tested on its
 //! own: [`contact`] (normal force laws, restitution), [`friction`]
@@ -30,9 +38,12 @@ pub mod amb;
 pub mod assembly;
 pub mod beam;
 pub mod bearing;
+pub mod closed_loop;
 pub mod contact;
 pub mod disk;
 pub mod friction;
+pub mod integrator;
+pub mod machine;
 pub mod mesh;
 pub mod modal;
 pub mod overrides;
@@ -43,6 +54,8 @@ pub mod surface;
 pub mod unbalance;
 
 pub use assembly::{Dof, LinearSystem, ModelError, RotorModel};
+pub use closed_loop::{ClosedLoop, ClosedLoopModes};
+pub use machine::{Machine, MachineOptions, Sample, Scenario, SimError, Simulation, Start};
 pub use modal::{
     damped_modes, undamped_modes, DampedMode, DampedModes, DampedOptions, ModalError,
     UndampedModes, Whirl,
