@@ -67,8 +67,24 @@ impl<E: Into<anyhow::Error>> From<E> for Failure {
     }
 }
 
+/// Lets a report command die quietly when its reader goes away
+/// (`touchdown analyze ... | head`), as Unix tools do, instead of failing on
+/// a broken pipe. The long-running live commands keep Rust's default (the
+/// signal ignored, the write failing), so a closed log pipe cannot kill the
+/// monitor.
+fn default_sigpipe() {
+    // SAFETY: setting a signal's disposition to the default at start-up,
+    // before any other thread exists.
+    unsafe {
+        libc::signal(libc::SIGPIPE, libc::SIG_DFL);
+    }
+}
+
 fn main() -> ExitCode {
     let cli = Cli::parse();
+    if !matches!(cli.command, Command::Monitor(_) | Command::Replay(_)) {
+        default_sigpipe();
+    }
     let result = match cli.command {
         Command::Analyze(args) => analyze::run(&args),
         Command::Plot(cmd) => plot::run(&cmd),

@@ -443,7 +443,7 @@ fn infer_fs(
         slot += ((w[1] - w[0]) / median).round().max(1.0) as u64;
         fit.push(slot, w[1]);
     }
-    fit.rate().ok_or_else(|| LogError::Event {
+    fit.rate().map(snap_rate).ok_or_else(|| LogError::Event {
         path: path.to_path_buf(),
         message: "the time column does not increase: cannot infer the sampling rate; give --fs"
             .into(),
