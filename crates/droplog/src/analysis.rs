@@ -338,32 +338,32 @@ fn layout(src: &LogSource, opts: &AnalyzeOptions) -> Result<Layout, LogError> {
     })
 }
 
-/// Streaming least-squares fit of `t = t0 + slot / fs` (Welford-style
-/// centred sums, stable for long logs): the sampling rate as the inverse
-/// slope, from every sample rather than two end points, so that jitter and
-/// rounded timestamps average out.
+/// Streaming least-squares fit of `t = t0 + slot / fs`: the sampling rate as
+/// the inverse slope, from every sample rather than two end points, so that
+/// jitter and rounded timestamps average out. Sums are of offsets from the
+/// first point; for slots that increase steadily the centred sums lose only
+/// a factor of about 4 to cancellation, so plain sums suffice and no
+/// division is needed per sample.
 #[derive(Debug, Clone, Copy, Default)]
 struct RateFit {
-    /// The first point: sums are of offsets from it, which keeps them small.
     origin: Option<(u64, f64)>,
     n: f64,
-    mean_k: f64,
-    mean_t: f64,
-    s_kk: f64,
-    s_kt: f64,
+    sum_k: f64,
+    sum_t: f64,
+    sum_kk: f64,
+    sum_kt: f64,
 }
 
 impl RateFit {
+    #[inline]
     fn push(&mut self, slot: u64, t: f64) {
         let (k0, t0) = *self.origin.get_or_insert((slot, t));
         let (k, t) = (slot.wrapping_sub(k0) as i64 as f64, t - t0);
         self.n += 1.0;
-        let dk = k - self.mean_k;
-        self.mean_k += dk / self.n;
-        let dt = t - self.mean_t;
-        self.mean_t += dt / self.n;
-        self.s_kk += dk * (k - self.mean_k);
-        self.s_kt += dk * (t - self.mean_t);
+        self.sum_k += k;
+        self.sum_t += t;
+        self.sum_kk += k * k;
+        self.sum_kt += k * t;
     }
 
     /// Samples in the fit.
@@ -373,7 +373,9 @@ impl RateFit {
 
     /// `1 / slope`, Hz, when the fit is defined and increasing.
     fn rate(&self) -> Option<f64> {
-        let slope = self.s_kt / self.s_kk;
+        let s_kk = self.sum_kk - self.sum_k * self.sum_k / self.n;
+        let s_kt = self.sum_kt - self.sum_k * self.sum_t / self.n;
+        let slope = s_kt / s_kk;
         (self.n >= 2.0 && slope.is_finite() && slope > 0.0).then(|| 1.0 / slope)
     }
 }
@@ -493,7 +495,13 @@ impl TimeBase {
             None => 0,
             Some((ps, pt)) => {
                 let steps = (t - pt) * self.fs_hz;
-                let inc = steps.round();
+                // Round half up without libm (`f64::round` is a call on
+                // baseline x86-64).
+                let inc = if steps > 0.0 {
+                    (steps + 0.5) as u64 as f64
+                } else {
+                    0.0
+                };
                 if inc < 1.0 {
                     let count = self.not_increasing.map_or(0, |(_, n)| n) + 1;
                     let first = self.not_increasing.map_or(line, |(l, _)| l);
@@ -697,7 +705,9 @@ pub fn analyze(
     // the event ends on rows that could not be read.
     let mut last_good_seq: Option<u64> = None;
     let mut trailing_bad = 0u64;
-    let mut max_eccentricity = 0.0f64;
+    // Largest squared eccentricity (in clearance radii): no root per sample.
+    let mut max_eccentricity2 = 0.0f64;
+    let inv_c2: Vec<f64> = lay.clearances.iter().map(|c| 1.0 / (c * c)).collect();
     let mut prev_lead_in_slot: Option<u64> = None;
     let skip = opts.skip_bad_rows;
     let stats = for_each_row(src, &plan, opts.threads, |row| {
@@ -821,7 +831,7 @@ pub fn analyze(
                 regimes[b].gaps(missing);
             }
             regimes[b].push(x, y);
-            max_eccentricity = max_eccentricity.max((x * x + y * y).sqrt() / lay.clearances[b]);
+            max_eccentricity2 = max_eccentricity2.max((x * x + y * y) * inv_c2[b]);
             observer.sample(
                 t,
                 b,
@@ -934,6 +944,7 @@ pub fn analyze(
             first_problem.unwrap_or_default()
         ));
     }
+    let max_eccentricity = max_eccentricity2.sqrt();
     if max_eccentricity > 5.0 {
         warnings.push(format!(
             "the rotor centre reaches {} clearances from the bearing centre: check the length unit \

@@ -60,6 +60,23 @@ fn sliding(c: &mut Criterion) {
                 })
             },
         );
+        // The engine alone: one bearing's samples in contiguous arrays (no
+        // per-sample loop over bearings around it).
+        if bearings == 1 {
+            let xs: Vec<f64> = data.iter().map(|r| r[0].0).collect();
+            let ys: Vec<f64> = data.iter().map(|r| r[0].1).collect();
+            group.bench_function(BenchmarkId::new("o1_engine_only", 1), |b| {
+                b.iter(|| {
+                    let mut e = LiveSeverity::new(R, N, FS).expect("valid");
+                    let t = e.vval_threshold(black_box(150.0));
+                    let mut above = 0u64;
+                    for (seq, (&x, &y)) in xs.iter().zip(&ys).enumerate() {
+                        above += (e.push(seq as u64, x, y).expect("finite").dval >= t) as u64;
+                    }
+                    black_box(above)
+                })
+            });
+        }
         // The textbook alternative: keep the last n segment lengths, sum them
         // again after every sample (O(n)).
         group.bench_with_input(

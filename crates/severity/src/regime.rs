@@ -29,6 +29,29 @@
 //! Angles are unwrapped only while `e >= 0.5`, so the centre wandering near
 //! the bearing centre adds nothing.
 
+/// The signed angle from `(px, py)` to `(x, y)` seen from the bearing
+/// centre, in (-pi, pi]: `atan2(cross, dot)`. Per-sample turns are small, so
+/// the usual case takes `atan(u)`, `u = cross/dot`, by its series
+/// `u - u^3/3 + u^5/5 - u^7/7` (error below 3e-5 rad for `|u| < 0.3`);
+/// larger turns take `atan2`. (A libm `atan2` per sample was a fifth of
+/// `analyze`'s time.)
+#[inline]
+fn turn(px: f64, py: f64, x: f64, y: f64) -> f64 {
+    let cross = px * y - py * x;
+    let dot = px * x + py * y;
+    if dot > 0.0 && cross.abs() < 0.3 * dot {
+        let u = cross / dot;
+        let u2 = u * u;
+        // Constants as products: a literal division stays a division.
+        const C3: f64 = 1.0 / 3.0;
+        const C5: f64 = 1.0 / 5.0;
+        const C7: f64 = 1.0 / 7.0;
+        u * (1.0 - u2 * (C3 - u2 * (C5 - u2 * C7)))
+    } else {
+        cross.atan2(dot)
+    }
+}
+
 /// A regime of one window.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum Regime {
@@ -127,7 +150,8 @@ pub struct RegimeClassifier {
     liftoffs: u64,
     net_angle: f64,
     in_contact: bool,
-    prev_angle: Option<f64>,
+    /// The previous position (for the angle turned), while `e >= 0.5`.
+    prev_angle: Option<(f64, f64)>,
     // Results.
     windows: u64,
     times: RegimeTimes,
@@ -154,32 +178,28 @@ impl RegimeClassifier {
     }
 
     /// The next sample (metres); non-finite ones count as a break.
+    #[inline]
     pub fn push(&mut self, x: f64, y: f64) {
         if !(x.is_finite() && y.is_finite()) {
             self.prev_angle = None;
             return;
         }
-        let e = (x * x + y * y).sqrt() * self.inv_clearance;
+        // Compared as squares: no square root per sample.
+        let e2 = (x * x + y * y) * self.inv_clearance * self.inv_clearance;
         let ec = self.params.contact_eccentricity;
-        if e >= ec {
+        let lift = (ec - 0.1).max(0.0);
+        if e2 >= ec * ec {
             self.contact += 1;
             self.in_contact = true;
-        } else if self.in_contact && e < ec - 0.1 {
+        } else if self.in_contact && e2 < lift * lift {
             self.in_contact = false;
             self.liftoffs += 1;
         }
-        if e >= 0.5 {
-            let a = y.atan2(x);
-            if let Some(p) = self.prev_angle {
-                let mut d = a - p;
-                if d > std::f64::consts::PI {
-                    d -= std::f64::consts::TAU;
-                } else if d < -std::f64::consts::PI {
-                    d += std::f64::consts::TAU;
-                }
-                self.net_angle += d;
+        if e2 >= 0.25 {
+            if let Some((px, py)) = self.prev_angle {
+                self.net_angle += turn(px, py, x, y);
             }
-            self.prev_angle = Some(a);
+            self.prev_angle = Some((x, y));
         } else {
             self.prev_angle = None;
         }
@@ -376,6 +396,25 @@ mod tests {
             vec![(0.0, Regime::Bouncing), (0.5, Regime::Free)]
         );
         assert_eq!(s.last(), Some(Regime::Free));
+    }
+
+    #[test]
+    fn turns_match_atan2() {
+        for k in 0..2000 {
+            let a0 = k as f64 * 0.0137;
+            for d in [
+                -3.0, -1.0, -0.31, -0.2, -0.05, 0.0, 1e-6, 0.1, 0.29, 0.5, 2.0, 3.1,
+            ] {
+                let (r0, r1) = (1.0 + 0.1 * (k % 7) as f64, 0.8);
+                let got = turn(
+                    r0 * a0.cos(),
+                    r0 * a0.sin(),
+                    r1 * (a0 + d).cos(),
+                    r1 * (a0 + d).sin(),
+                );
+                assert!((got - d).abs() < 5e-5, "{a0} {d}: {got}");
+            }
+        }
     }
 
     #[test]
