@@ -7,10 +7,9 @@ use std::path::Path;
 use plotters::coord::Shift;
 use plotters::element::DashedPathElement;
 use plotters::prelude::*;
-use plotters::style::text_anchor::{HPos, Pos, VPos};
 
 use crate::draw::{
-    draw_legend, fmt_tick, render, DrawResult, Figure, Swatch, FONT, INK, SETPOINT_RED,
+    draw_legend, fmt_tick, render, title_band, DrawResult, Figure, Swatch, FONT, INK, SETPOINT_RED,
     SLIDING_BLUE, TUMBLING_ORANGE,
 };
 use crate::orbit::{check_finite, check_len};
@@ -54,7 +53,6 @@ pub struct ResponseTrace {
 }
 
 const CANVAS: (u32, u32) = (1200, 800);
-const TITLE_H: u32 = 56;
 const STRIP_W: i32 = 230;
 const MARGIN: i32 = 10;
 
@@ -101,23 +99,6 @@ struct CampbellFigure<'a> {
     points: &'a [CampbellPoint],
 }
 
-fn draw_title<DB: DrawingBackend>(
-    root: &DrawingArea<DB, Shift>,
-    title: &str,
-) -> DrawResult<DrawingArea<DB, Shift>> {
-    root.fill(&WHITE)?;
-    let (title_area, body) = root.split_vertically(TITLE_H);
-    let (w, h) = title_area.dim_in_pixel();
-    title_area.draw_text(
-        title,
-        &TextStyle::from((FONT, 26).into_font())
-            .color(&INK)
-            .pos(Pos::new(HPos::Center, VPos::Center)),
-        (w as i32 / 2, h as i32 / 2),
-    )?;
-    Ok(body)
-}
-
 fn range(values: impl Iterator<Item = f64>, floor_zero: bool) -> (f64, f64) {
     let (lo, hi) = values.fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| {
         (lo.min(v), hi.max(v))
@@ -132,7 +113,7 @@ fn range(values: impl Iterator<Item = f64>, floor_zero: bool) -> (f64, f64) {
 
 impl Figure for CampbellFigure<'_> {
     fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> DrawResult {
-        let body = draw_title(root, self.title)?;
+        let body = title_band(root, self.title)?;
         let (w, h) = body.dim_in_pixel();
         let (w, h) = (w as i32, h as i32);
         let chart_area = body.clone().shrink((0, 0), (w - STRIP_W, h));
@@ -259,7 +240,7 @@ const PALETTE: [RGBColor; 8] = [
 
 impl Figure for ResponseFigure<'_> {
     fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> DrawResult {
-        let body = draw_title(root, self.title)?;
+        let body = title_band(root, self.title)?;
         let (w, h) = body.dim_in_pixel();
         let (w, h) = (w as i32, h as i32);
         let plots = body.clone().shrink((0, 0), (w - STRIP_W, h));
