@@ -49,15 +49,32 @@ pub struct LogMapping {
     /// Name of the time column (default `t`; a suffix _ms or _us sets its unit).
     #[arg(long, value_name = "NAME")]
     pub time_column: Option<String>,
-    /// The event starts at the first sample with t >= S seconds.
-    #[arg(long = "start", value_name = "S", allow_hyphen_values = true)]
-    pub start_s: Option<f64>,
+    /// The event starts at the first sample with t >= S seconds, or with
+    /// `delevitation` at the first sample whose AMB-state column reads 0
+    /// after one that did not.
+    #[arg(
+        long = "start",
+        value_name = "S|delevitation",
+        allow_hyphen_values = true
+    )]
+    pub start: Option<StartArg>,
+    /// The AMB-state column (1 levitated, 0 off; default `amb_on` if present).
+    #[arg(long, value_name = "NAME")]
+    pub amb_column: Option<String>,
     /// The event spans D*fs segments (D*fs+1 samples); default: to the end.
     #[arg(long = "duration", value_name = "D", allow_hyphen_values = true)]
     pub duration_s: Option<f64>,
     /// Window length for Vval, in segments.
     #[arg(long, value_name = "N", default_value_t = 1000)]
     pub window: u64,
+    /// The window as a time, seconds (`round(S*fs)` segments), instead of --window.
+    #[arg(
+        long = "window-s",
+        value_name = "S",
+        conflicts_with = "window",
+        allow_hyphen_values = true
+    )]
+    pub window_s: Option<f64>,
     /// Turn bad rows into missing samples (counted and reported) instead of
     /// stopping at the first.
     #[arg(long)]
@@ -120,7 +137,13 @@ impl LogMapping {
             length_unit: self.length_unit,
             fs_hz: self.fs_hz,
             time_column: self.time_column.clone(),
-            start_s: self.start_s,
+            start_s: match self.start {
+                Some(StartArg::Time(s)) => Some(s),
+                _ => None,
+            },
+            start_at_delevitation: self.start == Some(StartArg::Delevitation),
+            amb_column: self.amb_column.clone(),
+            window_s: self.window_s,
             duration_s: self.duration_s,
             window: self.window,
             skip_bad_rows: self.skip_bad_rows,
@@ -129,5 +152,25 @@ impl LogMapping {
             threads: self.threads,
             spin_sign: if self.spin == Spin::Ccw { 1.0 } else { -1.0 },
         })
+    }
+}
+
+/// `--start`: a time in seconds, or `delevitation`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum StartArg {
+    Time(f64),
+    Delevitation,
+}
+
+impl std::str::FromStr for StartArg {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        if s.eq_ignore_ascii_case("delevitation") {
+            return Ok(StartArg::Delevitation);
+        }
+        s.trim()
+            .parse::<f64>()
+            .map(StartArg::Time)
+            .map_err(|_| format!("{s:?} is neither a time in seconds nor `delevitation`"))
     }
 }

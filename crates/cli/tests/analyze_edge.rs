@@ -330,3 +330,79 @@ fn noise_floor_beside_a_fast_orbit() {
     let truth = FS * sigma * std::f64::consts::PI.sqrt() / 250e-6;
     assert!((floor / truth - 1.0).abs() < 0.05, "{floor} vs {truth}");
 }
+
+/// `--start delevitation` starts the event where the AMB-state column goes
+/// from on to off; `--window-s` gives the window as a time.
+#[test]
+fn start_at_delevitation_and_window_in_seconds() {
+    let log = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../configs/logs/synthetic-drop.csv"
+    );
+    let rig = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../configs/rigs/default.toml"
+    );
+    let by_time = json_ok(&["analyze", log, "--rig", rig, "--start", "1", "--json"]);
+    let by_amb = json_ok(&[
+        "analyze",
+        log,
+        "--rig",
+        rig,
+        "--start",
+        "delevitation",
+        "--json",
+    ]);
+    assert_eq!(by_time["event"], by_amb["event"]);
+    assert_eq!(
+        by_time["bearings"][0]["vval"],
+        by_amb["bearings"][0]["vval"]
+    );
+    let w = json_ok(&[
+        "analyze",
+        log,
+        "--rig",
+        rig,
+        "--start",
+        "1",
+        "--window-s",
+        "0.05",
+        "--json",
+    ]);
+    assert_eq!(w["bearings"][0]["window"].as_u64(), Some(500));
+    fails(
+        &["analyze", log, "--rig", rig, "--start", "soon"],
+        &["neither a time"],
+    );
+    fails(
+        &[
+            "analyze",
+            log,
+            "--rig",
+            rig,
+            "--window",
+            "10",
+            "--window-s",
+            "0.1",
+        ],
+        &["cannot be used with"],
+    );
+    fails(
+        &["analyze", log, "--rig", rig, "--window-s", "1e-6"],
+        &["at least one sample period"],
+    );
+    let dir = tempfile::tempdir().unwrap();
+    let p = dir.path().join("no_amb.csv");
+    std::fs::write(&p, "t,a_x,a_y\n0,0,0\n0.001,0,0\n").unwrap();
+    fails(
+        &[
+            "analyze",
+            p.to_str().unwrap(),
+            "--clearance",
+            "1e-3",
+            "--start",
+            "delevitation",
+        ],
+        &["AMB-state column"],
+    );
+}

@@ -286,7 +286,7 @@ impl SampleObserver for Offline {
     fn sample(&mut self, _t: f64, b: usize, x: f64, y: f64, _d: Option<f64>) {
         self.xy[b] = [x, y];
     }
-    fn row(&mut self, seq: u64, _t: f64, _speed: Option<f64>) {
+    fn row(&mut self, seq: u64, _t: f64, _speed: Option<f64>, _amb: Option<bool>) {
         let d = self
             .engines
             .iter_mut()
@@ -932,7 +932,7 @@ fn armed_on_amb_off_the_window_starts_at_the_drop() {
             fn sample(&mut self, _t: f64, b: usize, x: f64, y: f64, _d: Option<f64>) {
                 self.1[b] = [x, y];
             }
-            fn row(&mut self, seq: u64, _t: f64, _s: Option<f64>) {
+            fn row(&mut self, seq: u64, _t: f64, _s: Option<f64>, _amb: Option<bool>) {
                 self.0.push((seq, self.1));
             }
         }

@@ -83,10 +83,20 @@ pub struct AnalyzeOptions {
     pub time_column: Option<String>,
     /// The event starts at the first sample with `t >= start_s`.
     pub start_s: Option<f64>,
+    /// The event starts at delevitation: the first sample whose AMB-state
+    /// column reads 0 after one that did not (or the first sample, if the log
+    /// starts with the AMBs off).
+    pub start_at_delevitation: bool,
+    /// The AMB-state column (1 = levitated, 0 = off); default `amb_on` when
+    /// the log has it. Read leniently: a field that does not parse is
+    /// "unknown", not a bad row.
+    pub amb_column: Option<String>,
     /// The event spans `duration_s * fs` segments.
     pub duration_s: Option<f64>,
     /// Tumbling (and sliding) window, segments.
     pub window: u64,
+    /// The window as a time instead (s): `round(window_s * fs)` segments.
+    pub window_s: Option<f64>,
     /// Bad rows become missing samples instead of errors.
     pub skip_bad_rows: bool,
     /// Known sensor noise (standard deviation per axis, m).
@@ -108,8 +118,11 @@ impl Default for AnalyzeOptions {
             fs_hz: None,
             time_column: None,
             start_s: None,
+            start_at_delevitation: false,
+            amb_column: None,
             duration_s: None,
             window: 1000,
+            window_s: None,
             skip_bad_rows: false,
             noise_sigma_m: None,
             delimiter: b',',
@@ -200,7 +213,9 @@ pub trait SampleObserver {
     /// Called after the samples of each accepted row: `seq` is the row's
     /// sample slot in the event (counted from its first; missing samples
     /// leave gaps), `speed_rpm` when the log has that column and it parses.
-    fn row(&mut self, _seq: u64, _t_s: f64, _speed_rpm: Option<f64>) {}
+    ///
+    /// `amb_on` is the AMB-state column's reading (when the log has one).
+    fn row(&mut self, _seq: u64, _t_s: f64, _speed_rpm: Option<f64>, _amb_on: Option<bool>) {}
 }
 
 /// An observer that ignores everything.
@@ -221,6 +236,7 @@ struct Layout {
     clearances: Vec<f64>,
     t_col: Option<(usize, f64)>,
     speed_col: Option<usize>,
+    amb_col: Option<usize>,
     notes: Vec<String>,
 }
 
@@ -329,11 +345,31 @@ fn layout(src: &LogSource, opts: &AnalyzeOptions) -> Result<Layout, LogError> {
             })
         })
         .collect::<Result<Vec<_>, _>>()?;
+    let amb_col = match &opts.amb_column {
+        Some(name) => Some(header.find(name).ok_or_else(|| {
+            header_err(format!(
+                "no AMB-state column named {name:?} (columns: {})",
+                header.names.join(", ")
+            ))
+        })?),
+        None => header.find("amb_on"),
+    };
+    if opts.start_at_delevitation && amb_col.is_none() {
+        return Err(header_err(
+            "--start delevitation needs an AMB-state column (`amb_on`, or name it with --amb-column)".into(),
+        ));
+    }
+    if opts.start_at_delevitation && opts.start_s.is_some() {
+        return Err(LogError::Options(
+            "--start takes a time or `delevitation`, not both".into(),
+        ));
+    }
     Ok(Layout {
         bearings,
         clearances,
         t_col,
         speed_col: header.find("speed_rpm"),
+        amb_col,
         notes,
     })
 }
@@ -617,6 +653,19 @@ pub fn analyze(
         (None, None) => unreachable!("layout() requires a time column or --fs"),
     };
     let dt = 1.0 / fs_probe;
+    let window = match opts.window_s {
+        Some(w) if w.is_finite() && w > 0.0 && (w * fs_probe).round() >= 1.0 => {
+            (w * fs_probe).round() as u64
+        }
+        Some(w) => {
+            return Err(LogError::Options(format!(
+                "--window-s {}: must be at least one sample period ({} s)",
+                num(w),
+                num(dt)
+            )))
+        }
+        None => opts.window,
+    };
     let end_segments = match opts.duration_s {
         Some(d) if d.is_finite() && d > 0.0 => Some((d * fs_probe).round() as u64),
         Some(d) => {
@@ -628,10 +677,10 @@ pub fn analyze(
         None => None,
     };
     if let Some(m) = end_segments {
-        if m < opts.window {
+        if m < window {
             return Err(event_err(format!(
                 "the window of {} segments is longer than the event ({m} segments = --duration {} s at {} Hz)",
-                opts.window,
+                window,
                 opts.duration_s.unwrap_or(0.0),
                 num(fs_probe)
             )));
@@ -640,7 +689,7 @@ pub fn analyze(
     let mut engines = lay
         .clearances
         .iter()
-        .map(|&c| EventSeverity::new(c, opts.window))
+        .map(|&c| EventSeverity::new(c, window))
         .collect::<Result<Vec<_>, _>>()
         .map_err(|e| LogError::Options(e.to_string()))?;
     let mut baseline: Vec<NoiseEstimator> = vec![NoiseEstimator::new(); lay.bearings.len()];
@@ -666,6 +715,10 @@ pub fn analyze(
         cols.push(c);
         cols.len() - 1
     });
+    let amb_pos = lay.amb_col.map(|c| {
+        cols.push(c);
+        cols.len() - 1
+    });
     let first_xy = cols.len();
     let scales: Vec<(f64, f64)> = lay
         .bearings
@@ -676,10 +729,17 @@ pub fn analyze(
             (b.x_unit.to_metres(), b.y_unit.to_metres())
         })
         .collect();
-    let lenient: Vec<usize> = lay.speed_col.into_iter().collect();
+    let lenient: Vec<usize> = lay.speed_col.into_iter().chain(lay.amb_col).collect();
     let plan = ReadPlan::with_lenient(&src.header, opts.delimiter, &cols, &lenient);
     let names = src.header.names.clone();
     let speed_of = |v: &[f64]| speed_pos.map(|k| v[k]).filter(|s| s.is_finite());
+    let amb_of = |v: &[f64]| {
+        amb_pos
+            .map(|k| v[k])
+            .filter(|a| a.is_finite())
+            .map(|a| a != 0.0)
+    };
+    let mut amb_was_on = false;
 
     let mut time = TimeBase::new(fs_probe, t_pos.is_some());
     {
@@ -761,7 +821,18 @@ pub fn analyze(
         let slot = time.slot(row.index, t, row.line);
         last_t = t;
         if let Phase::LeadIn = phase {
-            if opts.start_s.is_none_or(|s| t >= s) {
+            let amb = amb_of(v);
+            let starts = if opts.start_at_delevitation {
+                // The first sample with the AMBs off after one with them on,
+                // or the log's first if it starts with them off.
+                let off = amb == Some(false);
+                let edge = off && (amb_was_on || prev_lead_in_slot.is_none());
+                amb_was_on |= amb == Some(true);
+                edge
+            } else {
+                opts.start_s.is_none_or(|s| t >= s)
+            };
+            if starts {
                 phase = Phase::Event { first_slot: slot };
                 info.start_s = t;
                 info.first_line = row.line;
@@ -842,7 +913,7 @@ pub fn analyze(
         }
         last_good_seq = Some(seq);
         trailing_bad = 0;
-        observer.row(seq, t, speed_of(v));
+        observer.row(seq, t, speed_of(v), amb_of(v));
         info.last_line = row.line;
         info.end_s = t;
         info.speed_rpm_end = speed_of(v).or(info.speed_rpm_end);
@@ -857,6 +928,11 @@ pub fn analyze(
         });
     }
     let Phase::Event { .. } = phase else {
+        if opts.start_at_delevitation {
+            return Err(event_err(
+                "no delevitation in the log: the AMB-state column never goes from on to off".into(),
+            ));
+        }
         return Err(event_err(match opts.start_s {
             Some(s) if last_t.is_finite() => {
                 format!("no sample with t >= {s} s (--start); the log ends at t = {last_t} s")
@@ -899,10 +975,10 @@ pub fn analyze(
             )));
         }
     }
-    if segments < opts.window {
+    if segments < window {
         return Err(event_err(format!(
             "the window of {} segments is longer than the event ({segments} segments, {:.6} s at {} Hz)",
-            opts.window,
+            window,
             segments as f64 / fs,
             num(fs)
         )));

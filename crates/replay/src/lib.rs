@@ -106,11 +106,20 @@ impl SampleObserver for Forward {
         }
     }
 
-    fn row(&mut self, seq: u64, t_s: f64, speed_rpm: Option<f64>) {
+    fn row(&mut self, seq: u64, t_s: f64, speed_rpm: Option<f64>, amb_on: Option<bool>) {
         let mut s = self.current;
         s.seq = seq;
         s.t_s = t_s;
         s.speed_rpm = speed_rpm.unwrap_or(f64::NAN);
+        // The log's AMB-state column, when it has one (`--amb-off-at`
+        // overrides it in `replay`).
+        if let Some(on) = amb_on {
+            s.flags = if on {
+                s.flags | touchdown_feed::sample_flags::AMB_ON
+            } else {
+                s.flags & !touchdown_feed::sample_flags::AMB_ON
+            };
+        }
         s.planes = self.planes as u32;
         // A consumer that went away: the rest of the log is parsed for
         // nothing, but the thread ends with it.

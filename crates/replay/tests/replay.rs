@@ -30,7 +30,12 @@ fn the_log_source_yields_every_row_in_order_and_rewinds() {
     assert_eq!(src.bearings(), ["bb_left", "bb_right"]);
     let mut n = 0u64;
     let mut first = None;
+    let mut amb_off = 0u64;
     while let Some(s) = src.next_sample().unwrap() {
+        // The log's amb_on column becomes the sample's AMB flag.
+        if s.flags & touchdown_feed::sample_flags::AMB_ON == 0 {
+            amb_off += 1;
+        }
         assert_eq!(s.seq, n);
         assert_eq!(s.planes, 2);
         assert!(s.xy_m[0][0].abs() < 250e-6 * 3.0);
@@ -39,6 +44,7 @@ fn the_log_source_yields_every_row_in_order_and_rewinds() {
         n += 1;
     }
     assert_eq!(n, 30_001);
+    assert_eq!(amb_off, 20_001, "AMBs off from t = 1 s");
     let report = src.report().expect("the offline analysis");
     assert_eq!(report.event.samples, 30_001);
     src.rewind().unwrap();
