@@ -406,3 +406,163 @@ fn start_at_delevitation_and_window_in_seconds() {
         &["AMB-state column"],
     );
 }
+
+/// A wild timestamp is one bad row, not a new time base; rows out of order
+/// are bad rows; a --fs the timestamps contradict places rows by order; no
+/// input makes memory follow the time span.
+#[test]
+fn wild_timestamps_and_wrong_rates() {
+    let dir = tempfile::tempdir().unwrap();
+    let rows = |f: &dyn Fn(usize, f64) -> f64| -> String {
+        let mut s = String::from("t,a_x,a_y\n");
+        for i in 0..3000 {
+            let t = f(i, i as f64 / FS);
+            let a = i as f64 * 0.05;
+            writeln!(s, "{t},{:e},{:e}", 1e-4 * a.cos(), 1e-4 * a.sin()).unwrap();
+        }
+        s
+    };
+    let write = |name: &str, text: String| {
+        let p = dir.path().join(name);
+        std::fs::write(&p, text).unwrap();
+        p.to_str().unwrap().to_string()
+    };
+    let clean = write("clean.csv", rows(&|_, t| t));
+    let base = json_ok(&[
+        "analyze",
+        &clean,
+        "--clearance",
+        "250e-6",
+        "--window",
+        "100",
+        "--json",
+    ]);
+    // One timestamp typed as 10 s: refused as a bad row, nothing else moves.
+    let spike = write("spike.csv", rows(&|i, t| if i == 1500 { 10.0 } else { t }));
+    fails(
+        &[
+            "analyze",
+            &spike,
+            "--clearance",
+            "250e-6",
+            "--window",
+            "100",
+        ],
+        &["line 1502", "jumps"],
+    );
+    let j = json_ok(&[
+        "analyze",
+        &spike,
+        "--clearance",
+        "250e-6",
+        "--window",
+        "100",
+        "--skip-bad-rows",
+        "--json",
+    ]);
+    assert_eq!(j["fs_hz"], base["fs_hz"]);
+    assert_eq!(j["bad_rows_skipped"].as_u64(), Some(1));
+    assert_eq!(
+        j["bearings"][0]["segments"],
+        base["bearings"][0]["segments"]
+    );
+    let (a, b) = (
+        j["bearings"][0]["vvala"].as_f64().unwrap(),
+        base["bearings"][0]["vvala"].as_f64().unwrap(),
+    );
+    assert!((a / b - 1.0).abs() < 1e-3, "one missing sample: {a} vs {b}");
+    // Two rows swapped: the second is out of order.
+    let swap = write(
+        "swap.csv",
+        rows(&|i, t| match i {
+            1500 => 1501.0 / FS,
+            1501 => 1500.0 / FS,
+            _ => t,
+        }),
+    );
+    fails(
+        &["analyze", &swap, "--clearance", "250e-6", "--window", "100"],
+        &["line 1503", "does not follow"],
+    );
+    // A genuine long gap (the log resumes later) is kept as a gap.
+    let gap = write("gap.csv", rows(&|i, t| if i >= 2000 { t + 5.0 } else { t }));
+    let j = json_ok(&[
+        "analyze",
+        &gap,
+        "--clearance",
+        "250e-6",
+        "--window",
+        "100",
+        "--skip-bad-rows",
+        "--json",
+    ]);
+    assert_eq!(j["bearings"][0]["segments"].as_u64(), Some(2999 + 50_000));
+    assert_eq!(j["bearings"][0]["interruptions"].as_u64(), Some(1));
+    // --fs that the timestamps contradict: rows by order, a warning, and no
+    // memory blow-up.
+    let j = json_ok(&[
+        "analyze",
+        &clean,
+        "--clearance",
+        "250e-6",
+        "--window",
+        "100",
+        "--fs",
+        "1e9",
+        "--json",
+    ]);
+    assert_eq!(j["bearings"][0]["segments"].as_u64(), Some(2999));
+    assert!(
+        j["warnings"].to_string().contains("not the given --fs"),
+        "{}",
+        j["warnings"]
+    );
+    fails(
+        &["analyze", &clean, "--clearance", "250e-6", "--fs", "1e-300"],
+        &["between 1e-3 and 1e9"],
+    );
+    fails(
+        &[
+            "analyze",
+            &clean,
+            "--clearance",
+            "250e-6",
+            "--start",
+            "1e300",
+        ],
+        &["1e300"],
+    );
+    fails(
+        &[
+            "analyze",
+            &clean,
+            "--clearance",
+            "250e-6",
+            "--duration",
+            "1e300",
+        ],
+        &["--duration 1e300"],
+    );
+    fails(
+        &[
+            "analyze",
+            &clean,
+            "--clearance",
+            "a=2e-4",
+            "--clearance",
+            "A=3e-4",
+        ],
+        &["given twice"],
+    );
+    fails(
+        &[
+            "analyze",
+            &clean,
+            "--clearance",
+            "2e-4",
+            "--bearing",
+            "q=t,a_y",
+        ],
+        &["both"],
+    );
+}

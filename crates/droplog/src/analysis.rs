@@ -40,7 +40,11 @@ impl Clearances {
         match arg.split_once('=') {
             Some((name, v)) => {
                 let name = name.trim();
-                if self.per_bearing_m.iter().any(|(n, _)| n == name) {
+                if self
+                    .per_bearing_m
+                    .iter()
+                    .any(|(n, _)| n.eq_ignore_ascii_case(name))
+                {
                     return Err(format!("--clearance {name}=...: given twice"));
                 }
                 self.per_bearing_m.push((name.to_string(), parse(v)?));
@@ -303,6 +307,14 @@ fn layout(src: &LogSource, opts: &AnalyzeOptions) -> Result<Layout, LogError> {
         used.push((b.x, "a position column"));
         used.push((b.y, "a position column"));
     }
+    for (i, (c, what)) in used.iter().enumerate() {
+        if let Some((_, other)) = used[..i].iter().find(|(d, _)| d == c) {
+            return Err(header_err(format!(
+                "column {:?} would be both {other} and {what}",
+                header.names[*c]
+            )));
+        }
+    }
     for (c, what) in &used {
         let name = &header.names[*c];
         let same: Vec<usize> = header
@@ -474,13 +486,14 @@ fn infer_fs(
                 .into(),
         });
     }
-    let mut fit = RateFit::default();
-    let mut slot = 0u64;
-    fit.push(0, times[0]);
-    for w in times.windows(2) {
-        slot += ((w[1] - w[0]) / median).round().max(1.0) as u64;
-        fit.push(slot, w[1]);
+    // Place the rows as the main pass does (wild or out-of-order
+    // timestamps left out), then fit.
+    let rough = 1.0 / median;
+    let mut base = TimeBase::new(rough, true, (rough.ceil() as u64).max(4000));
+    for (i, &t) in times.iter().enumerate() {
+        let _ = base.slot(i as u64, t);
     }
+    let fit = base.fit;
     fit.rate().map(snap_rate).ok_or_else(|| LogError::Event {
         path: path.to_path_buf(),
         message: "the time column does not increase: cannot infer the sampling rate; give --fs"
@@ -502,13 +515,19 @@ struct TimeBase {
     jitter_max: f64,
     jitter_max_abs_s: f64,
     missing_from_log: u64,
+    /// Largest gap (samples) and the row index after it.
     largest_gap: (u64, u64),
-    not_increasing: Option<(u64, u64)>,
+    /// Jumps larger than this many samples need the next row to confirm.
+    max_jump: u64,
+    /// Time of a row refused for jumping ahead, awaiting the next row.
+    pending_jump: Option<f64>,
 }
 
 impl TimeBase {
-    fn new(fs_hz: f64, use_t: bool) -> Self {
+    fn new(fs_hz: f64, use_t: bool, max_jump: u64) -> Self {
         TimeBase {
+            max_jump,
+            pending_jump: None,
             fs_hz,
             use_t,
             prev: None,
@@ -518,55 +537,78 @@ impl TimeBase {
             jitter_max_abs_s: 0.0,
             missing_from_log: 0,
             largest_gap: (0, 0),
-            not_increasing: None,
         }
     }
 
-    /// The slot of a readable row at time `t` (row `index`, file `line`).
-    fn slot(&mut self, index: u64, t: f64, line: u64) -> u64 {
+    /// The slot of a readable row at time `t` (row `index`), or why its
+    /// timestamp cannot be used (the row is then a bad row).
+    ///
+    /// A timestamp that does not advance is refused. A jump of more than
+    /// `max_jump` slots is taken as a gap only when the next row continues
+    /// from it; a row that jumps and is followed by one back on the old time
+    /// base was a wild timestamp, refused alone.
+    fn slot(&mut self, index: u64, t: f64) -> Result<u64, RowProblem> {
         if !self.use_t {
-            return index;
+            return Ok(index);
         }
+        let pending = self.pending_jump.take();
         let slot = match self.prev {
             None => 0,
             Some((ps, pt)) => {
                 let steps = (t - pt) * self.fs_hz;
                 // Round half up without libm (`f64::round` is a call on
-                // baseline x86-64).
+                // baseline x86-64); saturating for absurd jumps.
                 let inc = if steps > 0.0 {
-                    (steps + 0.5) as u64 as f64
+                    (steps + 0.5).min(1e18) as u64
                 } else {
-                    0.0
+                    0
                 };
-                if inc < 1.0 {
-                    let count = self.not_increasing.map_or(0, |(_, n)| n) + 1;
-                    let first = self.not_increasing.map_or(line, |(l, _)| l);
-                    self.not_increasing = Some((first, count));
-                    ps + 1
-                } else {
-                    let inc = inc as u64;
-                    if inc == 1 {
-                        let dev = (steps - 1.0).abs();
-                        if dev > JITTER_LIMIT {
-                            self.jitter_count += 1;
-                            self.jitter_max = self.jitter_max.max(dev);
-                            self.jitter_max_abs_s = self.jitter_max_abs_s.max(dev / self.fs_hz);
-                        }
-                    } else {
-                        self.missing_from_log += inc - 1;
-                        if inc - 1 > self.largest_gap.0 {
-                            self.largest_gap = (inc - 1, line);
-                        }
-                    }
-                    ps + inc
+                if inc < 1 {
+                    return Err(RowProblem::TimeNotIncreasing {
+                        t_s: t,
+                        previous_s: pt,
+                    });
                 }
+                let continues_jump =
+                    pending.is_some_and(|tp| ((t - tp) * self.fs_hz - 1.0).abs() < 0.5);
+                if inc - 1 > self.max_jump && !continues_jump {
+                    self.pending_jump = Some(t);
+                    return Err(RowProblem::TimeJump {
+                        t_s: t,
+                        previous_s: pt,
+                    });
+                }
+                if inc - 1 > MAX_GAP_SLOTS {
+                    return Err(RowProblem::TimeJump {
+                        t_s: t,
+                        previous_s: pt,
+                    });
+                }
+                if inc == 1 {
+                    let dev = (steps - 1.0).abs();
+                    if dev > JITTER_LIMIT {
+                        self.jitter_count += 1;
+                        self.jitter_max = self.jitter_max.max(dev);
+                        self.jitter_max_abs_s = self.jitter_max_abs_s.max(dev / self.fs_hz);
+                    }
+                } else {
+                    self.missing_from_log += inc - 1;
+                    if inc - 1 > self.largest_gap.0 {
+                        self.largest_gap = (inc - 1, index);
+                    }
+                }
+                ps + inc
             }
         };
         self.prev = Some((slot, t));
         self.fit.push(slot, t);
-        slot
+        Ok(slot)
     }
 }
+
+/// Gaps in a log longer than this many samples are refused rather than
+/// filled with missing samples (memory would follow the gap).
+const MAX_GAP_SLOTS: u64 = 100_000_000;
 
 enum Phase {
     /// Before the event: the lead-in.
@@ -618,9 +660,9 @@ pub fn analyze(
         message,
     };
     if let Some(fs) = opts.fs_hz {
-        if !(fs.is_finite() && fs > 0.0) {
+        if !(fs.is_finite() && (1e-3..=1e9).contains(&fs)) {
             return Err(LogError::Options(format!(
-                "--fs {}: must be > 0 Hz",
+                "--fs {}: a sampling rate must be between 1e-3 and 1e9 Hz",
                 num(fs)
             )));
         }
@@ -640,7 +682,30 @@ pub fn analyze(
             )));
         }
     }
+    // With --fs given, the timestamps place the rows only if they agree
+    // with it; otherwise rows are placed by their index.
+    let mut t_agrees = true;
     let fs_probe = match (opts.fs_hz, lay.t_col) {
+        (Some(fs), Some((c, scale))) if path != Path::new("-") => {
+            match infer_fs(path, opts, c, scale) {
+                Ok(f) if (f / fs - 1.0).abs() <= 0.01 => {}
+                Ok(f) => {
+                    t_agrees = false;
+                    warnings.push(format!(
+                        "the time column's spacing gives {} Hz, not the given --fs {} Hz: rows are placed by their order, t is not used for the time base",
+                        num(f),
+                        num(fs)
+                    ));
+                }
+                Err(_) => {
+                    t_agrees = false;
+                    warnings.push(
+                        "the time column gives no rate: rows are placed by their order, t is not used for the time base".into(),
+                    );
+                }
+            }
+            fs
+        }
         (Some(fs), _) => fs,
         (None, Some((c, scale))) => {
             if path == Path::new("-") {
@@ -667,10 +732,12 @@ pub fn analyze(
         None => opts.window,
     };
     let end_segments = match opts.duration_s {
-        Some(d) if d.is_finite() && d > 0.0 => Some((d * fs_probe).round() as u64),
+        Some(d) if d.is_finite() && d > 0.0 && d * fs_probe < 1e15 => {
+            Some((d * fs_probe).round() as u64)
+        }
         Some(d) => {
             return Err(LogError::Options(format!(
-                "--duration {}: must be > 0 s",
+                "--duration {}: must be > 0 s and under 1e15 samples",
                 num(d)
             )))
         }
@@ -681,7 +748,7 @@ pub fn analyze(
             return Err(event_err(format!(
                 "the window of {} segments is longer than the event ({m} segments = --duration {} s at {} Hz)",
                 window,
-                opts.duration_s.unwrap_or(0.0),
+                num(opts.duration_s.unwrap_or(0.0)),
                 num(fs_probe)
             )));
         }
@@ -741,7 +808,16 @@ pub fn analyze(
     };
     let mut amb_was_on = false;
 
-    let mut time = TimeBase::new(fs_probe, t_pos.is_some());
+    if !(1e-3..=1e9).contains(&fs_probe) {
+        return Err(event_err(format!(
+            "the time column gives a sampling rate of {} Hz, outside 1e-3 to 1e9 Hz: check its unit (--time-column NAME_ms) or give --fs",
+            num(fs_probe)
+        )));
+    }
+    // A jump in t of more than max(4 windows, 1 s) needs the next row's
+    // confirmation before it counts as a gap.
+    let max_jump = (4 * window).max(fs_probe.ceil() as u64);
+    let mut time = TimeBase::new(fs_probe, t_pos.is_some() && t_agrees, max_jump);
     {
         let bearing_names: Vec<&str> = lay.bearings.iter().map(|b| b.name.as_str()).collect();
         observer.begin(fs_probe, &bearing_names);
@@ -791,11 +867,19 @@ pub fn analyze(
             }
             Ok(())
         };
-        let v = match row.values {
-            Ok(v) => v,
+        // A row is usable when its fields parse and its timestamp places it.
+        let usable = row.values.map_err(RowProblem::clone).and_then(|v| {
+            let t = match t_pos {
+                Some(k) => v[k] * t_scale,
+                None => row.index as f64 * dt,
+            };
+            time.slot(row.index, t).map(|slot| (v, t, slot))
+        });
+        let (v, t, slot) = match usable {
+            Ok(u) => u,
             Err(p) => {
                 let in_event = matches!(phase, Phase::Event { .. });
-                refuse(p.clone(), in_event)?;
+                refuse(p, in_event)?;
                 if let Phase::Event { first_slot } = phase {
                     // Without a time column the row's slot is its index;
                     // with one, the next readable row's time places the gap,
@@ -814,11 +898,6 @@ pub fn analyze(
                 return Ok(Flow::Continue);
             }
         };
-        let t = match t_pos {
-            Some(k) => v[k] * t_scale,
-            None => row.index as f64 * dt,
-        };
-        let slot = time.slot(row.index, t, row.line);
         last_t = t;
         if let Phase::LeadIn = phase {
             let amb = amb_of(v);
@@ -935,9 +1014,13 @@ pub fn analyze(
         }
         return Err(event_err(match opts.start_s {
             Some(s) if last_t.is_finite() => {
-                format!("no sample with t >= {s} s (--start); the log ends at t = {last_t} s")
+                format!(
+                    "no sample with t >= {} s (--start); the log ends at t = {} s",
+                    num(s),
+                    num(last_t)
+                )
             }
-            Some(s) => format!("no readable sample with t >= {s} s (--start)"),
+            Some(s) => format!("no readable sample with t >= {} s (--start)", num(s)),
             None => "no readable sample".into(),
         }));
     };
@@ -971,7 +1054,7 @@ pub fn analyze(
                 "the log ends {:.6} s into the event (line {}), before --duration {} s ({m} segments)",
                 segments as f64 / fs,
                 info.last_line,
-                opts.duration_s.unwrap_or(0.0)
+                num(opts.duration_s.unwrap_or(0.0))
             )));
         }
     }
@@ -998,14 +1081,9 @@ pub fn analyze(
     }
     if time.missing_from_log > 0 {
         warnings.push(format!(
-            "{} samples are missing from the log (gaps in t; the largest, {} samples, before line {}): \
+            "{} samples are missing from the log (gaps in t; the largest, {} samples, before data row {}): \
              counted as missing samples, the time base kept",
             time.missing_from_log, time.largest_gap.0, time.largest_gap.1
-        ));
-    }
-    if let Some((line, count)) = time.not_increasing {
-        warnings.push(format!(
-            "t does not increase at {count} rows (first at line {line}): each taken as the next sample"
         ));
     }
     if skipped > 0 {

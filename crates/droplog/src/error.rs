@@ -24,6 +24,11 @@ pub enum RowProblem {
         value_m: f64,
         limit_m: f64,
     },
+    /// The timestamp is not after the previous row's.
+    TimeNotIncreasing { t_s: f64, previous_s: f64 },
+    /// The timestamp jumps far ahead and the next row does not continue
+    /// from it (a wild timestamp), or further than any gap kept.
+    TimeJump { t_s: f64, previous_s: f64 },
     /// NaN or infinite.
     NonFinite {
         column: usize,
@@ -50,6 +55,14 @@ impl fmt::Display for RowProblem {
             } => write!(
                 f,
                 "column {column} ({name}): {value_m:e} m is beyond {limit_m:e} m (1e6 clearances), not a rotor position"
+            ),
+            RowProblem::TimeNotIncreasing { t_s, previous_s } => {
+                write!(f, "t = {t_s} s does not follow the previous row's {previous_s} s")
+            }
+            RowProblem::TimeJump { t_s, previous_s } => write!(
+                f,
+                "t = {t_s} s jumps {:e} s ahead of the previous row's {previous_s} s, and the next row does not continue from it",
+                t_s - previous_s
             ),
             RowProblem::NonFinite { column, name, text } => {
                 write!(f, "column {column} ({name}): {text:?} is not a finite number")
