@@ -521,6 +521,9 @@ struct TimeBase {
     max_jump: u64,
     /// Time of a row refused for jumping ahead, awaiting the next row.
     pending_jump: Option<f64>,
+    /// Squared deviations of one-sample intervals from `1/fs`, in samples.
+    dev2_sum: f64,
+    dev2_count: u64,
 }
 
 impl TimeBase {
@@ -528,6 +531,8 @@ impl TimeBase {
         TimeBase {
             max_jump,
             pending_jump: None,
+            dev2_sum: 0.0,
+            dev2_count: 0,
             fs_hz,
             use_t,
             prev: None,
@@ -538,6 +543,19 @@ impl TimeBase {
             missing_from_log: 0,
             largest_gap: (0, 0),
         }
+    }
+
+    /// Relative standard error of the fitted rate: timestamps with
+    /// independent jitter of `sigma` (from consecutive intervals, whose
+    /// deviations have variance `2 sigma^2`) give a least-squares slope error
+    /// of `sigma / sqrt(S_kk)`.
+    fn rate_rel_error(&self) -> f64 {
+        if self.dev2_count < 2 || self.fit.n < 3.0 {
+            return 0.0;
+        }
+        let sigma_slots = (self.dev2_sum / self.dev2_count as f64 / 2.0).sqrt();
+        let s_kk = self.fit.sum_kk - self.fit.sum_k * self.fit.sum_k / self.fit.n;
+        sigma_slots / s_kk.sqrt()
     }
 
     /// The slot of a readable row at time `t` (row `index`), or why its
@@ -586,6 +604,8 @@ impl TimeBase {
                 }
                 if inc == 1 {
                     let dev = (steps - 1.0).abs();
+                    self.dev2_sum += dev * dev;
+                    self.dev2_count += 1;
                     if dev > JITTER_LIMIT {
                         self.jitter_count += 1;
                         self.jitter_max = self.jitter_max.max(dev);
@@ -623,6 +643,13 @@ enum Phase {
 /// nominal rate is what the log was taken at. A rate that is not close to a
 /// short decimal is kept as fitted.
 fn snap_rate(fs: f64) -> f64 {
+    snap_rate_within(fs, 2e-9)
+}
+
+/// As [`snap_rate`], within `tolerance` (relative): the fit's own
+/// uncertainty when the timestamps jitter, so that a rate the data cannot
+/// tell from a short decimal is that decimal.
+fn snap_rate_within(fs: f64, tolerance: f64) -> f64 {
     if !(fs.is_finite() && fs > 0.0) {
         return fs;
     }
@@ -630,7 +657,7 @@ fn snap_rate(fs: f64) -> f64 {
     for digits in 1..=9 {
         let scale = 10f64.powi(digits - 1 - magnitude);
         let candidate = (fs * scale).round() / scale;
-        if (candidate / fs - 1.0).abs() <= 2e-9 {
+        if (candidate / fs - 1.0).abs() <= tolerance {
             return candidate;
         }
     }
@@ -1042,7 +1069,10 @@ pub fn analyze(
             (fs, FsSource::Given)
         }
         None => (
-            snap_rate(time.fit.rate().unwrap_or(fs_probe)),
+            snap_rate_within(
+                time.fit.rate().unwrap_or(fs_probe),
+                (5.0 * time.rate_rel_error()).clamp(2e-9, 1e-6),
+            ),
             FsSource::TimeColumn {
                 intervals: time.fit.samples().saturating_sub(1),
             },
