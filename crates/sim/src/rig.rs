@@ -351,7 +351,14 @@ pub struct SensorPlane {
     pub z_m: f64,
 }
 
-/// A backup (touchdown) bearing plane.
+/// A backup (touchdown) bearing plane: the rotor's contact surface, the
+/// bearing's inner race (with the balls, one effective inertia), the
+/// contact law and friction between them, and the housing on its support.
+///
+/// The defaults describe the default rig's bearings, a 6006-size
+/// deep-groove ball bearing (30 mm bore, 55 mm outside diameter, 13 mm wide,
+/// 11 balls of 7.14 mm) carrying a 30 mm shaft: see each key for its source
+/// or reasoning. Only `name`, `z_m` and `radial_clearance_m` are required.
 #[derive(Debug, Clone, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct BackupBearing {
@@ -361,6 +368,275 @@ pub struct BackupBearing {
     pub z_m: f64,
     /// Radial clearance between rotor and the bearing's inner race, m.
     pub radial_clearance_m: f64,
+    /// Radius of the rotor's contact surface, m; the race bore radius is
+    /// this plus the clearance. Default 0.01475 m: a 6006's 30 mm bore less
+    /// the default rig's 0.25 mm clearance.
+    #[serde(default = "default_contact_radius")]
+    pub contact_radius_m: f64,
+    /// The normal contact force law between contact surface and race.
+    #[serde(default)]
+    pub contact: ContactLawSpec,
+    /// Coulomb (sliding) friction coefficient between rotor and race.
+    /// Default 0.2: dry steel on steel with some slip, the value of the
+    /// published backup-bearing studies (Kärkkäinen et al., 2007; Sun, 2006:
+    /// 0.1-0.3) and of the independent model of this rig.
+    #[serde(default = "default_friction")]
+    pub friction_coefficient: f64,
+    /// Velocity scale of the regularised stick zone, m/s
+    /// ([`crate::friction`]). Default 1e-3 m/s, as the independent model.
+    #[serde(default = "default_stick_velocity")]
+    pub friction_stick_velocity_m_s: f64,
+    /// Optional Stribeck curve: the static coefficient (>= the sliding one).
+    /// Absent: plain Coulomb.
+    #[serde(default)]
+    pub stribeck_static_coefficient: Option<f64>,
+    /// Stribeck velocity, m/s (needed with `stribeck_static_coefficient`).
+    #[serde(default)]
+    pub stribeck_velocity_m_s: Option<f64>,
+    /// Polar inertia of inner race plus balls and cage (their share), kg*m^2.
+    /// Default 2e-5: the 6006 inner ring (about 30 g between radii 15 and
+    /// 19.5 mm, 9e-6 kg*m^2) plus the rolling balls' effective share; the
+    /// value of the independent model.
+    #[serde(default = "default_race_inertia")]
+    pub race_inertia_kg_m2: f64,
+    /// Viscous part of the bearing drag on the race, N*m*s. Default 1e-6:
+    /// about 0.5 mN*m at 5000 rpm, the order of a grease-lubricated 6006's
+    /// speed-dependent loss (SKF rolling frictional moment model).
+    #[serde(default = "default_race_drag_viscous")]
+    pub race_drag_viscous_n_m_s: f64,
+    /// Constant part of the bearing drag on the race, N*m. Default 1e-3:
+    /// SKF's simplified `M = 0.5 mu F d` with `mu = 0.0015` (deep-groove
+    /// ball bearing), `F` about 45 N (the rotor's weight share), `d` = 30 mm.
+    #[serde(default = "default_race_drag_constant")]
+    pub race_drag_constant_n_m: f64,
+    /// Speed scale of the constant drag's regularisation
+    /// `tanh(w / scale)`, rad/s. Default 1 rad/s.
+    #[serde(default = "default_race_drag_speed_scale")]
+    pub race_drag_speed_scale_rad_s: f64,
+    /// Mass of the bearing's outer race and housing, kg; 0 for a massless
+    /// housing (support springs in series with the contact). Default 1.0 kg:
+    /// a 6006 (0.12 kg) in a small steel housing.
+    #[serde(default = "default_housing_mass")]
+    pub housing_mass_kg: f64,
+    /// Support stiffness of the housing to ground, on `x` (and on `y` unless
+    /// `support_stiffness_y_n_m` is given), N/m. Default 1e7 N/m: the middle
+    /// of the 1e6-1e8 N/m range of backup-bearing supports in the
+    /// literature (and the range studies sweep).
+    #[serde(default = "default_support_stiffness")]
+    pub support_stiffness_n_m: f64,
+    /// Support stiffness on `y`, N/m, when it differs from `x`.
+    #[serde(default)]
+    pub support_stiffness_y_n_m: Option<f64>,
+    /// Support damping of the housing, on `x` (and on `y` unless
+    /// `support_damping_y_n_s_m` is given), N*s/m. Default 1000 N*s/m,
+    /// within the 100-5000 N*s/m range of the literature (a damping ratio of
+    /// 0.16 for the default housing on its support).
+    #[serde(default = "default_support_damping")]
+    pub support_damping_n_s_m: f64,
+    /// Support damping on `y`, N*s/m, when it differs from `x`.
+    #[serde(default)]
+    pub support_damping_y_n_s_m: Option<f64>,
+}
+
+impl BackupBearing {
+    /// Support stiffness `[x, y]`, N/m.
+    pub fn support_stiffness(&self) -> [f64; 2] {
+        [
+            self.support_stiffness_n_m,
+            self.support_stiffness_y_n_m
+                .unwrap_or(self.support_stiffness_n_m),
+        ]
+    }
+    /// Support damping `[x, y]`, N*s/m.
+    pub fn support_damping(&self) -> [f64; 2] {
+        [
+            self.support_damping_n_s_m,
+            self.support_damping_y_n_s_m
+                .unwrap_or(self.support_damping_n_s_m),
+        ]
+    }
+    /// Whether the housing is massless.
+    pub fn massless_housing(&self) -> bool {
+        self.housing_mass_kg == 0.0
+    }
+    /// The contact physics of [`crate::bearing`] (round contact surface).
+    pub fn contact_model(&self) -> crate::bearing::BackupContact {
+        crate::bearing::BackupContact {
+            clearance: self.radial_clearance_m,
+            rotor_radius: self.contact_radius_m,
+            contact_surface: crate::surface::Surface::round(),
+            law: self.contact.law(),
+            friction: self.friction(),
+        }
+    }
+    /// The friction law.
+    pub fn friction(&self) -> crate::friction::Friction {
+        crate::friction::Friction {
+            mu_kinetic: self.friction_coefficient,
+            stick_velocity: self.friction_stick_velocity_m_s,
+            stribeck: match (self.stribeck_static_coefficient, self.stribeck_velocity_m_s) {
+                (Some(mu_static), Some(velocity)) => Some(crate::friction::Stribeck {
+                    mu_static,
+                    velocity,
+                }),
+                _ => None,
+            },
+        }
+    }
+    /// The inner race.
+    pub fn inner_race(&self) -> crate::bearing::InnerRace {
+        crate::bearing::InnerRace {
+            inertia: self.race_inertia_kg_m2,
+            drag_viscous: self.race_drag_viscous_n_m_s,
+            drag_constant: self.race_drag_constant_n_m,
+            drag_speed_scale: self.race_drag_speed_scale_rad_s,
+        }
+    }
+}
+
+fn default_contact_radius() -> f64 {
+    0.01475
+}
+fn default_friction() -> f64 {
+    0.2
+}
+fn default_stick_velocity() -> f64 {
+    1e-3
+}
+fn default_race_inertia() -> f64 {
+    2e-5
+}
+fn default_race_drag_viscous() -> f64 {
+    1e-6
+}
+fn default_race_drag_constant() -> f64 {
+    1e-3
+}
+fn default_race_drag_speed_scale() -> f64 {
+    1.0
+}
+fn default_housing_mass() -> f64 {
+    1.0
+}
+fn default_support_stiffness() -> f64 {
+    1e7
+}
+fn default_support_damping() -> f64 {
+    1000.0
+}
+fn default_contact_stiffness() -> f64 {
+    1.3e10
+}
+fn default_exponent() -> f64 {
+    1.5
+}
+fn default_restitution() -> f64 {
+    0.5
+}
+
+/// The normal force law of a backup-bearing contact ([`crate::contact`]),
+/// chosen by `law`:
+///
+/// * `law = "linear"`: `stiffness_n_m` (N/m), `damping_n_s_m` (N*s/m);
+/// * `law = "hertz"`: `stiffness_n_m1_5` (N/m^1.5);
+/// * `law = "hunt_crossley"` or `"lankarani_nikravesh"`: `stiffness_n_m_n`
+///   (N/m^n, `n` the exponent), `exponent` (default 1.5), `restitution`
+///   (default 0.5).
+///
+/// Default: Hunt-Crossley, `k = 1.3e10 N/m^1.5`, `n = 1.5`, `e = 0.5`. The
+/// stiffness is the radial load-deflection constant of a 6006 through its
+/// balls, `K = Z K_n / 4.37` with `Z = 11` balls and a ball's inner-plus-
+/// outer point-contact constant `K_n` of about 5e9 N/m^1.5 (Harris &
+/// Kotzalas, *Rolling Bearing Analysis*, 2007, ch. 7): a 6 kN impact
+/// penetrates about 60 um, well inside the 250 um clearance. The restitution
+/// 0.5 is a middle value for steel-on-steel impacts at 0.01-1 m/s.
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
+#[serde(tag = "law", rename_all = "snake_case", deny_unknown_fields)]
+pub enum ContactLawSpec {
+    /// Linear spring-damper.
+    Linear {
+        /// N/m.
+        stiffness_n_m: f64,
+        /// N*s/m.
+        #[serde(default)]
+        damping_n_s_m: f64,
+    },
+    /// Hertz, `k d^1.5`.
+    Hertz {
+        /// N/m^1.5.
+        stiffness_n_m1_5: f64,
+    },
+    /// Hunt-Crossley.
+    HuntCrossley {
+        /// N/m^n.
+        #[serde(default = "default_contact_stiffness")]
+        stiffness_n_m_n: f64,
+        /// `n`.
+        #[serde(default = "default_exponent")]
+        exponent: f64,
+        /// Coefficient of restitution.
+        #[serde(default = "default_restitution")]
+        restitution: f64,
+    },
+    /// Lankarani-Nikravesh.
+    LankaraniNikravesh {
+        /// N/m^n.
+        #[serde(default = "default_contact_stiffness")]
+        stiffness_n_m_n: f64,
+        /// `n`.
+        #[serde(default = "default_exponent")]
+        exponent: f64,
+        /// Coefficient of restitution.
+        #[serde(default = "default_restitution")]
+        restitution: f64,
+    },
+}
+
+impl Default for ContactLawSpec {
+    fn default() -> Self {
+        ContactLawSpec::HuntCrossley {
+            stiffness_n_m_n: default_contact_stiffness(),
+            exponent: default_exponent(),
+            restitution: default_restitution(),
+        }
+    }
+}
+
+impl ContactLawSpec {
+    /// The law of [`crate::contact`].
+    pub fn law(&self) -> crate::contact::NormalForceLaw {
+        use crate::contact::NormalForceLaw as L;
+        match *self {
+            ContactLawSpec::Linear {
+                stiffness_n_m,
+                damping_n_s_m,
+            } => L::Linear {
+                stiffness: stiffness_n_m,
+                damping: damping_n_s_m,
+            },
+            ContactLawSpec::Hertz { stiffness_n_m1_5 } => L::Hertz {
+                stiffness: stiffness_n_m1_5,
+            },
+            ContactLawSpec::HuntCrossley {
+                stiffness_n_m_n,
+                exponent,
+                restitution,
+            } => L::HuntCrossley {
+                stiffness: stiffness_n_m_n,
+                exponent,
+                restitution,
+            },
+            ContactLawSpec::LankaraniNikravesh {
+                stiffness_n_m_n,
+                exponent,
+                restitution,
+            } => L::LankaraniNikravesh {
+                stiffness: stiffness_n_m_n,
+                exponent,
+                restitution,
+            },
+        }
+    }
 }
 
 /// A plain linear bearing: springs and dashpots to ground on `x` and `y`.
@@ -638,6 +914,91 @@ impl Rig {
             name_check(format!("{key}.name"), &b.name)?;
             on_shaft(&format!("{key}.z_m"), b.z_m, extent)?;
             positive(&format!("{key}.radial_clearance_m"), b.radial_clearance_m)?;
+            positive(&format!("{key}.contact_radius_m"), b.contact_radius_m)?;
+            b.contact
+                .law()
+                .check()
+                .map_err(|r| RigError::invalid(format!("{key}.contact"), r))?;
+            non_negative(
+                &format!("{key}.friction_coefficient"),
+                b.friction_coefficient,
+            )?;
+            positive(
+                &format!("{key}.friction_stick_velocity_m_s"),
+                b.friction_stick_velocity_m_s,
+            )?;
+            match (b.stribeck_static_coefficient, b.stribeck_velocity_m_s) {
+                (None, None) => {}
+                (Some(mu_s), Some(v)) => {
+                    let k = format!("{key}.stribeck_static_coefficient");
+                    finite(&k, mu_s)?;
+                    if mu_s < b.friction_coefficient {
+                        return Err(RigError::invalid(
+                            k,
+                            format!(
+                                "must be >= friction_coefficient ({}), got {mu_s}",
+                                b.friction_coefficient
+                            ),
+                        ));
+                    }
+                    positive(&format!("{key}.stribeck_velocity_m_s"), v)?;
+                }
+                (Some(_), None) => {
+                    return Err(RigError::invalid(
+                        format!("{key}.stribeck_velocity_m_s"),
+                        "needed with stribeck_static_coefficient",
+                    ))
+                }
+                (None, Some(_)) => {
+                    return Err(RigError::invalid(
+                        format!("{key}.stribeck_static_coefficient"),
+                        "needed with stribeck_velocity_m_s",
+                    ))
+                }
+            }
+            positive(&format!("{key}.race_inertia_kg_m2"), b.race_inertia_kg_m2)?;
+            non_negative(
+                &format!("{key}.race_drag_viscous_n_m_s"),
+                b.race_drag_viscous_n_m_s,
+            )?;
+            non_negative(
+                &format!("{key}.race_drag_constant_n_m"),
+                b.race_drag_constant_n_m,
+            )?;
+            positive(
+                &format!("{key}.race_drag_speed_scale_rad_s"),
+                b.race_drag_speed_scale_rad_s,
+            )?;
+            non_negative(&format!("{key}.housing_mass_kg"), b.housing_mass_kg)?;
+            positive(
+                &format!("{key}.support_stiffness_n_m"),
+                b.support_stiffness_n_m,
+            )?;
+            if let Some(v) = b.support_stiffness_y_n_m {
+                positive(&format!("{key}.support_stiffness_y_n_m"), v)?;
+            }
+            non_negative(
+                &format!("{key}.support_damping_n_s_m"),
+                b.support_damping_n_s_m,
+            )?;
+            if let Some(v) = b.support_damping_y_n_s_m {
+                non_negative(&format!("{key}.support_damping_y_n_s_m"), v)?;
+            }
+            if b.massless_housing() {
+                // The massless housing moves by c x' = F - k x: it needs
+                // damping on both axes to be a well-posed first-order state.
+                for (axis, c) in ["support_damping_n_s_m", "support_damping_y_n_s_m"]
+                    .iter()
+                    .zip(b.support_damping())
+                {
+                    if c <= 0.0 {
+                        return Err(RigError::invalid(
+                            format!("{key}.{axis}"),
+                            "a massless housing (housing_mass_kg = 0) needs support damping > 0",
+                        ));
+                    }
+                }
+            }
         }
         for (i, b) in self.bearings.iter().enumerate() {
             let key = format!("bearings[{i}]");

@@ -150,8 +150,8 @@ fn missing_keys_are_refused() {
 #[test]
 fn other_impossible_values_name_their_keys() {
     refused(
-        "radial_clearance_m = 0.25e-3\n\n[[backup",
-        "radial_clearance_m = 0.0\n\n[[backup",
+        "z_m = 0.03\nradial_clearance_m = 0.25e-3",
+        "z_m = 0.03\nradial_clearance_m = 0.0",
         "backup_bearings[0].radial_clearance_m: must be > 0",
     );
     refused(
@@ -224,4 +224,111 @@ fn linear_bearing_values_are_checked() {
         + "\n[[bearings]]\nname = \"b\"\nz_m = 0.2\nkxx_n_m = 1e6\nkyy_n_m = 2e6\ncxx_n_s_m = 10.0\ncyy_n_s_m = 20.0\n";
     let rig = Rig::from_toml_str(&ok).unwrap();
     assert_eq!(rig.bearings[0].kyy_n_m, 2e6);
+}
+
+#[test]
+fn backup_bearing_keys_parse_default_and_validate() {
+    let text = default_rig_text();
+    let rig = Rig::from_toml_str(&text).unwrap();
+    let b = &rig.backup_bearings[1];
+    assert_eq!(b.contact_radius_m, 0.01475);
+    assert_eq!(b.friction_coefficient, 0.2);
+    assert_eq!(b.race_inertia_kg_m2, 2e-5);
+    assert_eq!(b.support_stiffness(), [1e7, 1e7]);
+    assert_eq!(b.support_damping(), [1000.0, 1000.0]);
+    assert!(!b.massless_housing());
+    assert_eq!(
+        b.contact,
+        touchdown_sim::rig::ContactLawSpec::HuntCrossley {
+            stiffness_n_m_n: 1.3e10,
+            exponent: 1.5,
+            restitution: 0.5
+        }
+    );
+    // A minimal backup bearing gets the documented defaults (the same values).
+    let minimal = text.replace(
+        &text[text.find("[[backup_bearings]]").unwrap()..text.find("# Two-plane").unwrap()],
+        "[[backup_bearings]]\nname = \"a\"\nz_m = 0.03\nradial_clearance_m = 0.25e-3\n\n",
+    );
+    let m = Rig::from_toml_str(&minimal).unwrap();
+    let d = &m.backup_bearings[0];
+    assert_eq!(
+        (d.contact, d.contact_radius_m),
+        (b.contact, b.contact_radius_m)
+    );
+    assert_eq!(d.housing_mass_kg, b.housing_mass_kg);
+    assert_eq!(d.race_drag_constant_n_m, b.race_drag_constant_n_m);
+    // Per-axis support values and other laws, through --set key paths.
+    let set = |pairs: &[(&str, &str)]| {
+        let o: Vec<_> = pairs
+            .iter()
+            .map(|(k, v)| (k.to_string(), touchdown_sim::overrides::parse_value(v)))
+            .collect();
+        touchdown_sim::overrides::rig_with_overrides(&text, &o)
+    };
+    let r = set(&[("backup_bearings[*].support_stiffness_y_n_m", "5e6")]).unwrap();
+    assert_eq!(r.backup_bearings[0].support_stiffness(), [1e7, 5e6]);
+    let r = set(&[
+        (
+            "backup_bearings[bb_left].contact.law",
+            "lankarani_nikravesh",
+        ),
+        ("backup_bearings[bb_left].contact.stiffness_n_m_n", "1e10"),
+    ])
+    .unwrap();
+    assert_eq!(
+        r.backup_bearings[0].contact,
+        touchdown_sim::rig::ContactLawSpec::LankaraniNikravesh {
+            stiffness_n_m_n: 1e10,
+            exponent: 1.5,
+            restitution: 0.5
+        }
+    );
+    for (pairs, expected) in [
+        (
+            vec![("backup_bearings[0].friction_coefficient", "-0.1")],
+            "backup_bearings[0].friction_coefficient: must be >= 0",
+        ),
+        (
+            vec![("backup_bearings[0].contact.restitution", "1.5")],
+            "backup_bearings[0].contact",
+        ),
+        (
+            vec![("backup_bearings[0].contact.stiffness_n_m", "1e8")],
+            "stiffness_n_m",
+        ),
+        (
+            vec![("backup_bearings[1].support_stiffness_n_m", "0")],
+            "backup_bearings[1].support_stiffness_n_m: must be > 0",
+        ),
+        (
+            vec![("backup_bearings[1].race_inertia_kg_m2", "0")],
+            "backup_bearings[1].race_inertia_kg_m2: must be > 0",
+        ),
+        (
+            vec![("backup_bearings[0].stribeck_static_coefficient", "0.3")],
+            "backup_bearings[0].stribeck_velocity_m_s",
+        ),
+        (
+            vec![
+                ("backup_bearings[0].stribeck_static_coefficient", "0.1"),
+                ("backup_bearings[0].stribeck_velocity_m_s", "0.01"),
+            ],
+            "must be >= friction_coefficient",
+        ),
+        (
+            vec![
+                ("backup_bearings[0].housing_mass_kg", "0"),
+                ("backup_bearings[0].support_damping_n_s_m", "0"),
+            ],
+            "needs support damping > 0",
+        ),
+    ] {
+        let msg = set(&pairs).unwrap_err().to_string();
+        assert!(
+            msg.contains(expected),
+            "{pairs:?}: {msg:?} lacks {expected:?}"
+        );
+    }
+    set(&[("backup_bearings[0].housing_mass_kg", "0")]).unwrap();
 }
