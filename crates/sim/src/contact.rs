@@ -106,6 +106,29 @@ impl NormalForceLaw {
         f.max(0.0)
     }
 
+    /// Energy stored in the law's elastic part at penetration `delta` (m),
+    /// J: `k delta^2 / 2` (linear), `2 k delta^2.5 / 5` (Hertz),
+    /// `k delta^(n+1) / (n+1)` (the hysteretic laws); 0 out of contact.
+    pub fn elastic_energy(&self, delta: f64) -> f64 {
+        if delta <= 0.0 {
+            return 0.0;
+        }
+        match *self {
+            NormalForceLaw::Linear { stiffness, .. } => 0.5 * stiffness * delta * delta,
+            NormalForceLaw::Hertz { stiffness } => 0.4 * stiffness * delta * delta * delta.sqrt(),
+            NormalForceLaw::HuntCrossley {
+                stiffness,
+                exponent,
+                ..
+            }
+            | NormalForceLaw::LankaraniNikravesh {
+                stiffness,
+                exponent,
+                ..
+            } => stiffness * delta.powf(exponent + 1.0) / (exponent + 1.0),
+        }
+    }
+
     /// The force at `delta` with no damping (for stiffness-only checks).
     pub fn elastic_force(&self, delta: f64) -> f64 {
         self.force(delta, 0.0, MIN_IMPACT_VELOCITY)

@@ -44,7 +44,22 @@
 //!
 //! # State layout ([`Layout`])
 //!
-//! `[eta (r), eta' (r), per AMB plane and axis (x, y): z, d, i, w, phi, x_w]`.
+//! `[eta (r), eta' (r), per AMB plane and axis (x, y): z, d, i, w, phi, x_w,
+//! per backup bearing: x_h, y_h, vx_h, vy_h, w_race]`.
+//!
+//! # Backup bearings
+//!
+//! Each backup bearing's contact ([`crate::bearing`]) acts between the
+//! rotor centre at its plane and its housing: the force on the rotor is a
+//! physical force at the plane's node, projected with the rows of `Phi`
+//! like the AMB forces; the friction torque enters the spin,
+//! `J_p w' = T_drive - T_drag + sum T_contact`; the housing is a mass `m_h`
+//! on its support, `m_h x_h'' = F_stator - k_s x_h - c_s x_h'` per axis (its
+//! own weight is carried at its rest position, which the clearance is
+//! measured from); the inner race spins by `J_r w_race' = T_race -
+//! T_drag,race(w_race)`. The hysteretic laws' impact velocity is contact
+//! memory ([`ContactState`]) updated after each accepted step, so the
+//! right-hand side stays a pure function of `(t, y)` within a step.
 
 use std::collections::VecDeque;
 
@@ -52,6 +67,8 @@ use nalgebra::{Complex, DMatrix, DVector};
 
 use crate::amb::AmbAxis;
 use crate::assembly::{dof_index, Dof, ModelError, RotorModel};
+use crate::bearing::{BackupContact, ContactForces, ContactKinematics, InnerRace};
+use crate::contact::{ContactState, MIN_IMPACT_VELOCITY};
 use crate::integrator::{DenseStepper, Dopri5, IntegratorError, OdeSystem, Sampler, Tolerances};
 use crate::reduction::{ModalBasis, ReductionError};
 use crate::rig::{Drag, Drive, Rig, RigError};
@@ -150,6 +167,8 @@ pub struct Layout {
     pub modes: usize,
     /// Number of AMB planes.
     pub amb_planes: usize,
+    /// Number of backup bearings.
+    pub backup_bearings: usize,
 }
 
 impl Layout {
@@ -185,9 +204,22 @@ impl Layout {
     pub fn drive_integral(&self) -> usize {
         self.spin() + 2
     }
+    /// Housing (stator) position `x` of backup bearing `b`, m; `y` follows,
+    /// then the velocities `vx`, `vy` (m/s).
+    pub fn housing(&self, b: usize) -> usize {
+        self.spin() + 3 + 5 * b
+    }
+    /// Housing velocity `vx` of backup bearing `b`, m/s; `vy` follows.
+    pub fn housing_velocity(&self, b: usize) -> usize {
+        self.housing(b) + 2
+    }
+    /// Inner-race spin speed of backup bearing `b`, rad/s.
+    pub fn race_speed(&self, b: usize) -> usize {
+        self.housing(b) + 4
+    }
     /// Number of states.
     pub fn dim(&self) -> usize {
-        self.spin() + 3
+        self.spin() + 3 + 5 * self.backup_bearings
     }
 }
 
@@ -198,6 +230,19 @@ struct AmbRt {
     amb_point: usize,
     sensor_point: usize,
     setpoint: [f64; 2],
+}
+
+/// A backup bearing at run time.
+#[derive(Debug, Clone)]
+struct BackupRt {
+    /// Its point (backup bearings are the first points).
+    point: usize,
+    contact: BackupContact,
+    race: InnerRace,
+    /// Housing mass, kg.
+    housing_mass: f64,
+    support_stiffness: [f64; 2],
+    support_damping: [f64; 2],
 }
 
 /// The levitated machine as an [`OdeSystem`] (see the module docs).
@@ -213,6 +258,10 @@ pub struct Machine {
     /// Rows of `Phi` at the points: `rows[(2 p + axis) * r + j]`.
     rows: Vec<f64>,
     ambs: Vec<AmbRt>,
+    backups: Vec<BackupRt>,
+    /// Contact memory of each backup bearing (impact velocity), updated
+    /// after accepted steps, read (never written) by the right-hand side.
+    contact_states: Vec<ContactState>,
     unbalance: Vec<(usize, f64, f64)>,
     /// `(sin beta, cos beta)` of each unbalance.
     unbalance_trig: Vec<(f64, f64)>,
@@ -331,7 +380,27 @@ impl Machine {
         let layout = Layout {
             modes: r,
             amb_planes: rig.ambs.len(),
+            backup_bearings: rig.backup_bearings.len(),
         };
+        let mut backups = Vec::new();
+        for (i, b) in rig.backup_bearings.iter().enumerate() {
+            if b.massless_housing() {
+                return Err(ModelError::Rig(RigError::Invalid {
+                    key: format!("backup_bearings[{i}].housing_mass_kg"),
+                    reason: "a massless housing is not simulated yet; give the housing a mass > 0"
+                        .into(),
+                })
+                .into());
+            }
+            backups.push(BackupRt {
+                point: i,
+                contact: b.contact_model(),
+                race: b.inner_race(),
+                housing_mass: b.housing_mass_kg,
+                support_stiffness: b.support_stiffness(),
+                support_damping: b.support_damping(),
+            });
+        }
 
         let mut points = Vec::new();
         let mut add = |name: String, kind, z_m: f64| -> Result<usize, SimError> {
@@ -433,6 +502,8 @@ impl Machine {
             points,
             rows,
             ambs,
+            contact_states: vec![ContactState::default(); backups.len()],
+            backups,
             unbalance_trig: unbalance.iter().map(|u| u.2.sin_cos()).collect(),
             unbalance,
             polar_inertia: summary.polar_inertia_kg_m2,
@@ -447,8 +518,7 @@ impl Machine {
             amb_off: f64::INFINITY,
             amb_on: true,
             drive_on: true,
-            rhs_points: rig.backup_bearings.len()
-                ..rig.backup_bearings.len() + rig.sensors.len() + rig.ambs.len(),
+            rhs_points: 0..rig.backup_bearings.len() + rig.sensors.len() + rig.ambs.len(),
             disp: vec![0.0; 2 * np],
             force: vec![0.0; r],
         })
@@ -670,6 +740,13 @@ impl Machine {
         atol[l.spin()] = 1e-9 * speed_rad_s.abs() + 1e-9;
         atol[l.angle()] = 1e-9;
         atol[l.drive_integral()] = 1e-9;
+        for b in 0..self.backups.len() {
+            for axis in 0..2 {
+                atol[l.housing(b) + axis] = a;
+                atol[l.housing_velocity(b) + axis] = a * 1e3;
+            }
+            atol[l.race_speed(b)] = 1e-9 * speed_rad_s.abs() + 1e-9;
+        }
         Tolerances {
             rtol: tol.rtol * LOCAL_TOLERANCE_FACTOR,
             atol,
@@ -698,7 +775,26 @@ impl Machine {
                 amb.axis.force(xa[1], i[1], b),
             ]);
         }
+        let nb = self.backups.len();
+        let (mut housings, mut penetration_m, mut normal_force_n, mut race_speed_rad_s) = (
+            Vec::with_capacity(nb),
+            Vec::with_capacity(nb),
+            Vec::with_capacity(nb),
+            Vec::with_capacity(nb),
+        );
+        for b in 0..nb {
+            let f = self.backup_forces(b, y);
+            housings.push([y[l.housing(b)], y[l.housing(b) + 1]]);
+            penetration_m.push(f.penetration);
+            normal_force_n.push(f.normal);
+            race_speed_rad_s.push(y[l.race_speed(b)]);
+        }
         Sample {
+            housings,
+            penetration_m,
+            normal_force_n,
+            race_speed_rad_s,
+            energy_j: self.mechanical_energy(y),
             index,
             t_s: t,
             speed_rad_s: y[l.spin()],
@@ -710,6 +806,103 @@ impl Machine {
             amb_currents,
             amb_forces,
         }
+    }
+
+    /// The motion at backup bearing `b` for the state `y`, with the rotor
+    /// centre at `rotor` there.
+    fn backup_kinematics(&self, b: usize, y: &[f64], rotor: [f64; 2]) -> ContactKinematics {
+        let l = self.layout;
+        let (h, hv) = (l.housing(b), l.housing_velocity(b));
+        ContactKinematics {
+            rotor,
+            rotor_velocity: self.point_velocity(self.backups[b].point, y),
+            stator: [y[h], y[h + 1]],
+            stator_velocity: [y[hv], y[hv + 1]],
+            rotor_angle: y[l.angle()],
+            rotor_speed: y[l.spin()],
+            race_speed: y[l.race_speed(b)],
+        }
+    }
+
+    /// The contact forces at backup bearing `b` for the motion `k`: the
+    /// hysteretic laws take the impact velocity of the current contact from
+    /// [`ContactState`]; before the state has registered the contact (within
+    /// the step in which it begins) the current approach velocity stands in
+    /// for it, which is what the state will record at the step's end.
+    fn backup_forces_of(&self, b: usize, k: &ContactKinematics) -> ContactForces {
+        let st = self.contact_states[b];
+        let v_i = if st.in_contact {
+            st.impact_velocity
+        } else {
+            let d = [k.rotor[0] - k.stator[0], k.rotor[1] - k.stator[1]];
+            let e = d[0].hypot(d[1]);
+            if e > 0.0 {
+                let dv = [
+                    k.rotor_velocity[0] - k.stator_velocity[0],
+                    k.rotor_velocity[1] - k.stator_velocity[1],
+                ];
+                ((d[0] * dv[0] + d[1] * dv[1]) / e).max(MIN_IMPACT_VELOCITY)
+            } else {
+                MIN_IMPACT_VELOCITY
+            }
+        };
+        self.backups[b].contact.forces(k, v_i)
+    }
+
+    /// The contact forces at backup bearing `b` for the state `y`.
+    pub fn backup_forces(&self, b: usize, y: &[f64]) -> ContactForces {
+        let rotor = self.point_displacement(self.backups[b].point, y);
+        let k = self.backup_kinematics(b, y, rotor);
+        self.backup_forces_of(b, &k)
+    }
+
+    /// Updates the contact memory (impact velocities) for the state `y` at
+    /// the end of an accepted step.
+    pub fn update_contacts(&mut self, y: &[f64]) {
+        for b in 0..self.backups.len() {
+            let f = self.backup_forces(b, y);
+            self.contact_states[b].update(f.penetration, f.penetration_rate);
+        }
+    }
+
+    /// The contact memory of each backup bearing.
+    pub fn contact_states(&self) -> &[ContactState] {
+        &self.contact_states
+    }
+
+    /// Mechanical energy of the state `y`, J: the rotor's lateral kinetic
+    /// and strain energy (`eta'^T eta' / 2 + eta^T K_r eta / 2`, mass-
+    /// normalised modes), its spin energy `J_p w^2 / 2`, and per backup
+    /// bearing the housing's kinetic and support-spring energy, the race's
+    /// spin energy and the energy in the contact law's elastic part. The
+    /// AMBs' magnetic energy is not included.
+    pub fn mechanical_energy(&self, y: &[f64]) -> f64 {
+        let l = self.layout;
+        let r = l.modes;
+        let mut e = 0.5 * dot(&y[r..2 * r], &y[r..2 * r]);
+        for i in 0..r {
+            for j in 0..r {
+                let kij = self.k.entry(i, j, r);
+                if kij != 0.0 {
+                    e += 0.5 * y[i] * kij * y[j];
+                }
+            }
+        }
+        e += 0.5 * self.polar_inertia * y[l.spin()] * y[l.spin()];
+        for (b, bb) in self.backups.iter().enumerate() {
+            let (h, hv) = (l.housing(b), l.housing_velocity(b));
+            for axis in 0..2 {
+                e += 0.5 * bb.housing_mass * y[hv + axis] * y[hv + axis];
+                e += 0.5 * bb.support_stiffness[axis] * y[h + axis] * y[h + axis];
+            }
+            let wr = y[l.race_speed(b)];
+            e += 0.5 * bb.race.inertia * wr * wr;
+            e += bb
+                .contact
+                .law
+                .elastic_energy(self.backup_forces(b, y).penetration);
+        }
+        e
     }
 
     /// The AMB planes' name, air gap and whether the rotor at `y` is beyond it.
@@ -736,6 +929,35 @@ impl OdeSystem for Machine {
         for k in 2 * self.rhs_points.start..2 * self.rhs_points.end {
             self.disp[k] = dot(&self.rows[k * r..(k + 1) * r], eta);
         }
+        // Backup-bearing contacts: forces on the rotor (projected like the
+        // AMB forces), the housings on their supports, the inner races.
+        self.force.copy_from_slice(&self.gravity);
+        let mut contact_torque = 0.0;
+        for b in 0..self.backups.len() {
+            let p = self.backups[b].point;
+            let k = self.backup_kinematics(b, y, [self.disp[2 * p], self.disp[2 * p + 1]]);
+            let f = self.backup_forces_of(b, &k);
+            let bb = &self.backups[b];
+            let (h, hv, ir) = (l.housing(b), l.housing_velocity(b), l.race_speed(b));
+            for axis in 0..2 {
+                dy[h + axis] = y[hv + axis];
+                dy[hv + axis] = (f.on_stator[axis]
+                    - bb.support_stiffness[axis] * y[h + axis]
+                    - bb.support_damping[axis] * y[hv + axis])
+                    / bb.housing_mass;
+            }
+            dy[ir] = (f.torque_on_race - bb.race.drag_torque(y[ir])) / bb.race.inertia;
+            contact_torque += f.torque_on_rotor;
+            if f.normal > 0.0 {
+                let (rx, ry) = (
+                    &self.rows[2 * p * r..(2 * p + 1) * r],
+                    &self.rows[(2 * p + 1) * r..(2 * p + 2) * r],
+                );
+                for j in 0..r {
+                    self.force[j] += f.on_rotor[0] * rx[j] + f.on_rotor[1] * ry[j];
+                }
+            }
+        }
         // Spin.
         let w = y[l.spin()];
         let phi = y[l.angle()];
@@ -755,13 +977,12 @@ impl OdeSystem for Machine {
         } else {
             (0.0, 0.0)
         };
-        let dw = (torque - self.drag_torque(w)) / self.polar_inertia;
+        let dw = (torque - self.drag_torque(w) + contact_torque) / self.polar_inertia;
         dy[l.spin()] = dw;
         dy[l.angle()] = w;
         dy[l.drive_integral()] = dxw;
 
-        // Forces in modal coordinates.
-        self.force.copy_from_slice(&self.gravity);
+        // Forces in modal coordinates (gravity and contacts are in).
         let amb_on = self.amb_on;
         for k in 0..self.ambs.len() {
             let amb = &self.ambs[k];
@@ -852,6 +1073,16 @@ pub struct Sample {
     pub amb_currents: Vec<[f64; 2]>,
     /// Actuator force of each AMB plane on the rotor `(F_x, F_y)`, N.
     pub amb_forces: Vec<[f64; 2]>,
+    /// Housing (stator) displacement `(x, y)` of each backup bearing, m.
+    pub housings: Vec<[f64; 2]>,
+    /// Penetration at each backup bearing, m (< 0: the remaining gap).
+    pub penetration_m: Vec<f64>,
+    /// Normal contact force at each backup bearing, N.
+    pub normal_force_n: Vec<f64>,
+    /// Inner-race speed of each backup bearing, rad/s.
+    pub race_speed_rad_s: Vec<f64>,
+    /// Mechanical energy ([`Machine::mechanical_energy`]), J.
+    pub energy_j: f64,
 }
 
 /// How a run starts.
@@ -1051,6 +1282,8 @@ impl<D: DenseStepper> Simulation<D> {
                 }
             }
         }
+        machine.contact_states = vec![ContactState::default(); machine.backups.len()];
+        machine.update_contacts(&y0);
         stepper.restart(&mut machine, 0.0, &y0);
         let mut breaks: Vec<f64> = [scenario.amb_off_s, scenario.drive_off_s]
             .into_iter()
@@ -1139,6 +1372,8 @@ impl<D: DenseStepper> Simulation<D> {
                 }
             },
         );
+        self.machine.update_contacts(self.stepper.y());
+        let machine = &self.machine;
         let t = self.stepper.t();
         if machine.amb_on {
             if let Some((plane, displacement_m, air_gap_m)) =

@@ -487,7 +487,16 @@ fn an_unstable_closed_loop_is_detected() {
         ("kp too low", "kp_a_m = 1.277e4", "kp_a_m = 1.5e3"),
         ("no derivative", "kd_a_s_m = 16.15", "kd_a_s_m = 0.0"),
     ] {
-        let rig = rig_with(&[(from, to)]);
+        // The backup bearings would catch the rotor (their clearance is
+        // inside the AMB air gap) and hold it there: this test is about the
+        // AMB loop, so they are moved out of the way (2 mm clearance).
+        let rig = rig_with(&[
+            (from, to),
+            (
+                "radial_clearance_m = 0.25e-3",
+                "radial_clearance_m = 2.0e-3",
+            ),
+        ]);
         let model = RotorModel::from_rig(&rig).unwrap();
         let modes = ClosedLoop::of_rig(&rig, &model)
             .unwrap()
@@ -644,6 +653,9 @@ fn switch_off_decays_the_coil_currents_and_the_drive_stops() {
             ("coil_current_decay_s = 0.0", line.as_str()),
             ("c2_n_m_s2 = 1.0e-8", "c2_n_m_s2 = 0.0"),
             ("c1_n_m_s = 5.0e-6", "c1_n_m_s = 0.005"),
+            // The rotor lands on the backup bearings after 7 ms: no friction
+            // there, so that the drag alone brakes the spin.
+            ("friction_coefficient = 0.2", "friction_coefficient = 0.0"),
         ]);
         let mut scenario = Scenario::levitated(3000.0, 0.215);
         scenario.amb_off_s = Some(0.2);

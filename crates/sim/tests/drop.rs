@@ -1,0 +1,152 @@
+//! The drop: backup-bearing contacts in the time simulation, checked
+//! against physics.
+
+mod common;
+
+use common::default_rig_text;
+use nalgebra::DVector;
+use touchdown_sim::assembly::dof_index;
+use touchdown_sim::machine::SimTolerances;
+use touchdown_sim::overrides::{parse_value, rig_with_overrides};
+use touchdown_sim::{Dof, Machine, MachineOptions, Rig, Scenario, Simulation, Start};
+
+fn rig_with(text: &str, sets: &[(&str, &str)]) -> Rig {
+    let o: Vec<_> = sets
+        .iter()
+        .map(|(k, v)| (k.to_string(), parse_value(v)))
+        .collect();
+    rig_with_overrides(text, &o).unwrap()
+}
+
+/// Free fall: AMBs (and drive) off at t = 0 with the rotor centred and at
+/// rest, gravity only. A free-free rotor under uniform gravity falls as a
+/// rigid body (gravity's modal force on the flexible modes is zero by mass
+/// orthogonality), so each bearing plane first touches at `sqrt(2 c / g)`.
+#[test]
+fn free_fall_first_contact_at_sqrt_2c_over_g() {
+    let rig = Rig::from_toml_str(&default_rig_text()).unwrap();
+    let machine = Machine::from_rig(&rig, &MachineOptions::default()).unwrap();
+    let fs = 1e5;
+    let scenario = Scenario {
+        amb_off_s: Some(0.0),
+        drive_off_s: Some(0.0),
+        start: Start::Centred,
+        fs_hz: Some(fs),
+        ..Scenario::levitated(0.0, 0.009)
+    };
+    let sim = Simulation::new(machine, &scenario).unwrap();
+    let nb = rig.backup_bearings.len();
+    let mut first: Vec<Option<f64>> = vec![None; nb];
+    let mut prev: Option<(f64, Vec<f64>)> = None;
+    let mut max_force = vec![0.0f64; nb];
+    for s in sim {
+        let s = s.unwrap();
+        for b in 0..nb {
+            max_force[b] = max_force[b].max(s.normal_force_n[b]);
+            if first[b].is_none() && s.penetration_m[b] > 0.0 {
+                let (t0, p0) = prev.as_ref().map(|(t, p)| (*t, p[b])).unwrap();
+                let p1 = s.penetration_m[b];
+                first[b] = Some(t0 + (s.t_s - t0) * (-p0) / (p1 - p0));
+            }
+        }
+        prev = Some((s.t_s, s.penetration_m.clone()));
+    }
+    let g = -rig.gravity_m_s2[1];
+    for (b, bb) in rig.backup_bearings.iter().enumerate() {
+        let expected = (2.0 * bb.radial_clearance_m / g).sqrt();
+        let t = first[b].expect("no contact");
+        let err = (t - expected) / expected;
+        println!(
+            "{}: first contact at {:.4} ms vs sqrt(2c/g) = {:.4} ms ({:+.2e} relative), peak normal force {:.0} N",
+            bb.name,
+            t * 1e3,
+            expected * 1e3,
+            err,
+            max_force[b]
+        );
+        assert!(err.abs() < 0.005, "{}: {err}", bb.name);
+        assert!(max_force[b] > 0.0);
+    }
+}
+
+/// Frictionless, undamped (Hertz) contact, no gravity, no material damping,
+/// no drag, no unbalance, undamped housing supports: a rotor thrown across
+/// its clearance bounces between the races and keeps its mechanical energy
+/// (rotor kinetic and strain, housings, contact springs).
+#[test]
+fn frictionless_hertz_bounces_keep_their_energy() {
+    let text = default_rig_text().replace(
+        "law = \"hunt_crossley\"\nstiffness_n_m_n = 1.3e10\nexponent = 1.5\nrestitution = 0.5",
+        "law = \"hertz\"\nstiffness_n_m1_5 = 1.3e10",
+    );
+    assert!(text.contains("law = \"hertz\""));
+    let rig = rig_with(
+        &text,
+        &[
+            ("gravity_m_s2", "[0.0, 0.0, 0.0]"),
+            ("material_damping.beta_s", "0.0"),
+            ("unbalance[*].magnitude_kg_m", "0.0"),
+            ("drag.c1_n_m_s", "0.0"),
+            ("drag.c2_n_m_s2", "0.0"),
+            ("backup_bearings[*].friction_coefficient", "0.0"),
+            ("backup_bearings[*].support_damping_n_s_m", "0.0"),
+        ],
+    );
+    assert!(matches!(
+        rig.backup_bearings[0].contact,
+        touchdown_sim::rig::ContactLawSpec::Hertz { .. }
+    ));
+    let machine = Machine::from_rig(&rig, &MachineOptions::default()).unwrap();
+    let model = touchdown_sim::RotorModel::from_rig(&rig).unwrap();
+    // An oblique throw, faster at one end, so the two planes hit at
+    // different times and the flexible modes take part.
+    let n = model.dof_count();
+    let mut qdot = DVector::<f64>::zeros(n);
+    for (node, z) in model.mesh.nodes_z_m.iter().enumerate() {
+        qdot[dof_index(node, Dof::X)] = 0.04 + 0.03 * z;
+        qdot[dof_index(node, Dof::Y)] = 0.03 - 0.02 * z;
+    }
+    let l = machine.layout();
+    let mut y0 = vec![0.0; l.dim()];
+    let etadot = machine.modal_coordinates(&qdot);
+    for (j, v) in etadot.iter().enumerate() {
+        y0[l.eta_dot(j)] = *v;
+    }
+    let scenario = Scenario {
+        amb_off_s: Some(0.0),
+        drive_off_s: Some(0.0),
+        start: Start::State(y0),
+        fs_hz: Some(20000.0),
+        tolerances: SimTolerances {
+            rtol: 1e-8,
+            displacement_atol_m: 1e-12,
+        },
+        ..Scenario::levitated(0.0, 0.2)
+    };
+    let sim = Simulation::new(machine, &scenario).unwrap();
+    let nb = rig.backup_bearings.len();
+    let mut impacts = vec![0usize; nb];
+    let mut was_in = vec![false; nb];
+    let mut e0 = None;
+    let mut worst = 0.0f64;
+    let mut peak = 0.0f64;
+    for s in sim {
+        let s = s.unwrap();
+        let e0 = *e0.get_or_insert(s.energy_j);
+        worst = worst.max(((s.energy_j - e0) / e0).abs());
+        for b in 0..nb {
+            let inside = s.penetration_m[b] > 0.0;
+            if inside && !was_in[b] {
+                impacts[b] += 1;
+            }
+            was_in[b] = inside;
+            peak = peak.max(s.normal_force_n[b]);
+        }
+    }
+    println!(
+        "impacts per bearing {impacts:?}, peak normal force {peak:.0} N, energy {:.6e} J, worst relative drift {worst:.2e}",
+        e0.unwrap()
+    );
+    assert!(impacts.iter().all(|&i| i >= 10), "{impacts:?}");
+    assert!(worst < 1e-4, "energy drift {worst:e}");
+}
