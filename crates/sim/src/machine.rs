@@ -56,7 +56,10 @@
 //! `J_p w' = T_drive - T_drag + sum T_contact`; the housing is a mass `m_h`
 //! on its support, `m_h x_h'' = F_stator - k_s x_h - c_s x_h'` per axis (its
 //! own weight is carried at its rest position, which the clearance is
-//! measured from); the inner race spins by `J_r w_race' = T_race -
+//! measured from); a massless housing (`housing_mass_kg = 0`) instead moves
+//! so that its support carries the contact force at every instant,
+//! `c_s x_h' + k_s x_h = F_stator` (springs in series with the contact; its
+//! velocity states stay zero); the inner race spins by `J_r w_race' = T_race -
 //! T_drag,race(w_race)`. The hysteretic laws' impact velocity is contact
 //! memory ([`ContactState`]) updated after each accepted step, so the
 //! right-hand side stays a pure function of `(t, y)` within a step.
@@ -384,14 +387,6 @@ impl Machine {
         };
         let mut backups = Vec::new();
         for (i, b) in rig.backup_bearings.iter().enumerate() {
-            if b.massless_housing() {
-                return Err(ModelError::Rig(RigError::Invalid {
-                    key: format!("backup_bearings[{i}].housing_mass_kg"),
-                    reason: "a massless housing is not simulated yet; give the housing a mass > 0"
-                        .into(),
-                })
-                .into());
-            }
             backups.push(BackupRt {
                 point: i,
                 contact: b.contact_model(),
@@ -813,7 +808,7 @@ impl Machine {
     fn backup_kinematics(&self, b: usize, y: &[f64], rotor: [f64; 2]) -> ContactKinematics {
         let l = self.layout;
         let (h, hv) = (l.housing(b), l.housing_velocity(b));
-        ContactKinematics {
+        let mut k = ContactKinematics {
             rotor,
             rotor_velocity: self.point_velocity(self.backups[b].point, y),
             stator: [y[h], y[h + 1]],
@@ -821,6 +816,62 @@ impl Machine {
             rotor_angle: y[l.angle()],
             rotor_speed: y[l.spin()],
             race_speed: y[l.race_speed(b)],
+        };
+        if self.backups[b].housing_mass == 0.0 {
+            self.massless_housing_velocity(b, &mut k);
+        }
+        k
+    }
+
+    /// A massless housing moves so that its support carries the contact
+    /// force at every instant: `c_s v + k_s x = F_stator(v)` per axis, with
+    /// the force depending on `v` through the contact damping and the
+    /// friction's slip. Solved for `v` by Newton's method (2 x 2, Jacobian
+    /// by central differences); `c_s + dF/dv` is positive definite (contact
+    /// damping and friction oppose the relative motion), so it converges
+    /// from the out-of-contact start `v = -k_s x / c_s`.
+    fn massless_housing_velocity(&self, b: usize, k: &mut ContactKinematics) {
+        let bb = &self.backups[b];
+        let (ks, cs) = (bb.support_stiffness, bb.support_damping);
+        k.stator_velocity = [-ks[0] * k.stator[0] / cs[0], -ks[1] * k.stator[1] / cs[1]];
+        let residual = |k: &ContactKinematics| -> [f64; 2] {
+            let f = self.backup_forces_of(b, k);
+            [
+                cs[0] * k.stator_velocity[0] + ks[0] * k.stator[0] - f.on_stator[0],
+                cs[1] * k.stator_velocity[1] + ks[1] * k.stator[1] - f.on_stator[1],
+            ]
+        };
+        let f0 = self.backup_forces_of(b, k);
+        if f0.penetration <= 0.0 && f0.normal == 0.0 {
+            return;
+        }
+        let scale = ks[0] * k.stator[0].abs() + ks[1] * k.stator[1].abs() + f0.normal + 1e-9;
+        for _ in 0..30 {
+            let r = residual(k);
+            if r[0].abs().max(r[1].abs()) <= 1e-12 * scale {
+                break;
+            }
+            let v = k.stator_velocity;
+            let mut jac = [[0.0; 2]; 2];
+            for col in 0..2 {
+                let h = 1e-7 * (v[col].abs() + 1e-3);
+                let mut kp = *k;
+                kp.stator_velocity[col] += h;
+                let rp = residual(&kp);
+                kp.stator_velocity[col] -= 2.0 * h;
+                let rm = residual(&kp);
+                for row in 0..2 {
+                    jac[row][col] = (rp[row] - rm[row]) / (2.0 * h);
+                }
+            }
+            let det = jac[0][0] * jac[1][1] - jac[0][1] * jac[1][0];
+            if det == 0.0 || !det.is_finite() {
+                break;
+            }
+            k.stator_velocity = [
+                v[0] - (jac[1][1] * r[0] - jac[0][1] * r[1]) / det,
+                v[1] - (jac[0][0] * r[1] - jac[1][0] * r[0]) / det,
+            ];
         }
     }
 
@@ -940,11 +991,18 @@ impl OdeSystem for Machine {
             let bb = &self.backups[b];
             let (h, hv, ir) = (l.housing(b), l.housing_velocity(b), l.race_speed(b));
             for axis in 0..2 {
-                dy[h + axis] = y[hv + axis];
-                dy[hv + axis] = (f.on_stator[axis]
-                    - bb.support_stiffness[axis] * y[h + axis]
-                    - bb.support_damping[axis] * y[hv + axis])
-                    / bb.housing_mass;
+                if bb.housing_mass > 0.0 {
+                    dy[h + axis] = y[hv + axis];
+                    dy[hv + axis] = (f.on_stator[axis]
+                        - bb.support_stiffness[axis] * y[h + axis]
+                        - bb.support_damping[axis] * y[hv + axis])
+                        / bb.housing_mass;
+                } else {
+                    // Massless: the velocity that balances the support
+                    // (the vx, vy states stay at zero, unused).
+                    dy[h + axis] = k.stator_velocity[axis];
+                    dy[hv + axis] = 0.0;
+                }
             }
             dy[ir] = (f.torque_on_race - bb.race.drag_torque(y[ir])) / bb.race.inertia;
             contact_torque += f.torque_on_rotor;

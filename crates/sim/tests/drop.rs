@@ -123,15 +123,17 @@ fn frictionless_hertz_bounces_keep_their_energy() {
         },
         ..Scenario::levitated(0.0, 0.2)
     };
-    let sim = Simulation::new(machine, &scenario).unwrap();
+    let mut sim = Simulation::new(machine, &scenario).unwrap();
     let nb = rig.backup_bearings.len();
+    let mut max_pen = 0.0f64;
     let mut impacts = vec![0usize; nb];
     let mut was_in = vec![false; nb];
     let mut e0 = None;
     let mut worst = 0.0f64;
     let mut peak = 0.0f64;
-    for s in sim {
+    for s in sim.by_ref() {
         let s = s.unwrap();
+        max_pen = s.penetration_m.iter().fold(max_pen, |a, p| a.max(*p));
         let e0 = *e0.get_or_insert(s.energy_j);
         worst = worst.max(((s.energy_j - e0) / e0).abs());
         for b in 0..nb {
@@ -147,6 +149,77 @@ fn frictionless_hertz_bounces_keep_their_energy() {
         "impacts per bearing {impacts:?}, peak normal force {peak:.0} N, energy {:.6e} J, worst relative drift {worst:.2e}",
         e0.unwrap()
     );
+    println!(
+        "deepest penetration {:.2} um, {:?}",
+        max_pen * 1e6,
+        sim.stats()
+    );
     assert!(impacts.iter().all(|&i| i >= 10), "{impacts:?}");
     assert!(worst < 1e-4, "energy drift {worst:e}");
+}
+
+/// A dropped rotor at rest settles onto its backup bearings: the normal
+/// forces carry the weight, each housing sits on its support at
+/// `y_h = -N / k_s`, and the rotor centre at `y_h - c - (N/k)^(1/n)` (the
+/// contact and the support in series). With a housing mass and with a
+/// massless housing.
+#[test]
+fn a_rotor_at_rest_settles_onto_its_bearings_in_static_balance() {
+    for mass in ["1.0", "0.0"] {
+        let rig = rig_with(
+            &default_rig_text(),
+            &[
+                ("backup_bearings[*].housing_mass_kg", mass),
+                // Damping does not change the static balance; it only
+                // shortens the settling (the rotor otherwise rings on its
+                // contacts for seconds).
+                ("material_damping.alpha_per_s", "30.0"),
+                ("material_damping.beta_s", "1.0e-5"),
+            ],
+        );
+        let machine = Machine::from_rig(&rig, &MachineOptions::default()).unwrap();
+        let scenario = Scenario {
+            amb_off_s: Some(0.0),
+            drive_off_s: Some(0.0),
+            start: Start::Centred,
+            ..Scenario::levitated(0.0, 0.8)
+        };
+        let mut sim = Simulation::new(machine, &scenario).unwrap();
+        let last = sim.by_ref().map(|s| s.unwrap()).last().unwrap();
+        let weight = touchdown_sim::RigSummary::of(&rig).unwrap().total_mass_kg * 9.81;
+        let total: f64 = last.normal_force_n.iter().sum();
+        let (k, n) = match rig.backup_bearings[0].contact {
+            touchdown_sim::rig::ContactLawSpec::HuntCrossley {
+                stiffness_n_m_n,
+                exponent,
+                ..
+            } => (stiffness_n_m_n, exponent),
+            other => panic!("{other:?}"),
+        };
+        println!(
+            "housing mass {mass} kg: normal forces {:?} N, sum {total:.4} N vs weight {weight:.4} N; {:?}",
+            last.normal_force_n,
+            sim.stats()
+        );
+        assert!((total - weight).abs() < 1e-3 * weight);
+        for (b, bb) in rig.backup_bearings.iter().enumerate() {
+            let nf = last.normal_force_n[b];
+            let yh = last.housings[b][1];
+            let ks = bb.support_stiffness_n_m;
+            let rotor_y = last.backup_bearings[b][1];
+            let expected = yh - bb.radial_clearance_m - (nf / k).powf(1.0 / n);
+            println!(
+                "  {}: housing y {:.4} um vs -N/k_s {:.4} um; rotor y {:.4} um vs {:.4} um; race {:.3e} rad/s",
+                bb.name,
+                yh * 1e6,
+                -nf / ks * 1e6,
+                rotor_y * 1e6,
+                expected * 1e6,
+                last.race_speed_rad_s[b]
+            );
+            assert!((yh + nf / ks).abs() < 1e-3 * nf / ks);
+            assert!(last.housings[b][0].abs() < 1e-9);
+            assert!((rotor_y - expected).abs() < 1e-3 * bb.radial_clearance_m);
+        }
+    }
 }
