@@ -223,3 +223,102 @@ fn a_rotor_at_rest_settles_onto_its_bearings_in_static_balance() {
         }
     }
 }
+
+/// Drop at speed: while the rotor slides on a race, the race spins up by
+/// `J_r w_r' = mu N R_ir - T_drag,race` and the rotor brakes by
+/// `J_p w' = -sum mu N R_r - T_drag`, with the sampled normal forces `N`
+/// (bouncing, so not constant): the integrals of these right-hand sides
+/// match the speeds. The slip then ends: the race rolls with the rotor
+/// surface, `w_r ~ w R_r / R_ir`.
+#[test]
+fn races_spin_up_by_mu_n_r_over_j_until_slip_ends() {
+    let rig = Rig::from_toml_str(&default_rig_text()).unwrap();
+    let machine = Machine::from_rig(&rig, &MachineOptions::default()).unwrap();
+    let jp = machine.polar_inertia_kg_m2();
+    let fs = 1e6;
+    let scenario = Scenario {
+        amb_off_s: Some(0.0),
+        drive_off_s: Some(0.0),
+        start: Start::Centred,
+        fs_hz: Some(fs),
+        ..Scenario::levitated(1000.0, 0.06)
+    };
+    let mut sim = Simulation::new(machine, &scenario).unwrap();
+    let samples: Vec<_> = sim.by_ref().map(|s| s.unwrap()).collect();
+    let nb = rig.backup_bearings.len();
+    let dt = 1.0 / fs;
+    let mut race_int = vec![0.0; nb];
+    let mut spin_int = samples[0].speed_rad_s;
+    let mut worst_race = 0.0f64;
+    let mut worst_spin = 0.0f64;
+    let mut sliding_until = vec![0.0; nb];
+    let rate = |s: &touchdown_sim::Sample, b: usize| {
+        let bb = &rig.backup_bearings[b];
+        let r_ir = bb.contact_radius_m + bb.radial_clearance_m;
+        (bb.friction_coefficient * s.normal_force_n[b] * r_ir
+            - bb.inner_race().drag_torque(s.race_speed_rad_s[b]))
+            / bb.race_inertia_kg_m2
+    };
+    let spin_rate = |s: &touchdown_sim::Sample| {
+        let mut t = -(rig.drag.c1_n_m_s * s.speed_rad_s
+            + rig.drag.c2_n_m_s2 * s.speed_rad_s * s.speed_rad_s.abs());
+        for (b, bb) in rig.backup_bearings.iter().enumerate() {
+            t -= bb.friction_coefficient * s.normal_force_n[b] * bb.contact_radius_m;
+        }
+        t / jp
+    };
+    let rolling = |s: &touchdown_sim::Sample, b: usize| {
+        let bb = &rig.backup_bearings[b];
+        s.speed_rad_s * bb.contact_radius_m / (bb.contact_radius_m + bb.radial_clearance_m)
+    };
+    let mut all_sliding = true;
+    for w in samples.windows(2) {
+        let (a, c) = (&w[0], &w[1]);
+        // Sliding fast: the spin part of the slip over 0.3 m/s, well beyond
+        // what the rotor centre's own motion along the race (tens of mm/s)
+        // can cancel, so mu is 0.2 to 1e-9.
+        let sliding: Vec<bool> = (0..nb)
+            .map(|b| {
+                let bb = &rig.backup_bearings[b];
+                (rolling(c, b) - c.race_speed_rad_s[b]) * (bb.contact_radius_m + 2.5e-4) > 0.3
+            })
+            .collect();
+        all_sliding &= sliding.iter().all(|s| *s);
+        for b in 0..nb {
+            if sliding[b] {
+                race_int[b] += 0.5 * dt * (rate(a, b) + rate(c, b));
+                sliding_until[b] = c.t_s;
+                let scale = race_int[b].abs().max(1.0);
+                worst_race = worst_race.max((c.race_speed_rad_s[b] - race_int[b]).abs() / scale);
+            }
+        }
+        if all_sliding {
+            spin_int += 0.5 * dt * (spin_rate(a) + spin_rate(c));
+            worst_spin = worst_spin.max((c.speed_rad_s - spin_int).abs() / c.speed_rad_s);
+        }
+    }
+    let last = samples.last().unwrap();
+    println!(
+        "sliding until {sliding_until:?} s; race speed vs integral of (mu N R_ir - drag)/J_r: worst {worst_race:.2e}; rotor speed vs its integral: worst {worst_spin:.2e}; {:?}",
+        sim.stats()
+    );
+    // Trapezoidal quadrature of the impact pulses at 1 MHz.
+    assert!(worst_race < 5e-4, "{worst_race}");
+    assert!(worst_spin < 1e-6, "{worst_spin}");
+    for (b, until) in sliding_until.iter().enumerate() {
+        let roll = rolling(last, b);
+        println!(
+            "  {}: race {:.4} rad/s, rolling speed w R_r / R_ir = {:.4} rad/s ({:+.2e}); rotor {:.4} rad/s",
+            rig.backup_bearings[b].name,
+            last.race_speed_rad_s[b],
+            roll,
+            (last.race_speed_rad_s[b] - roll) / roll,
+            last.speed_rad_s
+        );
+        assert!(*until > 0.008 && *until < 0.05);
+        // Rolling: the slip is zero, `t.v + w R_r - w_r R_ir = 0`; the
+        // rotor centre still moves along the race at tens of mm/s (`t.v`,
+        // not in the samples), hence the percent-level margin.
+        assert!(((last.race_speed_rad_s[b] - roll) / roll).abs() < 2.5e-2);
+    }
+}
