@@ -333,6 +333,17 @@ impl Matrix {
         }
     }
 
+    /// `x^T self x`.
+    fn quadratic_form(&self, x: &[f64]) -> f64 {
+        match self {
+            Matrix::Diagonal(d) => d.iter().zip(x).map(|(d, x)| d * x * x).sum(),
+            Matrix::Dense(m) => {
+                let r = x.len();
+                (0..r).map(|i| x[i] * dot(&m[i * r..(i + 1) * r], x)).sum()
+            }
+        }
+    }
+
     fn entry(&self, i: usize, j: usize, r: usize) -> f64 {
         match self {
             Matrix::Diagonal(d) => {
@@ -930,15 +941,7 @@ impl Machine {
     pub fn mechanical_energy(&self, y: &[f64]) -> f64 {
         let l = self.layout;
         let r = l.modes;
-        let mut e = 0.5 * dot(&y[r..2 * r], &y[r..2 * r]);
-        for i in 0..r {
-            for j in 0..r {
-                let kij = self.k.entry(i, j, r);
-                if kij != 0.0 {
-                    e += 0.5 * y[i] * kij * y[j];
-                }
-            }
-        }
+        let mut e = 0.5 * dot(&y[r..2 * r], &y[r..2 * r]) + 0.5 * self.k.quadratic_form(&y[..r]);
         e += 0.5 * self.polar_inertia * y[l.spin()] * y[l.spin()];
         for (b, bb) in self.backups.iter().enumerate() {
             let (h, hv) = (l.housing(b), l.housing_velocity(b));
