@@ -897,7 +897,7 @@ impl Machine {
             st.impact_velocity
         } else {
             let d = [k.rotor[0] - k.stator[0], k.rotor[1] - k.stator[1]];
-            let e = d[0].hypot(d[1]);
+            let e = (d[0] * d[0] + d[1] * d[1]).sqrt();
             if e > 0.0 {
                 let dv = [
                     k.rotor_velocity[0] - k.stator_velocity[0],
@@ -911,9 +911,28 @@ impl Machine {
         self.backups[b].contact.forces(k, v_i)
     }
 
+    /// Whether the rotor at `rotor` is certainly clear of backup bearing
+    /// `b` (its housing at `y`): then there is no contact force.
+    #[inline]
+    fn clear_of_bearing(&self, b: usize, y: &[f64], rotor: [f64; 2]) -> bool {
+        let h = self.layout.housing(b);
+        let bb = &self.backups[b];
+        let (dx, dy) = (rotor[0] - y[h], rotor[1] - y[h + 1]);
+        let free = bb.contact.clearance - bb.contact.contact_surface.max_deviation();
+        free > 0.0 && dx * dx + dy * dy < free * free
+    }
+
     /// The contact forces at backup bearing `b` for the state `y`.
     pub fn backup_forces(&self, b: usize, y: &[f64]) -> ContactForces {
         let rotor = self.point_displacement(self.backups[b].point, y);
+        if self.clear_of_bearing(b, y, rotor) {
+            let h = self.layout.housing(b);
+            let e = ((rotor[0] - y[h]).powi(2) + (rotor[1] - y[h + 1]).powi(2)).sqrt();
+            return ContactForces {
+                penetration: e - self.backups[b].contact.clearance,
+                ..ContactForces::default()
+            };
+        }
         let k = self.backup_kinematics(b, y, rotor);
         self.backup_forces_of(b, &k)
     }
@@ -963,7 +982,7 @@ impl Machine {
     fn outside_air_gap(&self, y: &[f64]) -> Option<(String, f64, f64)> {
         self.ambs.iter().find_map(|amb| {
             let [x, yy] = self.point_displacement(amb.amb_point, y);
-            let rad = x.hypot(yy);
+            let rad = (x * x + yy * yy).sqrt();
             (rad >= amb.axis.air_gap_m || !rad.is_finite())
                 .then(|| (amb.name.clone(), rad, amb.axis.air_gap_m))
         })
@@ -989,8 +1008,28 @@ impl OdeSystem for Machine {
         let mut contact_torque = 0.0;
         for b in 0..self.backups.len() {
             let p = self.backups[b].point;
-            let k = self.backup_kinematics(b, y, [self.disp[2 * p], self.disp[2 * p + 1]]);
-            let f = self.backup_forces_of(b, &k);
+            let rotor = [self.disp[2 * p], self.disp[2 * p + 1]];
+            // Far from contact (the usual, levitated case) only the housing
+            // and the race move: no kinematics, no contact law.
+            let (h0, hv0) = (l.housing(b), l.housing_velocity(b));
+            let bb = &self.backups[b];
+            let (k, f) = if self.clear_of_bearing(b, y, rotor) {
+                let mut k = ContactKinematics {
+                    rotor,
+                    stator: [y[h0], y[h0 + 1]],
+                    stator_velocity: [y[hv0], y[hv0 + 1]],
+                    ..ContactKinematics::default()
+                };
+                if bb.housing_mass == 0.0 {
+                    let (ks, cs) = (bb.support_stiffness, bb.support_damping);
+                    k.stator_velocity = [-ks[0] * y[h0] / cs[0], -ks[1] * y[h0 + 1] / cs[1]];
+                }
+                (k, ContactForces::default())
+            } else {
+                let k = self.backup_kinematics(b, y, rotor);
+                let f = self.backup_forces_of(b, &k);
+                (k, f)
+            };
             let bb = &self.backups[b];
             let (h, hv, ir) = (l.housing(b), l.housing_velocity(b), l.race_speed(b));
             for axis in 0..2 {
