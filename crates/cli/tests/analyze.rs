@@ -1,26 +1,11 @@
 //! `touchdown analyze` as a user runs it: real files, the real binary, the
 //! numbers checked against a brute-force reading of DESIGN section 2.
 
-use serde_json::Value;
+mod common;
+
+use common::*;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
-
-fn touchdown(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_touchdown"))
-        .args(args)
-        .output()
-        .expect("run touchdown")
-}
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).to_string()
-}
-
-fn json_of(o: &Output) -> Value {
-    assert!(o.status.success(), "touchdown failed: {}", stderr(o));
-    serde_json::from_slice(&o.stdout).expect("valid JSON")
-}
 
 /// A log written the way another acquisition system might: columns in odd
 /// order, micrometres, a temperature column, noise, 1 s levitated lead-in,
@@ -528,14 +513,7 @@ fn skip_bad_rows_makes_missing_samples() {
 
 #[test]
 fn shipped_log_table_and_plots() {
-    let log = concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../../configs/logs/synthetic-drop.csv"
-    );
-    let rig = concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../../configs/rigs/default.toml"
-    );
+    let (log, rig) = (SHIPPED_LOG, DEFAULT_RIG);
     let o = touchdown(&["analyze", log, "--rig", rig, "--start", "1"]);
     assert!(o.status.success(), "{}", stderr(&o));
     let table = String::from_utf8_lossy(&o.stdout);

@@ -3,32 +3,12 @@
 //! rounding), ambiguous columns, the noise floor of a fast rotor, context
 //! columns that do not parse.
 
+mod common;
+
+use common::*;
 use serde_json::Value;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
-
-fn touchdown(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_touchdown"))
-        .args(args)
-        .output()
-        .expect("run touchdown")
-}
-
-fn json_ok(args: &[&str]) -> Value {
-    let o = touchdown(args);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    serde_json::from_slice(&o.stdout).expect("JSON")
-}
-
-fn fails(args: &[&str], needles: &[&str]) {
-    let o = touchdown(args);
-    let err = String::from_utf8_lossy(&o.stderr);
-    assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
-    for n in needles {
-        assert!(err.contains(n), "{args:?}: {n:?} not in {err}");
-    }
-}
 
 const FS: f64 = 10_000.0;
 const R: f64 = 250e-6;

@@ -1,16 +1,11 @@
 //! `touchdown study merge` and `study plot` on results folders made by the
 //! study library (the `run` subcommand arrives with the simulator).
 
-use std::path::Path;
-use std::process::Command;
-use touchdown_study::{run_study, Plan, Run, Shard, StudySpec};
+mod common;
 
-fn touchdown(args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_touchdown"))
-        .args(args)
-        .output()
-        .expect("run touchdown")
-}
+use common::touchdown;
+use std::path::Path;
+use touchdown_study::{run_study, Plan, Run, Shard, StudySpec};
 
 #[test]
 fn merge_and_plot_shards() {
