@@ -50,10 +50,7 @@ use nalgebra::{Complex, DMatrix, DVector};
 
 use crate::amb::AmbAxis;
 use crate::assembly::{Dof, LinearSystem, ModelError, RotorModel};
-use crate::modal::{
-    circular_split_pairs, eigenvalues, inverse_iteration, normalise, orbit_radii_sq_pairs,
-    DampedMode, DampedOptions, ModalError, Whirl,
-};
+use crate::modal::{inverse_iteration, state_roots, DampedMode, DampedOptions, ModalError};
 use crate::rig::Rig;
 use crate::unbalance::{unbalance_force, ResponseError, SteadyState, UnbalanceLoad};
 
@@ -220,104 +217,25 @@ impl ClosedLoop {
         let n = self.system.dof_count();
         let (mut a, scale) = self.state_matrix(spin_rad_s)?;
         let d = nalgebra::linalg::balancing::balance_parlett_reinsch(&mut a);
-        let roots = eigenvalues(&a)?;
-
-        let zero_tol = options.zero_tolerance * scale;
-        let round_off = 1024.0 * f64::EPSILON * a.norm();
-        let mut zero_roots = 0;
-        let mut real_roots = Vec::new();
-        let mut max_real_part = f64::NEG_INFINITY;
-        let mut unstable = Vec::new();
-        let mut overdamped = 0;
-        let mut oscillatory: Vec<C64> = Vec::new();
-        for &r in roots.iter() {
-            if r.norm() <= zero_tol {
-                zero_roots += 1;
-                continue;
-            }
-            max_real_part = max_real_part.max(r.re);
-            if r.re > 1e-9 * r.norm() + round_off {
-                unstable.push(r);
-            }
-            if r.im.abs() <= 1e-9 * r.norm() {
-                real_roots.push(r.re);
-            } else if r.im > 0.0 {
-                if -r.re / r.norm() >= OVERDAMPED_ZETA {
-                    overdamped += 1;
-                    continue;
-                }
-                let f_hz = r.im / (2.0 * std::f64::consts::PI);
-                if options.max_frequency_hz.is_none_or(|fmax| f_hz <= fmax) {
-                    oscillatory.push(r);
-                }
-            }
-        }
-        if zero_roots == roots.len() {
-            max_real_part = 0.0;
-        }
-        real_roots.sort_by(f64::total_cmp);
-        oscillatory.sort_by(|p, q| p.im.total_cmp(&q.im));
-        unstable.sort_by(|p, q| q.re.total_cmp(&p.re));
-
-        let pairs = translation_pairs(&self.system);
-        let a_c: DMatrix<C64> = a.map(|v| C64::new(v, 0.0));
-        let mut vectors: Vec<(C64, DVector<C64>)> = Vec::with_capacity(oscillatory.len());
-        for (k, &root) in oscillatory.iter().enumerate() {
-            let (lambda, v) = inverse_iteration(&a_c, root, k as u64);
-            let q = DVector::from_fn(n, |i, _| v[i] * d[i]);
-            vectors.push((lambda, normalise(q)));
-        }
-        let mut k = 0;
-        while k + 1 < vectors.len() {
-            let (l1, l2) = (vectors[k].0, vectors[k + 1].0);
-            if (l1 - l2).norm() <= 1e-7 * l1.norm() {
-                let v2 = vectors[k + 1].1.clone();
-                if let Some((fwd, bwd)) = circular_split_pairs(&pairs, &vectors[k].1, &v2) {
-                    vectors[k].1 = fwd;
-                    vectors[k + 1].1 = bwd;
-                }
-                k += 2;
-            } else {
-                k += 1;
-            }
-        }
-        let mut modes: Vec<DampedMode> = vectors
-            .into_iter()
-            .map(|(lambda, shape)| {
-                let (fwd, bwd) = orbit_radii_sq_pairs(&pairs, &shape);
-                let forward_fraction = if fwd + bwd > 0.0 {
-                    fwd / (fwd + bwd)
-                } else {
-                    0.5
-                };
-                let whirl = if spin_rad_s == 0.0 || (fwd - bwd).abs() <= 1e-6 * (fwd + bwd) {
-                    Whirl::None
-                } else if (fwd > bwd) == (spin_rad_s > 0.0) {
-                    Whirl::Forward
-                } else {
-                    Whirl::Backward
-                };
-                DampedMode {
-                    eigenvalue: lambda,
-                    frequency_hz: lambda.im / (2.0 * std::f64::consts::PI),
-                    damping_ratio: -lambda.re / lambda.norm(),
-                    log_decrement: -2.0 * std::f64::consts::PI * lambda.re / lambda.im,
-                    whirl,
-                    forward_fraction,
-                    shape,
-                }
-            })
-            .collect();
-        modes.sort_by(|p, q| p.frequency_hz.total_cmp(&q.frequency_hz));
+        let r = state_roots(
+            &a,
+            &d,
+            n,
+            options.zero_tolerance * scale,
+            spin_rad_s,
+            options,
+            &self.system,
+            Some(OVERDAMPED_ZETA),
+        )?;
         Ok(ClosedLoopModes {
             spin_rad_s,
-            modes,
-            real_roots,
-            overdamped,
-            zero_roots,
-            max_real_part,
-            unstable_roots: unstable.len(),
-            unstable,
+            modes: r.modes,
+            real_roots: r.real_roots,
+            overdamped: r.overdamped,
+            zero_roots: r.zero_roots,
+            max_real_part: r.max_real_part,
+            unstable_roots: r.unstable.len(),
+            unstable: r.unstable,
         })
     }
 
@@ -387,16 +305,4 @@ impl ClosedLoop {
             dofs: sys.dofs.clone(),
         })
     }
-}
-
-fn translation_pairs(system: &LinearSystem) -> Vec<(usize, usize)> {
-    let mut pairs = Vec::new();
-    for (i, &(node, dof)) in system.dofs.iter().enumerate() {
-        if dof == Dof::X {
-            if let Some(j) = system.row_of(node, Dof::Y) {
-                pairs.push((i, j));
-            }
-        }
-    }
-    pairs
 }

@@ -252,14 +252,52 @@ pub fn damped_modes(
     a.view_mut((n, 0), (n, n)).copy_from(&(-&minv_k / scale));
     a.view_mut((n, n), (n, n)).copy_from(&(-&minv_d));
     let d = nalgebra::linalg::balancing::balance_parlett_reinsch(&mut a);
-    let roots = eigenvalues(&a)?;
+    let roots = state_roots(
+        &a,
+        &d,
+        n,
+        options.zero_tolerance * scale,
+        spin_rad_s,
+        options,
+        system,
+        None,
+    )?;
+    Ok(DampedModes {
+        spin_rad_s,
+        modes: roots.modes,
+        real_roots: roots.real_roots,
+        zero_roots: roots.zero_roots,
+        max_real_part: roots.max_real_part,
+        unstable_roots: roots.unstable.len(),
+    })
+}
 
-    let zero_tol = options.zero_tolerance * scale;
+/// The roots of a balanced first-order state matrix, sorted out: zero roots
+/// (norm at most `zero_tol`), real roots, oscillatory roots (those with
+/// damping ratio `>= overdamped_zeta` only counted, when given), and the
+/// roots growing faster than round-off explains; then the oscillatory
+/// modes below the frequency cut-off with their shapes (inverse iteration,
+/// balancing undone, displacement part `q` of the first `n` states, double
+/// roots split into circular forward/backward pairs) and whirl. Shared by
+/// [`damped_modes`] and the closed-loop modes of [`crate::closed_loop`].
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn state_roots(
+    a: &DMatrix<f64>,
+    d: &DVector<f64>,
+    n: usize,
+    zero_tol: f64,
+    spin_rad_s: f64,
+    options: &DampedOptions,
+    system: &LinearSystem,
+    overdamped_zeta: Option<f64>,
+) -> Result<StateRoots, ModalError> {
+    let roots = eigenvalues(a)?;
     let round_off = 1024.0 * f64::EPSILON * a.norm();
     let mut zero_roots = 0;
     let mut real_roots = Vec::new();
     let mut max_real_part = f64::NEG_INFINITY;
-    let mut unstable_roots = 0;
+    let mut unstable = Vec::new();
+    let mut overdamped = 0;
     let mut oscillatory: Vec<C64> = Vec::new();
     for &r in roots.iter() {
         if r.norm() <= zero_tol {
@@ -268,11 +306,15 @@ pub fn damped_modes(
         }
         max_real_part = max_real_part.max(r.re);
         if r.re > 1e-9 * r.norm() + round_off {
-            unstable_roots += 1;
+            unstable.push(r);
         }
         if r.im.abs() <= 1e-9 * r.norm() {
             real_roots.push(r.re);
         } else if r.im > 0.0 {
+            if overdamped_zeta.is_some_and(|z| -r.re / r.norm() >= z) {
+                overdamped += 1;
+                continue;
+            }
             let f_hz = r.im / (2.0 * std::f64::consts::PI);
             if options.max_frequency_hz.is_none_or(|fmax| f_hz <= fmax) {
                 oscillatory.push(r);
@@ -284,7 +326,9 @@ pub fn damped_modes(
     }
     real_roots.sort_by(f64::total_cmp);
     oscillatory.sort_by(|p, q| p.im.total_cmp(&q.im));
+    unstable.sort_by(|p, q| q.re.total_cmp(&p.re));
 
+    let pairs = translation_pairs(system);
     let a_c: DMatrix<C64> = a.map(|v| C64::new(v, 0.0));
     let mut vectors: Vec<(C64, DVector<C64>)> = Vec::with_capacity(oscillatory.len());
     for (k, &root) in oscillatory.iter().enumerate() {
@@ -302,7 +346,7 @@ pub fn damped_modes(
             // The two vectors come from different start vectors, so they
             // span the root's eigenspace.
             let v2 = vectors[k + 1].1.clone();
-            if let Some((fwd, bwd)) = circular_split(system, &vectors[k].1, &v2) {
+            if let Some((fwd, bwd)) = circular_split(&pairs, &vectors[k].1, &v2) {
                 vectors[k].1 = fwd;
                 vectors[k + 1].1 = bwd;
             }
@@ -312,10 +356,10 @@ pub fn damped_modes(
         }
     }
 
-    let modes = vectors
+    let mut modes = vectors
         .into_iter()
         .map(|(lambda, shape)| {
-            let (fwd, bwd) = orbit_radii_sq(system, &shape);
+            let (fwd, bwd) = orbit_radii_sq(&pairs, &shape);
             let forward_fraction = if fwd + bwd > 0.0 {
                 fwd / (fwd + bwd)
             } else {
@@ -339,17 +383,26 @@ pub fn damped_modes(
             }
         })
         .collect::<Vec<_>>();
-    let mut modes = modes;
     modes.sort_by(|p, q| p.frequency_hz.total_cmp(&q.frequency_hz));
-
-    Ok(DampedModes {
-        spin_rad_s,
+    Ok(StateRoots {
         modes,
         real_roots,
         zero_roots,
         max_real_part,
-        unstable_roots,
+        unstable,
+        overdamped,
     })
+}
+
+/// What [`state_roots`] found.
+pub(crate) struct StateRoots {
+    pub modes: Vec<DampedMode>,
+    pub real_roots: Vec<f64>,
+    pub zero_roots: usize,
+    pub max_real_part: f64,
+    /// Growing roots, most unstable first.
+    pub unstable: Vec<C64>,
+    pub overdamped: usize,
 }
 
 /// Eigenvalues of a (balanced) real matrix by the Schur decomposition, with
@@ -418,7 +471,7 @@ fn start_vector(m: usize, seed: u64) -> DVector<C64> {
 }
 
 /// Pairs of rows `(x, y)` per node with both translations present.
-fn translation_pairs(system: &LinearSystem) -> Vec<(usize, usize)> {
+pub(crate) fn translation_pairs(system: &LinearSystem) -> Vec<(usize, usize)> {
     let mut pairs = Vec::new();
     for (i, &(node, dof)) in system.dofs.iter().enumerate() {
         if dof == Dof::X {
@@ -430,13 +483,9 @@ fn translation_pairs(system: &LinearSystem) -> Vec<(usize, usize)> {
     pairs
 }
 
-/// `(sum |X + iY|^2, sum |X - iY|^2)` over nodes (4x the squared radii).
-fn orbit_radii_sq(system: &LinearSystem, shape: &DVector<C64>) -> (f64, f64) {
-    orbit_radii_sq_pairs(&translation_pairs(system), shape)
-}
-
-/// `(sum |X + iY|^2, sum |X - iY|^2)` over the given `(x row, y row)` pairs.
-pub(crate) fn orbit_radii_sq_pairs(pairs: &[(usize, usize)], shape: &DVector<C64>) -> (f64, f64) {
+/// `(sum |X + iY|^2, sum |X - iY|^2)` over the given `(x row, y row)` pairs
+/// (4x the squared orbit radii).
+pub(crate) fn orbit_radii_sq(pairs: &[(usize, usize)], shape: &DVector<C64>) -> (f64, f64) {
     let i = C64::new(0.0, 1.0);
     pairs.iter().copied().fold((0.0, 0.0), |(f, b), (ix, iy)| {
         let (x, y) = (shape[ix], shape[iy]);
@@ -445,17 +494,9 @@ pub(crate) fn orbit_radii_sq_pairs(pairs: &[(usize, usize)], shape: &DVector<C64
 }
 
 /// Given two vectors spanning a double root's eigenspace, the combinations
-/// with the least backward and the least forward orbit content.
-fn circular_split(
-    system: &LinearSystem,
-    v1: &DVector<C64>,
-    v2: &DVector<C64>,
-) -> Option<(DVector<C64>, DVector<C64>)> {
-    circular_split_pairs(&translation_pairs(system), v1, v2)
-}
-
-/// [`circular_split`] over the given `(x row, y row)` pairs.
-pub(crate) fn circular_split_pairs(
+/// with the least backward and the least forward orbit content, over the
+/// given `(x row, y row)` pairs.
+pub(crate) fn circular_split(
     pairs: &[(usize, usize)],
     v1: &DVector<C64>,
     v2: &DVector<C64>,
