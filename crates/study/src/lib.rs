@@ -24,7 +24,7 @@ pub mod results;
 pub mod runner;
 pub mod spec;
 
-pub use plan::{Plan, Run, Shard};
+pub use plan::{Plan, Run, Shard, ShardSource};
 pub use results::{merge, Manifest, ResultsTable, RunRecord, RunStatus};
 pub use runner::{run_study, RunOutcome, StudySummary};
 pub use spec::{Axis, AxisValues, Combine, StudyError, StudySpec};

@@ -14,7 +14,10 @@ pub struct Run {
     /// The value of every axis, in axis order.
     pub values: Vec<Value>,
     /// Seed of the run's perturbations: a function of the study seed, the
-    /// point and the replicate only. Replicate 0 is the unperturbed run.
+    /// point and the replicate only. A runner whose runs derive their own
+    /// seeds (the drops of `touchdown study run`: `DropSpec::replicate`)
+    /// replaces it with them, so that the results table holds the seed each
+    /// run used.
     pub seed: u64,
 }
 
@@ -58,6 +61,99 @@ impl Shard {
 
     pub fn contains(&self, run_index: usize) -> bool {
         run_index % self.count == self.index - 1
+    }
+}
+
+/// The batch systems' array-index variables [`Shard::resolve`] reads:
+/// Slurm's job-array task index and Kubernetes' Indexed Job completion
+/// index, both 0-based.
+pub const SLURM_INDEX: &str = "SLURM_ARRAY_TASK_ID";
+pub const K8S_INDEX: &str = "JOB_COMPLETION_INDEX";
+
+/// Where a shard came from (for the message a run prints).
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum ShardSource {
+    /// No `--shard`, not in an array task: the whole study.
+    Whole,
+    /// `--shard I/N`.
+    Given,
+    /// `--shard auto/N`: the index from this environment variable (name
+    /// and value).
+    Env {
+        variable: &'static str,
+        value: String,
+    },
+}
+
+impl Shard {
+    /// The shard of a `study run`, from `--shard` (`arg`) and the batch
+    /// system's environment (`env`, e.g. `|k| std::env::var(k).ok()`):
+    ///
+    /// * `--shard I/N`: that shard (1-based); the environment is ignored.
+    /// * `--shard auto/N`: one of N shards, shard `K + 1` for the 0-based
+    ///   index `K` in `SLURM_ARRAY_TASK_ID` (a job array
+    ///   `--array=0-(N-1)`, or a resubmission of some of its tasks,
+    ///   `--array=3,17`) or `JOB_COMPLETION_INDEX` (an Indexed Job of N
+    ///   completions). `K >= N` is refused, and so are both variables set
+    ///   or neither.
+    /// * no `--shard`: the whole study, except inside an array task (either
+    ///   variable set), where running the whole study in every task is
+    ///   surely a mistake: refused, asking for `--shard auto/N`. N is never
+    ///   taken from the environment: a resubmitted part of an array has
+    ///   another task count than the study's shards.
+    pub fn resolve(
+        arg: Option<&str>,
+        env: &dyn Fn(&str) -> Option<String>,
+    ) -> Result<(Shard, ShardSource), String> {
+        let var = |k: &'static str| {
+            env(k)
+                .map(|v| v.trim().to_string())
+                .filter(|v| !v.is_empty())
+        };
+        let (slurm, k8s) = (var(SLURM_INDEX), var(K8S_INDEX));
+        let Some(text) = arg else {
+            let task = match (&slurm, &k8s) {
+                (Some(v), _) => Some((SLURM_INDEX, v)),
+                (None, Some(v)) => Some((K8S_INDEX, v)),
+                (None, None) => None,
+            };
+            return match task {
+                None => Ok((Shard::WHOLE, ShardSource::Whole)),
+                Some((name, v)) => Err(format!(
+                    "{name}={v} is set (a task of a job array): give --shard auto/N with N the number of shards (the array's size), or --shard 1/1 to run the whole study in this task"
+                )),
+            };
+        };
+        let Some(count) = text.strip_prefix("auto/") else {
+            return Ok((Shard::parse(text)?, ShardSource::Given));
+        };
+        let count: usize = count
+            .trim()
+            .parse()
+            .ok()
+            .filter(|&c| c > 0)
+            .ok_or_else(|| format!("--shard {text:?}: expected auto/N with N >= 1"))?;
+        let (variable, value) = match (slurm, k8s) {
+            (Some(_), Some(_)) => {
+                return Err(format!(
+                    "--shard {text}: both {SLURM_INDEX} and {K8S_INDEX} are set; give the shard as --shard I/N"
+                ))
+            }
+            (Some(v), None) => (SLURM_INDEX, v),
+            (None, Some(v)) => (K8S_INDEX, v),
+            (None, None) => {
+                return Err(format!(
+                    "--shard {text} takes the shard index from {SLURM_INDEX} (Slurm job array) or {K8S_INDEX} (Kubernetes Indexed Job), and neither is set"
+                ))
+            }
+        };
+        let index0: usize = value
+            .parse()
+            .map_err(|_| format!("{variable}={value:?} is not a whole number >= 0"))?;
+        let shard = Shard::from_zero_based(index0, count).map_err(|e| {
+            format!("--shard {text}: {variable}={value}: {e} (the array's indices are 0..N-1)")
+        })?;
+        Ok((shard, ShardSource::Env { variable, value }))
     }
 }
 
@@ -155,5 +251,59 @@ mod tests {
             Shard { index: 3, count: 3 }
         );
         assert!(Shard::from_zero_based(3, 3).is_err());
+    }
+
+    fn env_of(pairs: &[(&str, &str)]) -> impl Fn(&str) -> Option<String> {
+        let pairs: Vec<(String, String)> = pairs
+            .iter()
+            .map(|(k, v)| (k.to_string(), v.to_string()))
+            .collect();
+        move |k: &str| pairs.iter().find(|(n, _)| n == k).map(|(_, v)| v.clone())
+    }
+
+    fn resolve(arg: Option<&str>, pairs: &[(&str, &str)]) -> Result<Shard, String> {
+        Shard::resolve(arg, &env_of(pairs)).map(|(s, _)| s)
+    }
+
+    #[test]
+    fn shards_from_the_batch_systems_environment() {
+        let s = |index, count| Shard { index, count };
+        // Explicit wins over the environment.
+        assert_eq!(resolve(Some("2/5"), &[(SLURM_INDEX, "0")]), Ok(s(2, 5)));
+        assert_eq!(resolve(None, &[]), Ok(Shard::WHOLE));
+        // Slurm: task K of --array=0-(N-1) is shard K+1.
+        assert_eq!(resolve(Some("auto/4"), &[(SLURM_INDEX, "0")]), Ok(s(1, 4)));
+        assert_eq!(resolve(Some("auto/4"), &[(SLURM_INDEX, "3")]), Ok(s(4, 4)));
+        assert!(resolve(Some("auto/4"), &[(SLURM_INDEX, "4")])
+            .unwrap_err()
+            .contains("0..N-1"));
+        // Kubernetes.
+        assert_eq!(resolve(Some("auto/3"), &[(K8S_INDEX, "2")]), Ok(s(3, 3)));
+        assert_eq!(
+            Shard::resolve(Some("auto/3"), &env_of(&[(K8S_INDEX, " 1 ")])),
+            Ok((
+                s(2, 3),
+                ShardSource::Env {
+                    variable: K8S_INDEX,
+                    value: "1".into()
+                }
+            ))
+        );
+        assert!(resolve(Some("auto/3"), &[(K8S_INDEX, "3")]).is_err());
+        // An array task without --shard is refused, naming the variable.
+        for var in [SLURM_INDEX, K8S_INDEX] {
+            let e = resolve(None, &[(var, "0")]).unwrap_err();
+            assert!(e.contains(var) && e.contains("--shard auto/N"), "{e}");
+        }
+        // Neither, both, nonsense.
+        assert!(resolve(Some("auto/3"), &[])
+            .unwrap_err()
+            .contains("neither"));
+        assert!(resolve(Some("auto/3"), &[(K8S_INDEX, "0"), (SLURM_INDEX, "0")]).is_err());
+        assert!(resolve(Some("auto/0"), &[(K8S_INDEX, "0")]).is_err());
+        assert!(resolve(Some("auto/x"), &[(K8S_INDEX, "0")]).is_err());
+        assert!(resolve(Some("auto/3"), &[(K8S_INDEX, "x")]).is_err());
+        assert!(resolve(Some("auto/3"), &[(K8S_INDEX, "-1")]).is_err());
+        assert!(resolve(Some("3/2"), &[]).is_err());
     }
 }

@@ -5,10 +5,11 @@
 //! rig = "../rigs/default.toml"      # relative to the study file
 //! combine = "grid"                  # or "zip"
 //! replicates = 1                    # runs per grid point, seeded perturbations
-//! seed = 1                          # base seed of the replicates
+//! seed = 1                          # the drops' seed (or `seed` in [scenario])
 //!
 //! [scenario]                        # the drop, as `touchdown simulate` takes it
-//! speed_rpm = 5000.0
+//! speed_rpm = 5000.0                # (touchdown_sim::DropSpec: delevitation_s,
+//!                                   # duration_s, seed, window, ...)
 //!
 //! [[axes]]
 //! path = "backup_bearings[*].support_stiffness_n_m"
