@@ -327,7 +327,7 @@ fn run_cmd(a: &RunArgs) -> Result<(), Failure> {
         ShardSource::Env { variable, value } => format!(", shard {shard} ({variable}={value})"),
     };
     println!(
-        "study \"{}\": {} runs{from}: {} in this shard, {} already done, {} run now ({} failed) in {wall:.1} s ({:.2} runs/s on {threads} threads)",
+        "study \"{}\": {} runs{from}: {} in this shard, {} already done, {} run now ({} failed) in {wall:.1} s ({:.2} runs/s on {threads} thread{})",
         spec.name,
         plan.runs.len(),
         summary.in_shard,
@@ -335,6 +335,7 @@ fn run_cmd(a: &RunArgs) -> Result<(), Failure> {
         summary.ran,
         summary.failed,
         if wall > 0.0 { summary.ran as f64 / wall } else { 0.0 },
+        if threads == 1 { "" } else { "s" },
     );
     println!("results: {}", out.join("results.csv").display());
     Ok(())

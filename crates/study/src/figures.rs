@@ -121,6 +121,18 @@ fn out_path(out: &Path, metric: &str, single: bool) -> PathBuf {
     out.with_file_name(format!("{stem}-{safe}.{ext}"))
 }
 
+/// The label of a metric's axis: the metric name, with the unit of the
+/// severity figures (Vval, Vvala and the sliding maximum are in 1/s; every
+/// other metric says its unit in its name, `max_normal_force_n`).
+pub fn metric_label(name: &str) -> String {
+    let figure = name.rsplit('.').next().unwrap_or(name);
+    if matches!(figure, "vval" | "vvala" | "vval_sliding_max") {
+        format!("{name}, 1/s")
+    } else {
+        name.to_string()
+    }
+}
+
 /// Draws the study in `dir`: one figure per metric in `metrics` (all when
 /// empty). Returns the files written.
 pub fn plot_study(dir: &Path, out: &Path, metrics: &[String]) -> Result<Vec<PathBuf>, FigureError> {
@@ -174,7 +186,15 @@ pub fn plot_study(dir: &Path, out: &Path, metrics: &[String]) -> Result<Vec<Path
                 y,
                 spread,
             }];
-            line_plot(&path, &title, &m.axes[0], &xs, log(0), name, &series)?;
+            line_plot(
+                &path,
+                &title,
+                &m.axes[0],
+                &xs,
+                log(0),
+                &metric_label(name),
+                &series,
+            )?;
         } else {
             let xs = unique(&values, 0);
             let ys = unique(&values, 1);
@@ -212,7 +232,7 @@ pub fn plot_study(dir: &Path, out: &Path, metrics: &[String]) -> Result<Vec<Path
                 y_label: m.axes[1].clone(),
                 y_values: ys,
                 y_log: log(1),
-                z_label: name.clone(),
+                z_label: metric_label(name),
             };
             heatmap_plot(&path, &title, &axes, &panels)?;
         }
