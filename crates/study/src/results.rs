@@ -271,6 +271,14 @@ impl ResultsTable {
             if old.shard != manifest.shard {
                 return Err(clash("shard", &old.shard, &manifest.shard));
             }
+            // Runs of another build may differ: one table, one code version.
+            if old.code_version != manifest.code_version {
+                return Err(clash(
+                    "another code version,",
+                    &old.code_version,
+                    &manifest.code_version,
+                ));
+            }
             if old.metrics != manifest.metrics {
                 return Err(clash(
                     "other metrics",
@@ -351,6 +359,17 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<MergeSummary, ResultsError>
     for d in dirs {
         let (m, records) = read_results(d)?;
         if let Some(m0) = &manifest {
+            if m0.code_version != m.code_version {
+                return Err(ResultsError::Invalid {
+                    path: d.clone(),
+                    message: format!(
+                        "was made by {}, {} by {}: shards of one study must come from one build",
+                        m.code_version,
+                        first.display(),
+                        m0.code_version
+                    ),
+                });
+            }
             if m0.fingerprint != m.fingerprint || m0.metrics != m.metrics {
                 return Err(ResultsError::Invalid {
                     path: d.clone(),

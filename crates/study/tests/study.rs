@@ -179,6 +179,26 @@ fn resume_runs_every_run_exactly_once() {
     .unwrap_err()
     .to_string();
     assert!(err.contains("another study"), "{err}");
+    // So is a folder of another build of the code (its runs may differ).
+    let manifest = out.join("manifest.toml");
+    let text = std::fs::read_to_string(&manifest).unwrap();
+    let older = text.replace(
+        "code_version = \"touchdown ",
+        "code_version = \"touchdown 0.0.9 ",
+    );
+    assert_ne!(older, text);
+    std::fs::write(&manifest, &older).unwrap();
+    let err = run_study(&spec, &plan, &out, Shard::WHOLE, 1, &names(), false, &f)
+        .unwrap_err()
+        .to_string();
+    assert!(err.contains("another code version"), "{err}");
+    // And shards of two builds do not merge.
+    let fresh = dir.path().join("fresh");
+    run_study(&spec, &plan, &fresh, Shard::WHOLE, 1, &names(), false, &f).unwrap();
+    let err = merge(&[fresh, out.clone()], &dir.path().join("merged"))
+        .unwrap_err()
+        .to_string();
+    assert!(err.contains("one build"), "{err}");
 }
 
 #[test]
