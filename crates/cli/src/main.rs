@@ -11,6 +11,7 @@ mod monitor;
 mod plot;
 mod replay;
 mod rig;
+mod simulate;
 mod study;
 
 use clap::{Parser, Subcommand};
@@ -30,6 +31,9 @@ enum Command {
     /// Orbit and Vval plots of a drop log (PNG or SVG).
     #[command(subcommand)]
     Plot(plot::PlotCommand),
+    /// Simulate a drop: its drop log, Vval and Vvala per backup bearing,
+    /// whirl regimes, orbit plot; `--ensemble N` for multistable drops.
+    Simulate(simulate::SimulateArgs),
     /// Parametric studies: merge shards, plot results.
     #[command(subcommand)]
     Study(study::StudyCommand),
@@ -88,6 +92,7 @@ fn main() -> ExitCode {
     let result = match cli.command {
         Command::Analyze(args) => analyze::run(&args),
         Command::Plot(cmd) => plot::run(&cmd),
+        Command::Simulate(args) => simulate::run(&args),
         Command::Study(cmd) => study::run(&cmd),
         Command::Monitor(args) => monitor::run(&args),
         Command::Replay(args) => replay::run(&args),

@@ -41,6 +41,7 @@ pub mod bearing;
 pub mod closed_loop;
 pub mod contact;
 pub mod disk;
+pub mod drop;
 pub mod friction;
 pub mod integrator;
 pub mod machine;
@@ -55,6 +56,7 @@ pub mod unbalance;
 
 pub use assembly::{Dof, LinearSystem, ModelError, RotorModel};
 pub use closed_loop::{ClosedLoop, ClosedLoopModes};
+pub use drop::{run_drop, BearingFigures, DropAnalyzer, DropError, DropSpec, DropSummary};
 pub use machine::{Machine, MachineOptions, Sample, Scenario, SimError, Simulation, Start};
 pub use modal::{
     damped_modes, undamped_modes, DampedMode, DampedModes, DampedOptions, ModalError,

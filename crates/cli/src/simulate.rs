@@ -1,0 +1,529 @@
+//! `touchdown simulate`: a drop on a rig, its drop log, its figures per
+//! backup bearing (Vval, Vvala, first contact, peaks, whirl regimes), its
+//! orbit plot, and `--ensemble N` for drops that are multistable.
+//!
+//! Exit status: 0 on success; 2 on a bad rig, override or option (the
+//! message names the key); 1 when a file cannot be read or written; 3 when
+//! the simulation itself fails (the integrator gives up, a non-finite
+//! state).
+
+use std::fs::File;
+use std::io::{BufWriter, Write};
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use crate::Failure;
+use anyhow::{anyhow, Context};
+use clap::Args;
+use rayon::prelude::*;
+use serde_json::{json, Value};
+use touchdown_droplog::writer::LogWriter;
+use touchdown_plot::{OrbitTrace, OrbitUnits};
+use touchdown_severity::regime::Regime;
+use touchdown_sim::drop::{DEFAULT_DELEVITATION_S, DEFAULT_DROP_DURATION_S, DEFAULT_WINDOW};
+use touchdown_sim::overrides::{parse_set, rig_with_overrides};
+use touchdown_sim::{run_drop, DropError, DropSpec, DropSummary, Rig, RigError, Sample};
+
+/// The drop scenario as flags: shared by `simulate` and `replay --sim`.
+#[derive(Args, Debug, Clone)]
+pub struct DropOptions {
+    /// Rotor speed at delevitation, rpm.
+    #[arg(long, value_name = "RPM")]
+    pub speed_rpm: f64,
+    /// Drop duration after delevitation, s.
+    #[arg(long, visible_alias = "duration-s", value_name = "S", default_value_t = DEFAULT_DROP_DURATION_S)]
+    pub duration: f64,
+    /// Delevitation time (AMBs and drive off), s; the levitated run before
+    /// it lets the AMB transients settle.
+    #[arg(long, value_name = "S", default_value_t = DEFAULT_DELEVITATION_S)]
+    pub delevitation_s: f64,
+    /// Override a rig value by its key path, e.g.
+    /// `backup_bearings[*].friction_coefficient=0.1` (repeatable; same
+    /// validation as the rig file).
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub set: Vec<String>,
+    /// Seed of the run's random inputs (sensor noise, delevitation jitter).
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// Standard deviation of a seeded shift of the delevitation instant, s.
+    #[arg(long, value_name = "S", default_value_t = 0.0)]
+    pub delevitation_jitter_s: f64,
+    /// Relative tolerance of the integrator (default: the simulator's).
+    #[arg(long)]
+    pub rtol: Option<f64>,
+}
+
+fn bad(msg: impl std::fmt::Display) -> Failure {
+    Failure {
+        status: 2,
+        error: anyhow!("{msg}"),
+    }
+}
+
+impl DropOptions {
+    /// The drop spec of these flags, checked.
+    pub fn spec(&self) -> Result<DropSpec, Failure> {
+        let spec = DropSpec {
+            speed_rpm: self.speed_rpm,
+            delevitation_s: self.delevitation_s,
+            duration_s: self.duration,
+            seed: self.seed,
+            window: DEFAULT_WINDOW,
+            rtol: self.rtol,
+            delevitation_jitter_s: self.delevitation_jitter_s,
+        };
+        spec.check().map_err(bad)?;
+        Ok(spec)
+    }
+
+    /// Reads the rig at `path`, applies the `--set` overrides, validates it,
+    /// and returns it with the drop spec.
+    pub fn rig_and_spec(&self, path: &Path) -> Result<(Rig, DropSpec), Failure> {
+        let rig = load_rig(path, &self.set)?;
+        Ok((rig, self.spec()?))
+    }
+}
+
+/// Reads a rig file with `--set` overrides: I/O errors exit 1, the rest 2.
+pub fn load_rig(path: &Path, sets: &[String]) -> Result<Rig, Failure> {
+    let text = std::fs::read_to_string(path).map_err(|e| Failure {
+        status: 1,
+        error: anyhow!("cannot read rig file {}: {e}", path.display()),
+    })?;
+    let overrides = sets
+        .iter()
+        .map(|s| parse_set(s).map_err(|e| bad(format!("--set {s}: {e}"))))
+        .collect::<Result<Vec<_>, _>>()?;
+    rig_with_overrides(&text, &overrides).map_err(|e| {
+        let status = if matches!(e, RigError::Io { .. }) {
+            1
+        } else {
+            2
+        };
+        let with = if sets.is_empty() {
+            String::new()
+        } else {
+            " (with --set overrides)".into()
+        };
+        Failure {
+            status,
+            error: anyhow!("{}{with}: {e}", path.display()),
+        }
+    })
+}
+
+#[derive(Args, Debug)]
+pub struct SimulateArgs {
+    /// Rig file (TOML).
+    #[arg(long)]
+    pub rig: PathBuf,
+    #[command(flatten)]
+    pub drop: DropOptions,
+    /// Write the drop log here (CSV, DESIGN section 3): t, speed_rpm,
+    /// <bearing>_x, <bearing>_y, then per bearing the inner-race speed,
+    /// normal force and penetration, and amb_on.
+    #[arg(long, value_name = "FILE")]
+    pub out: Option<PathBuf>,
+    /// Draw the orbit at every backup bearing from delevitation (.png/.svg).
+    #[arg(long, value_name = "FIG")]
+    pub plot: Option<PathBuf>,
+    /// Print the summary as one JSON object.
+    #[arg(long)]
+    pub json: bool,
+    /// Run N drops with tiny seeded perturbations (delevitation instant,
+    /// seeds) on all cores and report each figure's mean and spread and the
+    /// regimes reached.
+    #[arg(long, value_name = "N")]
+    pub ensemble: Option<u64>,
+    /// Threads for --ensemble (0: all cores).
+    #[arg(long, default_value_t = 0)]
+    pub threads: usize,
+}
+
+fn sim_failure(e: DropError) -> Failure {
+    let status = match &e {
+        DropError::Spec(_) | DropError::NoBackupBearings => 2,
+        DropError::Sim(touchdown_sim::SimError::Scenario { .. }) => 2,
+        DropError::Sim(touchdown_sim::SimError::Model(_)) => 2,
+        _ => 3,
+    };
+    Failure {
+        status,
+        error: anyhow!("simulation failed: {e}"),
+    }
+}
+
+/// The summary as JSON: the keys of issue 4 item 8 plus the other figures.
+pub fn summary_json(s: &DropSummary) -> Value {
+    let opt = |v: Option<f64>| v.map_or(Value::Null, |v| json!(v));
+    let bearings: Vec<Value> = s
+        .bearings
+        .iter()
+        .map(|b| {
+            json!({
+                "name": b.name,
+                "clearance_m": b.clearance_m,
+                "vval": opt(b.vval),
+                "vvala": opt(b.vvala),
+                "vval_sliding_max": b.vval_sliding_max,
+                "first_contact_s": opt(b.first_contact_s),
+                "max_penetration_m": b.max_penetration_m,
+                "max_normal_force_n": b.max_normal_force_n,
+                "regimes": {
+                    "rocking_s": b.regimes.rocking_s,
+                    "bouncing_s": b.regimes.bouncing_s,
+                    "forward_whirl_s": b.regimes.forward_whirl_s,
+                    "backward_whirl_s": b.regimes.backward_whirl_s,
+                    "free_s": b.regimes.free_s,
+                },
+                "speed_match_s": opt(b.speed_match_s),
+                "final_race_speed_rpm": b.final_race_speed_rpm,
+            })
+        })
+        .collect();
+    json!({
+        "bearings": bearings,
+        "final_speed_rpm": s.final_speed_rpm,
+        "delevitation_s": s.delevitation_s,
+        "delevitation_speed_rpm": s.delevitation_speed_rpm,
+        "fs_hz": s.fs_hz,
+        "event_samples": s.event_samples,
+    })
+}
+
+/// The regime with the most time in a bearing's drop.
+fn dominant(r: &touchdown_sim::drop::Regimes) -> Regime {
+    Regime::ALL
+        .into_iter()
+        .reduce(|a, b| if r.get(b) > r.get(a) { b } else { a })
+        .unwrap_or(Regime::Free)
+}
+
+fn fmt_opt(v: Option<f64>, prec: usize) -> String {
+    v.map_or("-".into(), |v| format!("{v:.prec$}"))
+}
+
+fn print_summary(rig_name: &str, spec: &DropSpec, s: &DropSummary, wall_s: f64) {
+    println!(
+        "drop on {rig_name}: {:.0} rpm at delevitation (t = {:.4} s), {} s of drop, {} Hz, simulated in {wall_s:.2} s",
+        s.delevitation_speed_rpm, s.delevitation_s, spec.duration_s, s.fs_hz
+    );
+    println!(
+        "{:<12} {:>12} {:>10} {:>12} {:>13} {:>11} {:>11} {:>14}  regimes (s)",
+        "bearing",
+        "Vval(1000)",
+        "Vvala",
+        "sliding max",
+        "1st contact",
+        "max pen",
+        "max force",
+        "race matched"
+    );
+    println!(
+        "{:<12} {:>12} {:>10} {:>12} {:>13} {:>11} {:>11} {:>14}",
+        "", "1/s", "1/s", "1/s", "s", "um", "N", "s"
+    );
+    for b in &s.bearings {
+        let r = &b.regimes;
+        println!(
+            "{:<12} {:>12} {:>10} {:>12.1} {:>13} {:>11.2} {:>11.1} {:>14}  rocking {:.2}, bouncing {:.2}, forward whirl {:.2}, backward whirl {:.2}, free {:.2} (mostly {})",
+            b.name,
+            fmt_opt(b.vval, 1),
+            fmt_opt(b.vvala, 1),
+            b.vval_sliding_max,
+            fmt_opt(b.first_contact_s, 4),
+            b.max_penetration_m * 1e6,
+            b.max_normal_force_n,
+            fmt_opt(b.speed_match_s, 3),
+            r.rocking_s,
+            r.bouncing_s,
+            r.forward_whirl_s,
+            r.backward_whirl_s,
+            r.free_s,
+            dominant(r).name().replace('_', " "),
+        );
+    }
+    println!("final speed {:.1} rpm", s.final_speed_rpm);
+}
+
+/// Collects what the drop log and the orbit plot need.
+struct Recorder {
+    log: Option<(PathBuf, LogWriter<BufWriter<File>>)>,
+    orbits: Option<Vec<OrbitTrace>>,
+    values: Vec<f64>,
+    error: Option<anyhow::Error>,
+}
+
+impl Recorder {
+    fn new(rig: &Rig, out: Option<&Path>, plot: bool) -> Result<Recorder, Failure> {
+        let names: Vec<&str> = rig
+            .backup_bearings
+            .iter()
+            .map(|b| b.name.as_str())
+            .collect();
+        let log = match out {
+            None => None,
+            Some(path) => {
+                let file = File::create(path).map_err(|e| Failure {
+                    status: 1,
+                    error: anyhow!("cannot create {}: {e}", path.display()),
+                })?;
+                let mut extra = Vec::new();
+                for n in &names {
+                    extra.push(format!("{n}_race_speed_rpm"));
+                    extra.push(format!("{n}_normal_force_n"));
+                    extra.push(format!("{n}_penetration_m"));
+                }
+                extra.push("amb_on".into());
+                let extra: Vec<&str> = extra.iter().map(String::as_str).collect();
+                let w = LogWriter::new(BufWriter::new(file), &names, &extra)
+                    .with_context(|| format!("writing {}", path.display()))?;
+                Some((path.to_path_buf(), w))
+            }
+        };
+        let orbits = plot.then(|| {
+            rig.backup_bearings
+                .iter()
+                .map(|b| OrbitTrace {
+                    bearing: b.name.clone(),
+                    clearance_m: b.radial_clearance_m,
+                    ..OrbitTrace::default()
+                })
+                .collect()
+        });
+        Ok(Recorder {
+            log,
+            orbits,
+            values: Vec::new(),
+            error: None,
+        })
+    }
+
+    fn sample(&mut self, s: &Sample) {
+        let to_rpm = 30.0 / std::f64::consts::PI;
+        if let (Some((path, w)), None) = (&mut self.log, &self.error) {
+            self.values.clear();
+            for p in &s.backup_bearings {
+                self.values.extend_from_slice(p);
+            }
+            for b in 0..s.backup_bearings.len() {
+                self.values.push(s.race_speed_rad_s[b] * to_rpm);
+                self.values.push(s.normal_force_n[b]);
+                self.values.push(s.penetration_m[b]);
+            }
+            self.values.push(if s.amb_on { 1.0 } else { 0.0 });
+            if let Err(e) = w.row(s.t_s, s.speed_rad_s * to_rpm, &self.values) {
+                self.error = Some(anyhow!("writing {}: {e}", path.display()));
+            }
+        }
+        if let Some(orbits) = &mut self.orbits {
+            if !s.amb_on {
+                for (o, p) in orbits.iter_mut().zip(&s.backup_bearings) {
+                    o.t_s.push(s.t_s);
+                    o.x_m.push(p[0]);
+                    o.y_m.push(p[1]);
+                }
+            }
+        }
+    }
+}
+
+pub fn run(a: &SimulateArgs) -> Result<(), Failure> {
+    let (rig, spec) = a.drop.rig_and_spec(&a.rig)?;
+    let rig_name = rig
+        .name
+        .clone()
+        .unwrap_or_else(|| a.rig.display().to_string());
+    if let Some(n) = a.ensemble {
+        if a.out.is_some() || a.plot.is_some() {
+            return Err(bad(
+                "--ensemble reports figures only; --out and --plot are for one drop (run it with its --seed and --delevitation-jitter-s)",
+            ));
+        }
+        return ensemble(a, &rig, &rig_name, &spec, n);
+    }
+    let mut rec = Recorder::new(&rig, a.out.as_deref(), a.plot.is_some())?;
+    let start = Instant::now();
+    let summary = run_drop(&rig, &spec, |s| rec.sample(s)).map_err(sim_failure)?;
+    let wall_s = start.elapsed().as_secs_f64();
+    if let Some(e) = rec.error {
+        return Err(Failure {
+            status: 1,
+            error: e,
+        });
+    }
+    if let Some((path, w)) = rec.log {
+        w.finish()
+            .and_then(|mut f| f.flush())
+            .with_context(|| format!("writing {}", path.display()))?;
+        if !a.json {
+            eprintln!("touchdown: wrote {}", path.display());
+        }
+    }
+    if let (Some(path), Some(orbits)) = (&a.plot, &rec.orbits) {
+        let title = format!(
+            "{rig_name}: drop at {:.0} rpm, orbit from delevitation",
+            spec.speed_rpm
+        );
+        touchdown_plot::orbit_plot(path, &title, orbits, OrbitUnits::Micrometres)?;
+        eprintln!("touchdown: wrote {}", path.display());
+    }
+    if a.json {
+        let mut v = summary_json(&summary);
+        v["wall_s"] = json!(wall_s);
+        println!("{}", serde_json::to_string_pretty(&v)?);
+    } else {
+        print_summary(&rig_name, &spec, &summary, wall_s);
+    }
+    Ok(())
+}
+
+/// Mean, sample standard deviation, minimum and maximum.
+fn stats(v: &[f64]) -> Value {
+    let v: Vec<f64> = v.iter().copied().filter(|x| x.is_finite()).collect();
+    if v.is_empty() {
+        return Value::Null;
+    }
+    let n = v.len() as f64;
+    let mean = v.iter().sum::<f64>() / n;
+    let var = if v.len() > 1 {
+        v.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (n - 1.0)
+    } else {
+        0.0
+    };
+    let min = v.iter().copied().fold(f64::INFINITY, f64::min);
+    let max = v.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    json!({"mean": mean, "std": var.sqrt(), "min": min, "max": max, "n": v.len()})
+}
+
+fn ensemble(
+    a: &SimulateArgs,
+    rig: &Rig,
+    rig_name: &str,
+    spec: &DropSpec,
+    n: u64,
+) -> Result<(), Failure> {
+    if n < 2 {
+        return Err(bad(format!("--ensemble needs at least 2 members, got {n}")));
+    }
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(a.threads)
+        .build()
+        .map_err(|e| anyhow!("cannot start {} threads: {e}", a.threads))?;
+    let start = Instant::now();
+    let members: Vec<Result<DropSummary, String>> = pool.install(|| {
+        (0..n)
+            .into_par_iter()
+            .map(|k| run_drop(rig, &spec.replicate(k), |_| {}).map_err(|e| e.to_string()))
+            .collect()
+    });
+    let wall_s = start.elapsed().as_secs_f64();
+    let ok: Vec<&DropSummary> = members.iter().filter_map(|m| m.as_ref().ok()).collect();
+    let failed: Vec<Value> = members
+        .iter()
+        .enumerate()
+        .filter_map(|(k, m)| m.as_ref().err().map(|e| json!({"member": k, "error": e})))
+        .collect();
+    if ok.is_empty() {
+        return Err(Failure {
+            status: 3,
+            error: anyhow!(
+                "every ensemble member failed; member 0: {}",
+                failed[0]["error"]
+            ),
+        });
+    }
+    let nb = ok[0].bearings.len();
+    let mut bearings = Vec::new();
+    for b in 0..nb {
+        let col = |f: &dyn Fn(&touchdown_sim::BearingFigures) -> f64| -> Vec<f64> {
+            ok.iter().map(|s| f(&s.bearings[b])).collect()
+        };
+        let mut reached = serde_json::Map::new();
+        for r in Regime::ALL {
+            let count = ok
+                .iter()
+                .filter(|s| dominant(&s.bearings[b].regimes) == r)
+                .count();
+            if count > 0 {
+                reached.insert(r.name().into(), json!(count));
+            }
+        }
+        bearings.push(json!({
+            "name": ok[0].bearings[b].name,
+            "vval": stats(&col(&|f| f.vval.unwrap_or(f64::NAN))),
+            "vvala": stats(&col(&|f| f.vvala.unwrap_or(f64::NAN))),
+            "vval_sliding_max": stats(&col(&|f| f.vval_sliding_max)),
+            "max_penetration_m": stats(&col(&|f| f.max_penetration_m)),
+            "max_normal_force_n": stats(&col(&|f| f.max_normal_force_n)),
+            "first_contact_s": stats(&col(&|f| f.first_contact_s.unwrap_or(f64::NAN))),
+            "dominant_regimes": Value::Object(reached),
+        }));
+    }
+    let finals: Vec<f64> = ok.iter().map(|s| s.final_speed_rpm).collect();
+    let report = json!({
+        "ensemble": n,
+        "succeeded": ok.len(),
+        "failed": failed,
+        "bearings": bearings,
+        "final_speed_rpm": stats(&finals),
+        "members": ok.iter().map(|s| summary_json(s)).collect::<Vec<_>>(),
+        "wall_s": wall_s,
+    });
+    if a.json {
+        println!("{}", serde_json::to_string_pretty(&report)?);
+        return Ok(());
+    }
+    println!(
+        "ensemble of {n} drops on {rig_name} at {:.0} rpm (delevitation jitter {} s, seeds from {}): {} ran, {} failed, {wall_s:.2} s on {} threads",
+        spec.speed_rpm,
+        if spec.delevitation_jitter_s > 0.0 { spec.delevitation_jitter_s } else { touchdown_sim::drop::ENSEMBLE_JITTER_S },
+        spec.seed,
+        ok.len(),
+        failed.len(),
+        pool.current_num_threads(),
+    );
+    println!(
+        "{:<12} {:>22} {:>22}  regimes reached (members, by most time)",
+        "bearing", "Vval(1000) 1/s", "Vvala 1/s"
+    );
+    println!(
+        "{:<12} {:>22} {:>22}",
+        "", "mean +- std [min, max]", "mean +- std [min, max]"
+    );
+    let ms = |v: &Value| {
+        if v.is_null() {
+            "-".to_string()
+        } else {
+            format!(
+                "{:.1} +- {:.1} [{:.1}, {:.1}]",
+                v["mean"].as_f64().unwrap_or(f64::NAN),
+                v["std"].as_f64().unwrap_or(f64::NAN),
+                v["min"].as_f64().unwrap_or(f64::NAN),
+                v["max"].as_f64().unwrap_or(f64::NAN)
+            )
+        }
+    };
+    for b in &bearings {
+        let reached: Vec<String> = b["dominant_regimes"]
+            .as_object()
+            .map(|m| {
+                m.iter()
+                    .map(|(k, v)| format!("{} {}", k.replace('_', " "), v))
+                    .collect()
+            })
+            .unwrap_or_default();
+        println!(
+            "{:<12} {:>22} {:>22}  {}",
+            b["name"].as_str().unwrap_or(""),
+            ms(&b["vval"]),
+            ms(&b["vvala"]),
+            reached.join(", ")
+        );
+    }
+    println!("final speed {} rpm", ms(&report["final_speed_rpm"]));
+    for f in &failed {
+        eprintln!("touchdown: member {} failed: {}", f["member"], f["error"]);
+    }
+    Ok(())
+}

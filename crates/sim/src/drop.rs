@@ -1,0 +1,535 @@
+//! The drop test as `touchdown simulate`, `touchdown replay --sim` and the
+//! parametric studies run it: a [`DropSpec`] (the scenario, in the words of
+//! a drop test), [`run_drop`] (the simulation), and the figures of the drop
+//! per backup bearing ([`DropSummary`]), computed from the simulated samples
+//! by the severity engine exactly as `touchdown analyze` computes them from a
+//! logged drop.
+//!
+//! The event that Vval and Vvala score starts at the delevitation sample
+//! (the first sample with the AMBs off, `t = delevitation_s`) and runs to the
+//! end of the simulation: DESIGN section 2 with `n = 1000` by default.
+
+use crate::machine::{Machine, MachineOptions, Sample, Scenario, SimError, Simulation};
+use crate::rig::Rig;
+use serde::Deserialize;
+use touchdown_severity::regime::{RegimeClassifier, RegimeParams, RegimeTimes};
+use touchdown_severity::EventSeverity;
+
+/// Default delevitation time, s: long enough for the AMB transients of the
+/// levitated start to settle (issue 4, item 7).
+pub const DEFAULT_DELEVITATION_S: f64 = 1.0;
+/// Default drop duration after delevitation, s.
+pub const DEFAULT_DROP_DURATION_S: f64 = 6.0;
+/// Default Vval window, samples (the published indicator's 1000).
+pub const DEFAULT_WINDOW: u64 = 1000;
+
+/// A drop test: levitated at `speed_rpm` until `delevitation_s`, when the
+/// AMBs and the drive switch off, then `duration_s` of drop.
+///
+/// This is the `[scenario]` table of a study file and what the
+/// `touchdown simulate` flags set (same names, units in the names).
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DropSpec {
+    /// Rotor speed at delevitation, rpm (the drive holds it until then).
+    pub speed_rpm: f64,
+    /// Delevitation time, s (default 1).
+    #[serde(default = "default_delevitation")]
+    pub delevitation_s: f64,
+    /// Drop duration after delevitation, s (default 6).
+    #[serde(default = "default_duration")]
+    pub duration_s: f64,
+    /// Seed of the run's random inputs (sensor noise, ensemble
+    /// perturbations).
+    #[serde(default)]
+    pub seed: u64,
+    /// Vval window, samples (default 1000).
+    #[serde(default = "default_window")]
+    pub window: u64,
+    /// Relative tolerance of the integration (default: the simulator's,
+    /// [`crate::machine::SimTolerances`]); a convergence check halves it.
+    #[serde(default)]
+    pub rtol: Option<f64>,
+    /// Standard deviation of a seeded random shift of the delevitation
+    /// instant, s (default 0: none). A real switch-off is never timed to
+    /// the microsecond against the rotor's angle and orbit, and a drop that
+    /// is multistable lands in a different state for a shift this small;
+    /// [`DropSpec::replicate`] uses it to perturb the drop's initial state.
+    #[serde(default)]
+    pub delevitation_jitter_s: f64,
+}
+
+/// The delevitation-time spread of an ensemble member, s: a tenth of a
+/// sample at 10 kHz, a 0.03 deg shift of the rotor angle at 5000 rpm.
+pub const ENSEMBLE_JITTER_S: f64 = 1e-5;
+
+fn default_delevitation() -> f64 {
+    DEFAULT_DELEVITATION_S
+}
+fn default_duration() -> f64 {
+    DEFAULT_DROP_DURATION_S
+}
+fn default_window() -> u64 {
+    DEFAULT_WINDOW
+}
+
+impl DropSpec {
+    /// A drop at `speed_rpm` with every other value at its default.
+    pub fn at_speed(speed_rpm: f64) -> DropSpec {
+        DropSpec {
+            speed_rpm,
+            delevitation_s: DEFAULT_DELEVITATION_S,
+            duration_s: DEFAULT_DROP_DURATION_S,
+            seed: 0,
+            window: DEFAULT_WINDOW,
+            rtol: None,
+            delevitation_jitter_s: 0.0,
+        }
+    }
+
+    /// Member `k` of an ensemble of this drop: the same drop with its own
+    /// seed (sensor noise, [`DropSpec::delevitation_jitter_s`]) and, unless
+    /// the spec sets one, a delevitation jitter of [`ENSEMBLE_JITTER_S`].
+    /// Member seeds are a fixed function of `(seed, k)`, so a replicate's
+    /// result depends on nothing else (not on threads or shards).
+    pub fn replicate(&self, k: u64) -> DropSpec {
+        let mut r = self.clone();
+        r.seed = splitmix64(self.seed ^ splitmix64(k.wrapping_add(0x5eed)));
+        if r.delevitation_jitter_s == 0.0 {
+            r.delevitation_jitter_s = ENSEMBLE_JITTER_S;
+        }
+        r
+    }
+
+    /// Reads a drop from a TOML table (a study's `[scenario]`), refusing
+    /// unknown keys and impossible values with a message naming the key.
+    pub fn from_table(table: &toml::Table) -> Result<DropSpec, String> {
+        let spec: DropSpec = toml::Value::Table(table.clone())
+            .try_into()
+            .map_err(|e: toml::de::Error| e.message().to_string())?;
+        spec.check()?;
+        Ok(spec)
+    }
+
+    /// Checks the values, naming the key that is wrong.
+    pub fn check(&self) -> Result<(), String> {
+        let finite = |key: &str, v: f64| {
+            if v.is_finite() {
+                Ok(())
+            } else {
+                Err(format!("{key} must be finite, got {v}"))
+            }
+        };
+        finite("speed_rpm", self.speed_rpm)?;
+        if !(self.delevitation_s >= 0.0 && self.delevitation_s.is_finite()) {
+            return Err(format!(
+                "delevitation_s must be >= 0 s, got {}",
+                self.delevitation_s
+            ));
+        }
+        if !(self.duration_s > 0.0 && self.duration_s.is_finite()) {
+            return Err(format!("duration_s must be > 0 s, got {}", self.duration_s));
+        }
+        if self.window < 1 {
+            return Err("window must be >= 1 sample".into());
+        }
+        if let Some(r) = self.rtol {
+            if !(r > 0.0 && r < 1.0) {
+                return Err(format!("rtol must be in (0, 1), got {r}"));
+            }
+        }
+        let j = self.delevitation_jitter_s;
+        if !(j >= 0.0 && j.is_finite()) {
+            return Err(format!("delevitation_jitter_s must be >= 0 s, got {j}"));
+        }
+        Ok(())
+    }
+
+    /// The delevitation instant of this run, s: `delevitation_s` shifted by
+    /// a normal variate of standard deviation `delevitation_jitter_s`
+    /// (seeded), kept at or after 0.
+    pub fn delevitation_time_s(&self) -> f64 {
+        if self.delevitation_jitter_s == 0.0 {
+            return self.delevitation_s;
+        }
+        use rand::SeedableRng;
+        use rand_distr::Distribution;
+        let mut rng = rand::rngs::StdRng::seed_from_u64(splitmix64(self.seed ^ 0xde1e));
+        let z: f64 = rand_distr::StandardNormal.sample(&mut rng);
+        (self.delevitation_s + z * self.delevitation_jitter_s).max(0.0)
+    }
+
+    /// The simulator's scenario: from equilibrium at the set speed, AMBs and
+    /// drive off at `delevitation_s`, to `delevitation_s + duration_s`.
+    pub fn scenario(&self) -> Result<Scenario, SimError> {
+        self.check().map_err(|reason| SimError::Scenario {
+            key: "drop",
+            reason,
+        })?;
+        let t_off = self.delevitation_time_s();
+        let mut s = Scenario::levitated(self.speed_rpm, self.delevitation_s + self.duration_s);
+        s.amb_off_s = Some(t_off);
+        s.drive_off_s = Some(t_off);
+        if let Some(r) = self.rtol {
+            s.tolerances.rtol = r;
+        }
+        Ok(s)
+    }
+}
+
+/// Time spent in each whirl regime after delevitation, s.
+pub type Regimes = RegimeTimes;
+
+/// The figures of one backup bearing over a drop.
+#[derive(Debug, Clone, PartialEq)]
+pub struct BearingFigures {
+    /// The bearing's name in the rig.
+    pub name: String,
+    /// Radial clearance, m.
+    pub clearance_m: f64,
+    /// Vval(n): the largest tumbling window's Vval, 1/s (`None`: the drop
+    /// is shorter than one window).
+    pub vval: Option<f64>,
+    /// Vvala over the drop, 1/s.
+    pub vvala: Option<f64>,
+    /// Largest sliding-window Vval, 1/s.
+    pub vval_sliding_max: f64,
+    /// First contact, s after delevitation (`None`: never touched).
+    pub first_contact_s: Option<f64>,
+    /// Largest penetration of contact surface into race, m (0 when never
+    /// touched).
+    pub max_penetration_m: f64,
+    /// Largest normal contact force, N.
+    pub max_normal_force_n: f64,
+    /// Whirl classification (50 ms windows, [`touchdown_severity::regime`]).
+    pub regimes: Regimes,
+    /// Time after delevitation from which the inner race rolls with the
+    /// rotor (surface speeds within [`SPEED_MATCH_TOLERANCE`]) to the end of
+    /// the run, s (`None`: still slipping at the end).
+    pub speed_match_s: Option<f64>,
+    /// Inner-race speed at the end, rpm.
+    pub final_race_speed_rpm: f64,
+}
+
+/// Relative tolerance of "the race rolls with the rotor":
+/// `|w_r R_race - w R_rotor| <= tol * |w R_rotor|`.
+pub const SPEED_MATCH_TOLERANCE: f64 = 0.02;
+
+/// The figures of a drop.
+#[derive(Debug, Clone, PartialEq)]
+pub struct DropSummary {
+    /// Per backup bearing, in the rig's order.
+    pub bearings: Vec<BearingFigures>,
+    /// Rotor speed at delevitation, rpm.
+    pub delevitation_speed_rpm: f64,
+    /// Rotor speed at the end, rpm.
+    pub final_speed_rpm: f64,
+    /// Delevitation time (the event's first sample), s.
+    pub delevitation_s: f64,
+    /// Samples in the scored event (from delevitation).
+    pub event_samples: u64,
+    /// Sampling rate, Hz.
+    pub fs_hz: f64,
+}
+
+impl DropSummary {
+    /// Flat metric names and values, as a study's results table has them:
+    /// `<bearing>.<figure>` and `final_speed_rpm`. A figure that does not
+    /// exist (no contact, no complete window) is NaN.
+    pub fn metrics(&self) -> Vec<(String, f64)> {
+        let mut m = Vec::new();
+        let nan = f64::NAN;
+        for b in &self.bearings {
+            let n = &b.name;
+            let r = &b.regimes;
+            for (k, v) in [
+                ("vval", b.vval.unwrap_or(nan)),
+                ("vvala", b.vvala.unwrap_or(nan)),
+                ("vval_sliding_max", b.vval_sliding_max),
+                ("first_contact_s", b.first_contact_s.unwrap_or(nan)),
+                ("max_penetration_m", b.max_penetration_m),
+                ("max_normal_force_n", b.max_normal_force_n),
+                ("rocking_s", r.rocking_s),
+                ("bouncing_s", r.bouncing_s),
+                ("forward_whirl_s", r.forward_whirl_s),
+                ("backward_whirl_s", r.backward_whirl_s),
+                ("free_s", r.free_s),
+                ("speed_match_s", b.speed_match_s.unwrap_or(nan)),
+                ("final_race_speed_rpm", b.final_race_speed_rpm),
+            ] {
+                m.push((format!("{n}.{k}"), v));
+            }
+        }
+        m.push(("final_speed_rpm".into(), self.final_speed_rpm));
+        m
+    }
+
+    /// The metric names of [`DropSummary::metrics`] for a rig's bearings.
+    pub fn metric_names(rig: &Rig) -> Vec<String> {
+        let figures = DropSummary {
+            bearings: rig
+                .backup_bearings
+                .iter()
+                .map(|b| BearingFigures {
+                    name: b.name.clone(),
+                    clearance_m: b.radial_clearance_m,
+                    vval: None,
+                    vvala: None,
+                    vval_sliding_max: 0.0,
+                    first_contact_s: None,
+                    max_penetration_m: 0.0,
+                    max_normal_force_n: 0.0,
+                    regimes: Regimes::default(),
+                    speed_match_s: None,
+                    final_race_speed_rpm: 0.0,
+                })
+                .collect(),
+            delevitation_speed_rpm: 0.0,
+            final_speed_rpm: 0.0,
+            delevitation_s: 0.0,
+            event_samples: 0,
+            fs_hz: 0.0,
+        };
+        figures.metrics().into_iter().map(|(n, _)| n).collect()
+    }
+}
+
+/// What can stop a drop run.
+#[derive(Debug, thiserror::Error)]
+pub enum DropError {
+    #[error(transparent)]
+    Sim(#[from] SimError),
+    #[error("drop scenario: {0}")]
+    Spec(String),
+    #[error("the rig has no backup bearings: there is nothing to drop onto")]
+    NoBackupBearings,
+    #[error("bearing {bearing}: {reason}")]
+    Severity { bearing: String, reason: String },
+}
+
+/// Per-bearing accumulator of [`DropAnalyzer`].
+#[derive(Debug, Clone)]
+struct BearingState {
+    name: String,
+    clearance_m: f64,
+    rotor_radius_m: f64,
+    race_radius_m: f64,
+    severity: EventSeverity,
+    regimes: RegimeClassifier,
+    first_contact_s: Option<f64>,
+    max_penetration_m: f64,
+    max_normal_force_n: f64,
+    matched_since_s: Option<f64>,
+    race_speed: f64,
+}
+
+/// Scores a drop from its samples as they come ([`DropAnalyzer::push`]):
+/// samples while the AMBs are on are skipped; the event starts with the
+/// first sample with the AMBs off and runs to the last sample pushed.
+#[derive(Debug, Clone)]
+pub struct DropAnalyzer {
+    bearings: Vec<BearingState>,
+    delevitation_s: f64,
+    fs_hz: f64,
+    event_samples: u64,
+    first_index: Option<u64>,
+    speed_at_delevitation: f64,
+    last_speed: f64,
+}
+
+impl DropAnalyzer {
+    /// For the backup bearings of `rig`, sampled at `fs_hz`, Vval window
+    /// `window` samples. The event starts at the first sample with the AMBs
+    /// off.
+    pub fn new(rig: &Rig, fs_hz: f64, window: u64) -> Result<DropAnalyzer, DropError> {
+        if rig.backup_bearings.is_empty() {
+            return Err(DropError::NoBackupBearings);
+        }
+        let bearings = rig
+            .backup_bearings
+            .iter()
+            .map(|b| {
+                let severity = EventSeverity::new(b.radial_clearance_m, window).map_err(|e| {
+                    DropError::Severity {
+                        bearing: b.name.clone(),
+                        reason: e.to_string(),
+                    }
+                })?;
+                Ok(BearingState {
+                    name: b.name.clone(),
+                    clearance_m: b.radial_clearance_m,
+                    rotor_radius_m: b.contact_radius_m,
+                    race_radius_m: b.contact_radius_m + b.radial_clearance_m,
+                    severity,
+                    regimes: RegimeClassifier::new(
+                        b.radial_clearance_m,
+                        fs_hz,
+                        RegimeParams::at_rate(fs_hz),
+                    ),
+                    first_contact_s: None,
+                    max_penetration_m: 0.0,
+                    max_normal_force_n: 0.0,
+                    matched_since_s: None,
+                    race_speed: 0.0,
+                })
+            })
+            .collect::<Result<Vec<_>, DropError>>()?;
+        Ok(DropAnalyzer {
+            bearings,
+            delevitation_s: f64::NAN,
+            fs_hz,
+            event_samples: 0,
+            first_index: None,
+            speed_at_delevitation: f64::NAN,
+            last_speed: f64::NAN,
+        })
+    }
+
+    /// Adds one simulated sample.
+    pub fn push(&mut self, s: &Sample) -> Result<(), DropError> {
+        // The event starts with the first sample that shows the AMBs off
+        // (a sample at the switch instant shows the state after it), as
+        // `analyze --start delevitation` reads a log.
+        if self.first_index.is_none() && s.amb_on {
+            return Ok(());
+        }
+        let first = *self.first_index.get_or_insert(s.index);
+        if self.event_samples == 0 {
+            self.delevitation_s = s.t_s;
+        }
+        if self.event_samples == 0 {
+            self.speed_at_delevitation = s.speed_rad_s;
+        }
+        self.event_samples += 1;
+        self.last_speed = s.speed_rad_s;
+        let t_event = (s.index - first) as f64 / self.fs_hz;
+        for (b, st) in self.bearings.iter_mut().enumerate() {
+            let [x, y] = s.backup_bearings[b];
+            st.severity
+                .push(s.index - first, x, y)
+                .map_err(|e| DropError::Severity {
+                    bearing: st.name.clone(),
+                    reason: format!("sample at t = {} s: {e}", s.t_s),
+                })?;
+            st.regimes.push(x, y);
+            let pen = s.penetration_m[b];
+            if pen > 0.0 && st.first_contact_s.is_none() {
+                st.first_contact_s = Some(t_event);
+            }
+            st.max_penetration_m = st.max_penetration_m.max(pen);
+            st.max_normal_force_n = st.max_normal_force_n.max(s.normal_force_n[b]);
+            let race = s.race_speed_rad_s[b];
+            st.race_speed = race;
+            let rotor_surface = s.speed_rad_s * st.rotor_radius_m;
+            let race_surface = race * st.race_radius_m;
+            let matched = st.first_contact_s.is_some()
+                && (race_surface - rotor_surface).abs()
+                    <= SPEED_MATCH_TOLERANCE * rotor_surface.abs();
+            if !matched {
+                st.matched_since_s = None;
+            } else if st.matched_since_s.is_none() {
+                st.matched_since_s = Some(t_event);
+            }
+        }
+        Ok(())
+    }
+
+    /// The figures.
+    pub fn finish(self) -> Result<DropSummary, DropError> {
+        let to_rpm = 30.0 / std::f64::consts::PI;
+        let fs = self.fs_hz;
+        let bearings = self
+            .bearings
+            .into_iter()
+            .map(|st| {
+                let report = st.severity.finish(fs).map_err(|e| DropError::Severity {
+                    bearing: st.name.clone(),
+                    reason: e.to_string(),
+                })?;
+                let regimes = st.regimes.finish().times;
+                Ok(BearingFigures {
+                    name: st.name,
+                    clearance_m: st.clearance_m,
+                    vval: report.vval_per_s,
+                    vvala: report.vvala_per_s,
+                    vval_sliding_max: report.vval_sliding_max_per_s,
+                    first_contact_s: st.first_contact_s,
+                    max_penetration_m: st.max_penetration_m,
+                    max_normal_force_n: st.max_normal_force_n,
+                    regimes,
+                    speed_match_s: st.matched_since_s,
+                    final_race_speed_rpm: st.race_speed * to_rpm,
+                })
+            })
+            .collect::<Result<Vec<_>, DropError>>()?;
+        Ok(DropSummary {
+            bearings,
+            delevitation_speed_rpm: self.speed_at_delevitation * to_rpm,
+            final_speed_rpm: self.last_speed * to_rpm,
+            delevitation_s: self.delevitation_s,
+            event_samples: self.event_samples,
+            fs_hz: fs,
+        })
+    }
+}
+
+/// Simulates the drop `spec` on `rig`, calling `on_sample` with every
+/// sample (levitated phase included, for a drop log), and scores it.
+pub fn run_drop(
+    rig: &Rig,
+    spec: &DropSpec,
+    mut on_sample: impl FnMut(&Sample),
+) -> Result<DropSummary, DropError> {
+    spec.check().map_err(DropError::Spec)?;
+    let scenario = spec.scenario()?;
+    let machine = Machine::from_rig(rig, &MachineOptions::default())?;
+    let fs = scenario.fs_hz.unwrap_or(machine.fs_hz());
+    let mut analyzer = DropAnalyzer::new(rig, fs, spec.window)?;
+    for s in Simulation::new(machine, &scenario)? {
+        let s = s?;
+        analyzer.push(&s)?;
+        on_sample(&s);
+    }
+    analyzer.finish()
+}
+
+/// SplitMix64 (Steele, Lea & Flood, 2014): a bijective mix of 64 bits, to
+/// derive independent seeds from `(seed, k)`.
+pub fn splitmix64(x: u64) -> u64 {
+    let mut z = x.wrapping_add(0x9e37_79b9_7f4a_7c15);
+    z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+    z ^ (z >> 31)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn spec_from_table_defaults_and_refusals() {
+        let t: toml::Table = toml::from_str("speed_rpm = 3000.0").unwrap();
+        let s = DropSpec::from_table(&t).unwrap();
+        assert_eq!(s, DropSpec::at_speed(3000.0));
+        let bad: toml::Table = toml::from_str("speed_rpm = 3000.0\nspeed = 1.0").unwrap();
+        let e = DropSpec::from_table(&bad).unwrap_err();
+        assert!(e.contains("speed"), "{e}");
+        let bad: toml::Table = toml::from_str("speed_rpm = 3000.0\nduration_s = -1.0").unwrap();
+        let e = DropSpec::from_table(&bad).unwrap_err();
+        assert!(e.contains("duration_s"), "{e}");
+        let missing: toml::Table = toml::from_str("duration_s = 1.0").unwrap();
+        let e = DropSpec::from_table(&missing).unwrap_err();
+        assert!(e.contains("speed_rpm"), "{e}");
+    }
+
+    #[test]
+    fn scenario_switches_at_delevitation() {
+        let mut d = DropSpec::at_speed(2000.0);
+        d.delevitation_s = 0.5;
+        d.duration_s = 2.0;
+        let s = d.scenario().unwrap();
+        assert_eq!(s.amb_off_s, Some(0.5));
+        assert_eq!(s.drive_off_s, Some(0.5));
+        assert_eq!(s.duration_s, 2.5);
+    }
+}
