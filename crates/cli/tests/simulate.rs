@@ -162,3 +162,66 @@ fn bad_options_and_overrides_are_refused_naming_them() {
     assert_eq!(o.status.code(), Some(1));
     assert!(common::stderr(&o).contains("/no/such/rig.toml"));
 }
+
+/// Relative spread (sample std / mean) of an ensemble figure.
+fn rel_spread(v: &serde_json::Value) -> f64 {
+    v["std"].as_f64().unwrap() / v["mean"].as_f64().unwrap()
+}
+
+/// `--ensemble`: a drop that settles (1000 rpm into rocking) gives the same
+/// figures whatever the tiny perturbation; a drop that is not settled (a
+/// fast drop, low friction, heavy unbalance: bouncing and forward whirl
+/// trade places) reports the spread, ten times larger, rather than one
+/// arbitrary value.
+#[test]
+fn ensemble_reports_spread_where_the_drop_is_multistable_and_none_where_settled() {
+    let ens = |speed: &str, sets: &[&str]| {
+        let mut args = vec![
+            "simulate",
+            "--rig",
+            DEFAULT_RIG,
+            "--speed-rpm",
+            speed,
+            "--delevitation-s",
+            "0.3",
+            "--duration",
+            "1.5",
+            "--ensemble",
+            "6",
+            "--json",
+        ];
+        for s in sets {
+            args.push("--set");
+            args.push(s);
+        }
+        json_ok(&args)
+    };
+    let settled = ens("1000", &[]);
+    let wild = ens(
+        "8000",
+        &[
+            "backup_bearings[*].friction_coefficient=0.05",
+            "unbalance[0].magnitude_kg_m=5e-4",
+        ],
+    );
+    assert_eq!(settled["succeeded"], 6);
+    assert_eq!(wild["succeeded"], 6);
+    let mut settled_max: f64 = 0.0;
+    let mut wild_max: f64 = 0.0;
+    for b in settled["bearings"].as_array().unwrap() {
+        let (v, va) = (rel_spread(&b["vval"]), rel_spread(&b["vvala"]));
+        assert!(v < 0.01 && va < 0.02, "settled drop spreads: {b}");
+        assert_eq!(b["dominant_regimes"], serde_json::json!({"rocking": 6}));
+        settled_max = settled_max.max(v).max(va);
+    }
+    for b in wild["bearings"].as_array().unwrap() {
+        let (v, va) = (rel_spread(&b["vval"]), rel_spread(&b["vvala"]));
+        wild_max = wild_max.max(v).max(va);
+    }
+    assert!(
+        wild_max > 0.04 && wild_max > 10.0 * settled_max,
+        "multistable spread {wild_max}, settled {settled_max}: {wild}"
+    );
+    // Each member's own figures are reported too.
+    assert_eq!(wild["members"].as_array().unwrap().len(), 6);
+}
