@@ -11,8 +11,10 @@
 //! * `backup_bearings[*].radial_clearance_m`, or `backup_bearings.radial_clearance_m`:
 //!   every element at once.
 //!
-//! The value is TOML (`1e7`, `true`, `"hertz"`, `[1, 2]`); a bare word that
-//! is not TOML is taken as a string. The changed document then goes through
+//! The value is TOML (`1e7`, `true`, `"hertz"`, `[1, 2]`, an inline table
+//! `{law = "linear", stiffness_n_m = 1e8}` that replaces a whole table, e.g.
+//! to switch a backup bearing's contact law with its own keys); a bare word
+//! that is not TOML is taken as a string. The changed document then goes through
 //! the same parsing and validation as a rig file, so an unknown key, a wrong
 //! type or an impossible value is refused with the key's path.
 
@@ -118,12 +120,16 @@ fn set_in(
         .ok_or_else(|| err("empty key path".into()))?;
     if rest.is_empty() && *sel == Selector::None {
         if let Some(old) = table.get(key) {
-            if old.is_table()
+            let old_is_table = old.is_table()
                 || old
                     .as_array()
-                    .is_some_and(|a| a.iter().any(Value::is_table))
-            {
-                return Err(err(format!("{key} is a table, not a value")));
+                    .is_some_and(|a| a.iter().any(Value::is_table));
+            let same_shape =
+                old.is_table() == value.is_table() && old.is_array() == value.is_array();
+            if old_is_table && !same_shape {
+                return Err(err(format!(
+                    "{key} is a table, not a value (replace it whole with an inline table: {key}={{key = value, ...}})"
+                )));
             }
         }
         table.insert(key.clone(), value.clone());
@@ -209,7 +215,42 @@ pub fn rig_with_overrides(text: &str, overrides: &[(String, Value)]) -> Result<R
         key: String::new(),
         reason: e.to_string(),
     })?;
-    Rig::from_toml_str(&text)
+    Rig::from_toml_str(&text).map_err(|e| match e {
+        // Switching a tagged table's kind (`contact.law`) keeps the old
+        // kind's keys, which the new one refuses: say how to do it.
+        RigError::Shape { key, reason }
+            if reason.contains("unknown field")
+                && overrides
+                    .iter()
+                    .any(|(p, _)| p.ends_with(".law") && p.contains(&key_tail(&key))) =>
+        {
+            RigError::Shape {
+                reason: format!(
+                    "{reason} (the other law's keys are still there: to switch the law, replace the whole table, e.g. --set '{}={{law = \"linear\", stiffness_n_m = 1e8, damping_n_s_m = 500}}')",
+                    table_path_of(overrides, &key)
+                ),
+                key,
+            }
+        }
+        other => other,
+    })
+}
+
+/// The last key of a path, without its selector: `contact` of
+/// `backup_bearings[0].contact`.
+fn key_tail(key: &str) -> String {
+    let last = key.rsplit('.').next().unwrap_or(key);
+    last.split('[').next().unwrap_or(last).to_string()
+}
+
+/// The table path of the `.law` override that touched `key`'s table.
+fn table_path_of(overrides: &[(String, Value)], key: &str) -> String {
+    overrides
+        .iter()
+        .find(|(p, _)| p.ends_with(".law") && p.contains(&key_tail(key)))
+        .and_then(|(p, _)| p.strip_suffix(".law"))
+        .unwrap_or(key)
+        .to_string()
 }
 
 #[cfg(test)]
@@ -241,6 +282,36 @@ mod tests {
         assert_eq!(r.disks[2].mass_kg, 3.5);
         let r = set("fs_hz", "20000").unwrap();
         assert_eq!(r.fs_hz, 20_000.0);
+    }
+
+    #[test]
+    fn a_whole_table_replaces_a_table_to_switch_the_contact_law() {
+        use crate::contact::NormalForceLaw;
+        let r = set(
+            "backup_bearings[*].contact",
+            r#"{law = "linear", stiffness_n_m = 1e8, damping_n_s_m = 500.0}"#,
+        )
+        .unwrap();
+        for b in &r.backup_bearings {
+            assert_eq!(
+                b.contact.law(),
+                NormalForceLaw::Linear {
+                    stiffness: 1e8,
+                    damping: 500.0
+                }
+            );
+        }
+        // A value cannot replace a table, nor a table a value.
+        let e = set("backup_bearings[0].contact", "3.0").unwrap_err();
+        assert!(e.to_string().contains("inline table"), "{e}");
+        assert!(set("fs_hz", "{a = 1}").is_err());
+        // Switching the law key alone names the fix.
+        let e = set("backup_bearings[*].contact.law", "\"hertz\"").unwrap_err();
+        let e = e.to_string();
+        assert!(
+            e.contains("unknown field") && e.contains("--set 'backup_bearings[*].contact={"),
+            "{e}"
+        );
     }
 
     #[test]
