@@ -20,7 +20,9 @@ use serde_json::{json, Value};
 use touchdown_droplog::writer::LogWriter;
 use touchdown_plot::{OrbitTrace, OrbitUnits};
 use touchdown_severity::regime::Regime;
-use touchdown_sim::drop::{DEFAULT_DELEVITATION_S, DEFAULT_DROP_DURATION_S, DEFAULT_WINDOW};
+use touchdown_sim::drop::{
+    DropStart, DEFAULT_DELEVITATION_S, DEFAULT_DROP_DURATION_S, DEFAULT_WINDOW,
+};
 use touchdown_sim::overrides::{parse_set, rig_with_overrides};
 use touchdown_sim::{run_drop, DropError, DropSpec, DropSummary, Rig, RigError, Sample};
 
@@ -51,6 +53,18 @@ pub struct DropOptions {
     /// Relative tolerance of the integrator (default: the simulator's).
     #[arg(long)]
     pub rtol: Option<f64>,
+    /// Start levitated at the static equilibrium (`equilibrium`: the shaft
+    /// sags between the AMBs), or straight, centred and at rest
+    /// (`centred`; with `--delevitation-s 0`, the textbook free fall).
+    #[arg(long, value_enum, default_value_t = StartArg::Equilibrium)]
+    pub start: StartArg,
+}
+
+/// `--start`.
+#[derive(clap::ValueEnum, Debug, Clone, Copy, PartialEq, Eq)]
+pub enum StartArg {
+    Equilibrium,
+    Centred,
 }
 
 fn bad(msg: impl std::fmt::Display) -> Failure {
@@ -71,6 +85,10 @@ impl DropOptions {
             window: DEFAULT_WINDOW,
             rtol: self.rtol,
             delevitation_jitter_s: self.delevitation_jitter_s,
+            start: match self.start {
+                StartArg::Equilibrium => DropStart::Equilibrium,
+                StartArg::Centred => DropStart::Centred,
+            },
         };
         spec.check().map_err(bad)?;
         Ok(spec)

@@ -225,3 +225,39 @@ fn ensemble_reports_spread_where_the_drop_is_multistable_and_none_where_settled(
     // Each member's own figures are reported too.
     assert_eq!(wild["members"].as_array().unwrap().len(), 6);
 }
+
+/// The textbook free fall through the CLI: straight, centred, at rest, AMBs
+/// off at t = 0: first contact at sqrt(2c/g) = 7.1392 ms (between samples:
+/// the penetration is interpolated), well within 0.5 %. From the levitated
+/// equilibrium the sagging shaft springs back as it falls and its ends
+/// (where the backup bearings are) touch earlier.
+#[test]
+fn free_fall_first_contact_at_sqrt_2c_over_g() {
+    let run = |start: &str| {
+        json_ok(&[
+            "simulate",
+            "--rig",
+            DEFAULT_RIG,
+            "--speed-rpm",
+            "0",
+            "--delevitation-s",
+            "0",
+            "--duration",
+            "0.02",
+            "--start",
+            start,
+            "--json",
+        ])
+    };
+    let want = (2.0f64 * 0.25e-3 / 9.81).sqrt();
+    let centred = run("centred");
+    for b in centred["bearings"].as_array().unwrap() {
+        let t = b["first_contact_s"].as_f64().unwrap();
+        assert!((t / want - 1.0).abs() < 0.005, "{t} vs {want}");
+    }
+    let sagging = run("equilibrium");
+    for b in sagging["bearings"].as_array().unwrap() {
+        let t = b["first_contact_s"].as_f64().unwrap();
+        assert!(t < want && t > 0.9 * want, "{t} vs {want}");
+    }
+}

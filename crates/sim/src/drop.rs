@@ -57,6 +57,24 @@ pub struct DropSpec {
     /// [`DropSpec::replicate`] uses it to perturb the drop's initial state.
     #[serde(default)]
     pub delevitation_jitter_s: f64,
+    /// The state the run starts from (default: levitated equilibrium).
+    #[serde(default)]
+    pub start: DropStart,
+}
+
+/// The state a drop run starts from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum DropStart {
+    /// Levitated at the static equilibrium under gravity: the AMBs carry
+    /// the weight and the shaft sags between them (its ends rise); released,
+    /// the shaft's bending springs back as it falls.
+    #[default]
+    Equilibrium,
+    /// Straight, centred and at rest (spinning at the set speed), the
+    /// controllers at zero: with `delevitation_s = 0` the textbook free
+    /// fall, first contact at `sqrt(2 c / g)`.
+    Centred,
 }
 
 /// The delevitation-time spread of an ensemble member, s: a tenth of a
@@ -84,6 +102,7 @@ impl DropSpec {
             window: DEFAULT_WINDOW,
             rtol: None,
             delevitation_jitter_s: 0.0,
+            start: DropStart::Equilibrium,
         }
     }
 
@@ -173,6 +192,10 @@ impl DropSpec {
         if let Some(r) = self.rtol {
             s.tolerances.rtol = r;
         }
+        s.start = match self.start {
+            DropStart::Equilibrium => crate::machine::Start::Equilibrium,
+            DropStart::Centred => crate::machine::Start::Centred,
+        };
         Ok(s)
     }
 }
@@ -194,7 +217,10 @@ pub struct BearingFigures {
     pub vvala: Option<f64>,
     /// Largest sliding-window Vval, 1/s.
     pub vval_sliding_max: f64,
-    /// First contact, s after delevitation (`None`: never touched).
+    /// First contact, s after delevitation (`None`: never touched): where
+    /// the sampled penetration, interpolated linearly between the last
+    /// sample with a gap and the first with contact, crosses zero; in
+    /// contact at delevitation: 0.
     pub first_contact_s: Option<f64>,
     /// Largest penetration of contact surface into race, m (0 when never
     /// touched).
@@ -321,6 +347,8 @@ struct BearingState {
     max_normal_force_n: f64,
     matched_since_s: Option<f64>,
     race_speed: f64,
+    /// Penetration at the previous sample of the event, m.
+    last_penetration_m: Option<f64>,
 }
 
 /// Scores a drop from its samples as they come ([`DropAnalyzer::push`]):
@@ -371,6 +399,7 @@ impl DropAnalyzer {
                     max_normal_force_n: 0.0,
                     matched_since_s: None,
                     race_speed: 0.0,
+                    last_penetration_m: None,
                 })
             })
             .collect::<Result<Vec<_>, DropError>>()?;
@@ -414,8 +443,16 @@ impl DropAnalyzer {
             st.regimes.push(x, y);
             let pen = s.penetration_m[b];
             if pen > 0.0 && st.first_contact_s.is_none() {
-                st.first_contact_s = Some(t_event);
+                // Between samples: where the penetration, linear between
+                // the last gap and the first overlap, crosses zero (the
+                // sampled instant alone would be up to 1/fs late).
+                let before = match st.last_penetration_m {
+                    Some(p0) if p0 <= 0.0 => p0 / (p0 - pen) / self.fs_hz,
+                    _ => 1.0 / self.fs_hz,
+                };
+                st.first_contact_s = Some((t_event - 1.0 / self.fs_hz + before).max(0.0));
             }
+            st.last_penetration_m = Some(pen);
             st.max_penetration_m = st.max_penetration_m.max(pen);
             st.max_normal_force_n = st.max_normal_force_n.max(s.normal_force_n[b]);
             let race = s.race_speed_rad_s[b];
