@@ -1,0 +1,263 @@
+//! `touchdown simulate` as a user runs it: the real binary on the shipped
+//! rig; its drop log read back by `touchdown analyze`.
+
+mod common;
+use common::{fails, json_ok, touchdown, DEFAULT_RIG};
+
+/// A short drop (0.2 s levitated, 0.3 s of drop): the figures simulate
+/// prints are those `analyze --start delevitation` computes from the drop
+/// log it wrote, bit for bit, and the log has the columns of DESIGN
+/// section 3 plus the per-bearing race speed, normal force, penetration
+/// and the AMB flag.
+#[test]
+fn simulate_figures_equal_analyze_of_its_drop_log() {
+    let dir = tempfile::tempdir().unwrap();
+    let log = dir.path().join("drop.csv");
+    let fig = dir.path().join("orbit.png");
+    let log_s = log.to_str().unwrap();
+    let sim = json_ok(&[
+        "simulate",
+        "--rig",
+        DEFAULT_RIG,
+        "--speed-rpm",
+        "3000",
+        "--delevitation-s",
+        "0.2",
+        "--duration",
+        "0.3",
+        "--out",
+        log_s,
+        "--plot",
+        fig.to_str().unwrap(),
+        "--json",
+    ]);
+    let png = std::fs::read(&fig).unwrap();
+    assert_eq!(&png[..8], b"\x89PNG\r\n\x1a\n");
+    let text = std::fs::read_to_string(&log).unwrap();
+    let header = text.lines().next().unwrap();
+    assert_eq!(
+        header,
+        "t,speed_rpm,bb_left_x,bb_left_y,bb_right_x,bb_right_y,\
+         bb_left_race_speed_rpm,bb_left_normal_force_n,bb_left_penetration_m,\
+         bb_right_race_speed_rpm,bb_right_normal_force_n,bb_right_penetration_m,amb_on"
+    );
+    assert_eq!(text.lines().count(), 1 + 5001);
+    let ana = json_ok(&[
+        "analyze",
+        log_s,
+        "--rig",
+        DEFAULT_RIG,
+        "--start",
+        "delevitation",
+        "--json",
+    ]);
+    assert_eq!(ana["event"]["start_s"].as_f64(), Some(0.2));
+    for (s, a) in sim["bearings"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .zip(ana["bearings"].as_array().unwrap())
+    {
+        assert_eq!(s["name"], a["name"]);
+        for k in ["vval", "vvala", "vval_sliding_max"] {
+            assert_eq!(s[k].as_f64(), a[k].as_f64(), "{k}: {s} vs {a}");
+        }
+        // The rotor fell and touched: first contact near sqrt(2c/g) =
+        // 7.1 ms (the AMBs held it a little below centre), with real force.
+        let first = s["first_contact_s"].as_f64().unwrap();
+        assert!(first > 0.004 && first < 0.0075, "{first}");
+        assert!(s["max_normal_force_n"].as_f64().unwrap() > 10.0);
+        let pen = s["max_penetration_m"].as_f64().unwrap();
+        assert!(pen > 0.0 && pen < 0.1 * 0.25e-3, "{pen}");
+        let r = &s["regimes"];
+        let total: f64 = [
+            "rocking_s",
+            "bouncing_s",
+            "forward_whirl_s",
+            "backward_whirl_s",
+            "free_s",
+        ]
+        .iter()
+        .map(|k| r[k].as_f64().unwrap())
+        .sum();
+        assert!((total - 0.3).abs() < 0.051, "{r}");
+    }
+    let end = sim["final_speed_rpm"].as_f64().unwrap();
+    assert!(end < 3000.0 && end > 2500.0, "{end}");
+    assert_eq!(
+        ana["event"]["speed_rpm_end"].as_f64(),
+        sim["final_speed_rpm"].as_f64()
+    );
+}
+
+#[test]
+fn same_seed_same_log() {
+    let dir = tempfile::tempdir().unwrap();
+    let run = |name: &str, seed: &str| {
+        let p = dir.path().join(name);
+        let o = touchdown(&[
+            "simulate",
+            "--rig",
+            DEFAULT_RIG,
+            "--speed-rpm",
+            "2000",
+            "--delevitation-s",
+            "0.1",
+            "--duration",
+            "0.1",
+            "--delevitation-jitter-s",
+            "1e-5",
+            "--seed",
+            seed,
+            "--out",
+            p.to_str().unwrap(),
+        ]);
+        assert!(o.status.success(), "{}", common::stderr(&o));
+        std::fs::read(p).unwrap()
+    };
+    let a = run("a.csv", "7");
+    let b = run("b.csv", "7");
+    let c = run("c.csv", "8");
+    assert!(a == b, "same seed, different logs");
+    assert!(a != c, "different seeds, same log");
+}
+
+#[test]
+fn bad_options_and_overrides_are_refused_naming_them() {
+    let base = ["simulate", "--rig", DEFAULT_RIG, "--speed-rpm", "3000"];
+    let with = |extra: &[&str]| -> Vec<String> {
+        base.iter()
+            .chain(extra)
+            .map(|s| s.to_string())
+            .collect::<Vec<_>>()
+    };
+    let check = |extra: &[&str], needles: &[&str]| {
+        let args = with(extra);
+        let args: Vec<&str> = args.iter().map(String::as_str).collect();
+        fails(&args, needles);
+    };
+    check(&["--duration=-1"], &["duration_s"]);
+    check(&["--delevitation-s", "nan"], &["delevitation_s"]);
+    check(
+        &["--set", "backup_bearings[*].friction_coefficient=-0.2"],
+        &["friction_coefficient"],
+    );
+    check(
+        &["--set", "backup_bearings[0].no_such_key=1"],
+        &["no_such_key"],
+    );
+    check(&["--set", "nonsense"], &["--set nonsense"]);
+    check(&["--ensemble", "1"], &["--ensemble"]);
+    fails(
+        &["simulate", "--rig", DEFAULT_RIG, "--speed-rpm", "inf"],
+        &["speed_rpm"],
+    );
+    let o = touchdown(&[
+        "simulate",
+        "--rig",
+        "/no/such/rig.toml",
+        "--speed-rpm",
+        "3000",
+    ]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(common::stderr(&o).contains("/no/such/rig.toml"));
+}
+
+/// Relative spread (sample std / mean) of an ensemble figure.
+fn rel_spread(v: &serde_json::Value) -> f64 {
+    v["std"].as_f64().unwrap() / v["mean"].as_f64().unwrap()
+}
+
+/// `--ensemble`: a drop that settles (1000 rpm into rocking) gives the same
+/// figures whatever the tiny perturbation; a drop that is not settled (a
+/// fast drop, low friction, heavy unbalance: bouncing and forward whirl
+/// trade places) reports the spread, ten times larger, rather than one
+/// arbitrary value.
+#[test]
+fn ensemble_reports_spread_where_the_drop_is_multistable_and_none_where_settled() {
+    let ens = |speed: &str, sets: &[&str]| {
+        let mut args = vec![
+            "simulate",
+            "--rig",
+            DEFAULT_RIG,
+            "--speed-rpm",
+            speed,
+            "--delevitation-s",
+            "0.3",
+            "--duration",
+            "1.5",
+            "--ensemble",
+            "6",
+            "--json",
+        ];
+        for s in sets {
+            args.push("--set");
+            args.push(s);
+        }
+        json_ok(&args)
+    };
+    let settled = ens("1000", &[]);
+    let wild = ens(
+        "8000",
+        &[
+            "backup_bearings[*].friction_coefficient=0.05",
+            "unbalance[0].magnitude_kg_m=5e-4",
+        ],
+    );
+    assert_eq!(settled["succeeded"], 6);
+    assert_eq!(wild["succeeded"], 6);
+    let mut settled_max: f64 = 0.0;
+    let mut wild_max: f64 = 0.0;
+    for b in settled["bearings"].as_array().unwrap() {
+        let (v, va) = (rel_spread(&b["vval"]), rel_spread(&b["vvala"]));
+        assert!(v < 0.01 && va < 0.02, "settled drop spreads: {b}");
+        assert_eq!(b["dominant_regimes"], serde_json::json!({"rocking": 6}));
+        settled_max = settled_max.max(v).max(va);
+    }
+    for b in wild["bearings"].as_array().unwrap() {
+        let (v, va) = (rel_spread(&b["vval"]), rel_spread(&b["vvala"]));
+        wild_max = wild_max.max(v).max(va);
+    }
+    assert!(
+        wild_max > 0.04 && wild_max > 10.0 * settled_max,
+        "multistable spread {wild_max}, settled {settled_max}: {wild}"
+    );
+    // Each member's own figures are reported too.
+    assert_eq!(wild["members"].as_array().unwrap().len(), 6);
+}
+
+/// The textbook free fall through the CLI: straight, centred, at rest, AMBs
+/// off at t = 0: first contact at sqrt(2c/g) = 7.1392 ms (between samples:
+/// the penetration is interpolated), well within 0.5 %. From the levitated
+/// equilibrium the sagging shaft springs back as it falls and its ends
+/// (where the backup bearings are) touch earlier.
+#[test]
+fn free_fall_first_contact_at_sqrt_2c_over_g() {
+    let run = |start: &str| {
+        json_ok(&[
+            "simulate",
+            "--rig",
+            DEFAULT_RIG,
+            "--speed-rpm",
+            "0",
+            "--delevitation-s",
+            "0",
+            "--duration",
+            "0.02",
+            "--start",
+            start,
+            "--json",
+        ])
+    };
+    let want = (2.0f64 * 0.25e-3 / 9.81).sqrt();
+    let centred = run("centred");
+    for b in centred["bearings"].as_array().unwrap() {
+        let t = b["first_contact_s"].as_f64().unwrap();
+        assert!((t / want - 1.0).abs() < 0.005, "{t} vs {want}");
+    }
+    let sagging = run("equilibrium");
+    for b in sagging["bearings"].as_array().unwrap() {
+        let t = b["first_contact_s"].as_f64().unwrap();
+        assert!(t < want && t > 0.9 * want, "{t} vs {want}");
+    }
+}
