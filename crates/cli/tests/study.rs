@@ -572,7 +572,6 @@ fn shipped_studies_validate() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../configs/studies");
     let expect = [
         ("support-stiffness-damping.toml", 1200),
-        ("delevitation-angle.toml", 72),
         ("friction.toml", 60),
         ("race-inertia.toml", 15),
         ("unbalance.toml", 15),
