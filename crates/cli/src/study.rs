@@ -326,16 +326,23 @@ fn run_cmd(a: &RunArgs) -> Result<(), Failure> {
         ShardSource::Given => format!(", shard {shard}"),
         ShardSource::Env { variable, value } => format!(", shard {shard} ({variable}={value})"),
     };
+    let rate = if summary.ran == 0 {
+        String::new()
+    } else {
+        format!(
+            " in {wall:.1} s ({:.2} runs/s on {threads} thread{})",
+            summary.ran as f64 / wall.max(1e-9),
+            if threads == 1 { "" } else { "s" }
+        )
+    };
     println!(
-        "study \"{}\": {} runs{from}: {} in this shard, {} already done, {} run now ({} failed) in {wall:.1} s ({:.2} runs/s on {threads} thread{})",
+        "study \"{}\": {} runs{from}: {} in this shard, {} already done, {} run now ({} failed){rate}",
         spec.name,
         plan.runs.len(),
         summary.in_shard,
         summary.skipped,
         summary.ran,
         summary.failed,
-        if wall > 0.0 { summary.ran as f64 / wall } else { 0.0 },
-        if threads == 1 { "" } else { "s" },
     );
     println!("results: {}", out.join("results.csv").display());
     Ok(())

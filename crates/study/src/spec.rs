@@ -48,7 +48,19 @@ pub enum Combine {
     Zip,
 }
 
-/// A range of values.
+/// A linear range's value without the last bits of rounding error of
+/// `from + u (to - from)`: the nearest double to `v` rounded to 12
+/// significant digits (0.075, not 0.07500000000000001), and 0 where `v` is
+/// zero but for rounding (below 1e-12 of the range's `scale`).
+fn tidy(v: f64, scale: f64) -> f64 {
+    if v.abs() < scale * 1e-12 {
+        return 0.0;
+    }
+    format!("{v:.11e}").parse().unwrap_or(v)
+}
+
+/// A range of values: `count` values from `from` to `to` (both included),
+/// evenly spaced, or for `log` evenly spaced in `ln`.
 #[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Range {
@@ -152,7 +164,7 @@ impl Axis {
                     let v = if log {
                         (r.from.ln() + u * (r.to.ln() - r.from.ln())).exp()
                     } else {
-                        r.from + u * (r.to - r.from)
+                        tidy(r.from + u * (r.to - r.from), r.from.abs().max(r.to.abs()))
                     };
                     // Exact end points.
                     let v = if i == 0 {
@@ -297,5 +309,46 @@ impl StudySpec {
             h = h.wrapping_mul(0x0100_0000_01b3);
         }
         format!("{h:016x}")
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn axis(range: &str) -> Vec<f64> {
+        let a: AxisValues = toml::from_str(&format!("path = \"x\"\n{range}")).unwrap();
+        Axis::expand(&a)
+            .unwrap()
+            .values
+            .iter()
+            .map(|v| v.as_float().unwrap())
+            .collect()
+    }
+
+    #[test]
+    fn ranges_are_evenly_spaced_with_exact_decimals() {
+        // 0.05, 0.075, ..., 0.4: each the double nearest to the decimal
+        // (50 + 25 k) / 1000 (one correctly rounded division).
+        let v = axis("linear = { from = 0.05, to = 0.4, count = 15 }");
+        let exact: Vec<f64> = (0..15).map(|k| (50 + 25 * k) as f64 / 1000.0).collect();
+        assert_eq!(v, exact);
+        assert_eq!(
+            axis("linear = { from = -0.3, to = 0.3, count = 3 }"),
+            [-0.3, 0.0, 0.3]
+        );
+        let v = axis("linear = { from = 0.0, to = 345.0, count = 24 }");
+        assert_eq!(v, (0..24).map(|k| 15.0 * k as f64).collect::<Vec<_>>());
+        // Thirds stay thirds (to 12 digits, the nearest double of that).
+        let v = axis("linear = { from = 1.0, to = 2.0, count = 4 }");
+        assert!((v[1] - 4.0 / 3.0).abs() < 1e-11 && v[3] == 2.0, "{v:?}");
+        // A log range: a constant ratio, exact end points.
+        let v = axis("log = { from = 1e6, to = 1e8, count = 20 }");
+        assert_eq!((v[0], v[19]), (1e6, 1e8));
+        let ratio = 100f64.powf(1.0 / 19.0);
+        for w in v.windows(2) {
+            assert!((w[1] / w[0] - ratio).abs() < 1e-12 * ratio);
+        }
+        assert_eq!(axis("linear = { from = 2.5, to = 7.0, count = 1 }"), [2.5]);
     }
 }
