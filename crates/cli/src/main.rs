@@ -34,7 +34,7 @@ enum Command {
     /// Simulate a drop: its drop log, Vval and Vvala per backup bearing,
     /// whirl regimes, orbit plot; `--ensemble N` for multistable drops.
     Simulate(simulate::SimulateArgs),
-    /// Parametric studies: merge shards, plot results.
+    /// Parametric studies: check and run study files (sharded, resumable), merge shards, plot results.
     #[command(subcommand)]
     Study(study::StudyCommand),
     /// The live monitor daemon (`--config FILE`), or a command to a running one.

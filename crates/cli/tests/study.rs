@@ -831,3 +831,58 @@ fn k8s_indexed_job_and_merge_job_run_the_study() {
         .join("support/figures/study-final_speed_rpm.png")
         .exists());
 }
+
+/// A one-axis study with replicates plots a line per bearing for every
+/// figure (the replicates' mean and spread), one file per figure.
+#[test]
+fn one_axis_study_plots_a_line_per_bearing() {
+    let dir = tempfile::tempdir().unwrap();
+    let study = study_file(
+        dir.path(),
+        "friction",
+        r#"
+replicates = 2
+[scenario]
+speed_rpm = 5000.0
+delevitation_s = 0.05
+duration_s = 0.1
+[[axes]]
+path = "backup_bearings[*].friction_coefficient"
+linear = { from = 0.1, to = 0.3, count = 3 }
+"#,
+    );
+    let out = dir.path().join("out");
+    study_run(&study, &out, &[]);
+    let o = touchdown(&[
+        "study",
+        "plot",
+        s(&out),
+        "--out",
+        s(&dir.path().join("f.svg")),
+    ]);
+    assert!(o.status.success(), "{}", common::stderr(&o));
+    let (head, _) = table(&out);
+    let figures: Vec<&str> = head
+        .iter()
+        .filter_map(|h| h.strip_prefix("bb_left."))
+        .chain(["final_speed_rpm"])
+        .collect();
+    for f in &figures {
+        let svg = std::fs::read_to_string(dir.path().join(format!("f-{f}.svg")))
+            .unwrap_or_else(|e| panic!("f-{f}.svg: {e}"));
+        if *f != "final_speed_rpm" {
+            assert!(svg.contains("bb_left") && svg.contains("bb_right"), "{f}");
+        }
+    }
+    let written = std::fs::read_dir(dir.path())
+        .unwrap()
+        .filter(|e| {
+            e.as_ref()
+                .unwrap()
+                .path()
+                .extension()
+                .is_some_and(|x| x == "svg")
+        })
+        .count();
+    assert_eq!(written, figures.len());
+}

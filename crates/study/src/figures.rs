@@ -133,8 +133,10 @@ pub fn metric_label(name: &str) -> String {
     }
 }
 
-/// Draws the study in `dir`: one figure per metric in `metrics` (all when
-/// empty). Returns the files written.
+/// Draws the study in `dir` for the metrics in `metrics` (all when empty):
+/// for two or more axes a heat map per metric; for one axis or zipped axes
+/// a line plot per figure with a line per bearing (`bb_left.vval` and
+/// `bb_right.vval` in `FIG-vval`). Returns the files written.
 pub fn plot_study(dir: &Path, out: &Path, metrics: &[String]) -> Result<Vec<PathBuf>, FigureError> {
     touchdown_plot::OutputFormat::from_path(out)?;
     let (m, records) = read_results(dir)?;
@@ -162,80 +164,104 @@ pub fn plot_study(dir: &Path, out: &Path, metrics: &[String]) -> Result<Vec<Path
     };
     let values = numeric_values(dir, &m, &records)?;
     let log = |a: usize| m.log_axes.get(a).copied().unwrap_or(false);
-    let single = chosen.len() == 1;
     let mut written = vec![];
     let line_mode = m.axes.len() == 1 || m.combine == "zip";
+    if line_mode {
+        // One figure per figure name, a line per bearing: `bb_left.vval`
+        // and `bb_right.vval` together in FIG-vval.
+        let mut groups: Vec<(String, Vec<usize>)> = Vec::new();
+        for &k in &chosen {
+            let name = &m.metrics[k];
+            let figure = name.split_once('.').map_or(name.as_str(), |(_, f)| f);
+            match groups.iter_mut().find(|(g, _)| g == figure) {
+                Some((_, ks)) => ks.push(k),
+                None => groups.push((figure.to_string(), vec![k])),
+            }
+        }
+        let single = groups.len() == 1;
+        let xs = unique(&values, 0);
+        for (figure, ks) in &groups {
+            let series: Vec<StudyLine> = ks
+                .iter()
+                .map(|&k| {
+                    let st = stats(&records, &values, k);
+                    let mut y = vec![f64::NAN; xs.len()];
+                    let mut e = vec![0.0; xs.len()];
+                    for (key, (mean, sd)) in &st {
+                        if let Some(i) = xs.iter().position(|&x| x == key[0].0) {
+                            y[i] = *mean;
+                            e[i] = if sd.is_finite() { *sd } else { 0.0 };
+                        }
+                    }
+                    let name = &m.metrics[k];
+                    StudyLine {
+                        label: name
+                            .split_once('.')
+                            .map_or(name.clone(), |(bearing, _)| bearing.to_string()),
+                        y,
+                        spread: e.iter().any(|&s| s > 0.0).then_some(e),
+                    }
+                })
+                .collect();
+            let path = out_path(out, figure, single);
+            line_plot(
+                &path,
+                &format!("{}: {figure}", m.study),
+                &m.axes[0],
+                &xs,
+                log(0),
+                &metric_label(figure),
+                &series,
+            )?;
+            written.push(path);
+        }
+        return Ok(written);
+    }
+    let single = chosen.len() == 1;
     for &k in &chosen {
         let name = &m.metrics[k];
         let st = stats(&records, &values, k);
         let path = out_path(out, name, single);
         let title = format!("{}: {name}", m.study);
-        if line_mode {
-            let xs = unique(&values, 0);
-            let mut y = vec![f64::NAN; xs.len()];
-            let mut e = vec![0.0; xs.len()];
-            for (key, (mean, sd)) in &st {
-                if let Some(i) = xs.iter().position(|&x| x == key[0].0) {
-                    y[i] = *mean;
-                    e[i] = if sd.is_finite() { *sd } else { 0.0 };
-                }
+        let xs = unique(&values, 0);
+        let ys = unique(&values, 1);
+        // Panels: every combination of the remaining axes' values.
+        let mut panels: BTreeMap<Vec<OrdF64>, Vec<Vec<f64>>> = BTreeMap::new();
+        for (key, (mean, _)) in &st {
+            let z = panels
+                .entry(key[2..].to_vec())
+                .or_insert_with(|| vec![vec![f64::NAN; xs.len()]; ys.len()]);
+            let ix = xs.iter().position(|&x| x == key[0].0);
+            let iy = ys.iter().position(|&y| y == key[1].0);
+            if let (Some(ix), Some(iy)) = (ix, iy) {
+                z[iy][ix] = *mean;
             }
-            let spread = e.iter().any(|&s| s > 0.0).then_some(e);
-            let series = [StudyLine {
-                label: name.clone(),
-                y,
-                spread,
-            }];
-            line_plot(
-                &path,
-                &title,
-                &m.axes[0],
-                &xs,
-                log(0),
-                &metric_label(name),
-                &series,
-            )?;
-        } else {
-            let xs = unique(&values, 0);
-            let ys = unique(&values, 1);
-            // Panels: every combination of the remaining axes' values.
-            let mut panels: BTreeMap<Vec<OrdF64>, Vec<Vec<f64>>> = BTreeMap::new();
-            for (key, (mean, _)) in &st {
-                let z = panels
-                    .entry(key[2..].to_vec())
-                    .or_insert_with(|| vec![vec![f64::NAN; xs.len()]; ys.len()]);
-                let ix = xs.iter().position(|&x| x == key[0].0);
-                let iy = ys.iter().position(|&y| y == key[1].0);
-                if let (Some(ix), Some(iy)) = (ix, iy) {
-                    z[iy][ix] = *mean;
-                }
-            }
-            let panels: Vec<HeatmapPanel> = panels
-                .into_iter()
-                .map(|(rest, z)| HeatmapPanel {
-                    title: if rest.is_empty() {
-                        name.clone()
-                    } else {
-                        rest.iter()
-                            .zip(&m.axes[2..])
-                            .map(|(v, a)| format!("{a} = {}", v.0))
-                            .collect::<Vec<_>>()
-                            .join(", ")
-                    },
-                    z,
-                })
-                .collect();
-            let axes = HeatmapAxes {
-                x_label: m.axes[0].clone(),
-                x_values: xs,
-                x_log: log(0),
-                y_label: m.axes[1].clone(),
-                y_values: ys,
-                y_log: log(1),
-                z_label: metric_label(name),
-            };
-            heatmap_plot(&path, &title, &axes, &panels)?;
         }
+        let panels: Vec<HeatmapPanel> = panels
+            .into_iter()
+            .map(|(rest, z)| HeatmapPanel {
+                title: if rest.is_empty() {
+                    name.clone()
+                } else {
+                    rest.iter()
+                        .zip(&m.axes[2..])
+                        .map(|(v, a)| format!("{a} = {}", v.0))
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                },
+                z,
+            })
+            .collect();
+        let axes = HeatmapAxes {
+            x_label: m.axes[0].clone(),
+            x_values: xs,
+            x_log: log(0),
+            y_label: m.axes[1].clone(),
+            y_values: ys,
+            y_log: log(1),
+            z_label: metric_label(name),
+        };
+        heatmap_plot(&path, &title, &axes, &panels)?;
         written.push(path);
     }
     Ok(written)
