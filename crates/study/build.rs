@@ -19,6 +19,21 @@ fn main() {
         "cargo:rustc-env=TOUCHDOWN_GIT_COMMIT={commit}{}",
         if dirty { "-dirty" } else { "" }
     );
-    println!("cargo:rerun-if-changed=../../.git/HEAD");
-    println!("cargo:rerun-if-changed=../../.git/index");
+    // The git directory of this checkout (in a `git worktree` it is not
+    // ../../.git, and a path that does not exist reruns this script on
+    // every build).
+    let git_dir = std::process::Command::new("git")
+        .args(["rev-parse", "--absolute-git-dir"])
+        .output()
+        .ok()
+        .filter(|o| o.status.success())
+        .map(|o| String::from_utf8_lossy(&o.stdout).trim().to_string());
+    match git_dir {
+        Some(dir) => {
+            println!("cargo:rerun-if-changed={dir}/HEAD");
+            println!("cargo:rerun-if-changed={dir}/index");
+        }
+        // Not a git checkout (a source tarball): nothing to watch.
+        None => println!("cargo:rerun-if-changed=build.rs"),
+    }
 }
