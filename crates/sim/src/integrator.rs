@@ -169,6 +169,14 @@ pub trait DenseStepper {
     /// Restarts from `(t, y)` (after a discontinuity). The step size is
     /// chosen afresh.
     fn restart<S: OdeSystem>(&mut self, system: &mut S, t: f64, y: &[f64]);
+    /// Continues from the current `(t, y)` after a jump of `f` there (a
+    /// piecewise-constant input changed, the state did not): like
+    /// [`Self::restart`], but a method may keep its step size, since the
+    /// solution itself is as smooth as before. The default restarts.
+    fn resume<S: OdeSystem>(&mut self, system: &mut S) {
+        let (t, y) = (self.t(), self.y().to_vec());
+        self.restart(system, t, &y);
+    }
     /// Takes one accepted step, not beyond `t_max` (rejected attempts are
     /// retried internally). Returns the new time.
     fn step<S: OdeSystem>(&mut self, system: &mut S, t_max: f64) -> Result<f64, IntegratorError>;
@@ -358,6 +366,24 @@ impl DenseStepper for Dopri5 {
             c.iter_mut().for_each(|v| *v = 0.0);
         }
         self.started = true;
+    }
+
+    /// Re-evaluates the first stage at the current point (FSAL no longer
+    /// holds across the jump) and keeps the step size and the controller's
+    /// memory; the dense output becomes the constant state.
+    fn resume<S: OdeSystem>(&mut self, system: &mut S) {
+        if !self.started {
+            let y = self.y.clone();
+            self.restart(system, self.t, &y);
+            return;
+        }
+        system.rhs(self.t, &self.y, &mut self.k[0]);
+        self.stats.evaluations += 1;
+        self.t_old = self.t;
+        self.cont[0].copy_from_slice(&self.y);
+        for c in &mut self.cont[1..] {
+            c.iter_mut().for_each(|v| *v = 0.0);
+        }
     }
 
     fn step<S: OdeSystem>(&mut self, system: &mut S, t_max: f64) -> Result<f64, IntegratorError> {

@@ -27,7 +27,9 @@
 //! And the pieces of the drop (issue 4), each a pure force law tested on its
 //! own: [`contact`] (normal force laws, restitution), [`friction`]
 //! (regularised Coulomb, Stribeck), [`surface`] (non-circular surfaces),
-//! [`bearing`] (inner race, contact kinematics, power balance).
+//! [`bearing`] (inner race, contact kinematics, power balance), [`brake`]
+//! (the active brake's torque profile) and [`sensor`] (what the sensors
+//! report: runout, held Gaussian noise, ADC quantisation).
 //!
 //! Conventions: SI units; `z` along the shaft axis; `x`, `y` lateral,
 //! right-handed; nodal DOF `[x, y, theta_x, theta_y]` with `theta_y = dx/dz`
@@ -38,6 +40,7 @@ pub mod amb;
 pub mod assembly;
 pub mod beam;
 pub mod bearing;
+pub mod brake;
 pub mod closed_loop;
 pub mod contact;
 pub mod disk;
@@ -49,6 +52,7 @@ pub mod modal;
 pub mod overrides;
 pub mod reduction;
 pub mod rig;
+pub mod sensor;
 pub mod summary;
 pub mod surface;
 pub mod unbalance;

@@ -71,10 +71,12 @@ use nalgebra::{Complex, DMatrix, DVector};
 use crate::amb::AmbAxis;
 use crate::assembly::{dof_index, Dof, ModelError, RotorModel};
 use crate::bearing::{BackupContact, ContactForces, ContactKinematics, InnerRace};
+use crate::brake::Brake;
 use crate::contact::{ContactState, MIN_IMPACT_VELOCITY};
 use crate::integrator::{DenseStepper, Dopri5, IntegratorError, OdeSystem, Sampler, Tolerances};
 use crate::reduction::{ModalBasis, ReductionError};
 use crate::rig::{Drag, Drive, Rig, RigError};
+use crate::sensor::{Adc, SensorModel, SensorNoise};
 use crate::summary::RigSummary;
 use crate::unbalance::Orbit;
 
@@ -232,6 +234,8 @@ struct AmbRt {
     axis: AmbAxis,
     amb_point: usize,
     sensor_point: usize,
+    /// Index of its sensor plane among the sensors.
+    sensor: usize,
     setpoint: [f64; 2],
 }
 
@@ -272,6 +276,19 @@ pub struct Machine {
     total_mass: f64,
     drive: Drive,
     drag: Drag,
+    brake: Brake,
+    /// The brake is on (a flag set at its start time, like the switches).
+    brake_on: bool,
+    /// Sensing surfaces, noise and ADC ([`crate::sensor`]).
+    sensors: SensorModel,
+    /// The held part of each sensor axis's signal over the current sensor
+    /// interval (noise plus quantisation error), m: `held[2 s + axis]`.
+    held: Vec<f64>,
+    /// The sensor interval `held` belongs to.
+    held_interval: Option<u64>,
+    /// Scratch: what each sensor axis adds to the displacement (held part
+    /// plus runout), m.
+    sensor_offset: Vec<f64>,
     fs_hz: f64,
     basis: ModalBasis,
     /// `Phi^T M` (r x n): modal coordinates of a physical displacement.
@@ -432,10 +449,11 @@ impl Machine {
         let mut ambs = Vec::new();
         for (i, a) in rig.ambs.iter().enumerate() {
             let amb_point = add(a.name.clone(), PointKind::Amb, a.z_m)?;
-            let sensor_point = sensor_points
+            let (sensor, sensor_point) = sensor_points
                 .iter()
-                .find(|(n, _)| *n == a.sensor)
-                .map(|(_, p)| *p)
+                .enumerate()
+                .find(|(_, (n, _))| *n == a.sensor)
+                .map(|(s, (_, p))| (s, *p))
                 .ok_or_else(|| {
                     ModelError::Rig(RigError::Invalid {
                         key: format!("ambs[{i}].sensor"),
@@ -447,6 +465,7 @@ impl Machine {
                 axis: AmbAxis::of(a),
                 amb_point,
                 sensor_point,
+                sensor,
                 setpoint: [a.setpoint_x_m, a.setpoint_y_m],
             });
         }
@@ -516,6 +535,19 @@ impl Machine {
             total_mass: summary.total_mass_kg,
             drive: rig.drive,
             drag: rig.drag,
+            brake: rig.brake.brake(),
+            brake_on: false,
+            sensors: SensorModel::new(
+                rig.sensors
+                    .iter()
+                    .map(|s| crate::rig::surface_of(&s.surface))
+                    .collect(),
+                rig.backup_bearings.len(),
+                rig.fs_hz,
+            ),
+            held: vec![0.0; 2 * rig.sensors.len()],
+            held_interval: None,
+            sensor_offset: vec![0.0; 2 * rig.sensors.len()],
             fs_hz: rig.fs_hz,
             mode_frequencies_rad_s: basis.frequencies_rad_s.clone(),
             basis,
@@ -660,6 +692,17 @@ impl Machine {
     /// gain, where the proportional gain balances the load; the drive at the
     /// set speed. Returns the full state vector.
     pub fn equilibrium(&self, speed_rad_s: f64) -> Result<Vec<f64>, SimError> {
+        let setpoints: Vec<[f64; 2]> = self.ambs.iter().map(|a| a.setpoint).collect();
+        self.equilibrium_with(speed_rad_s, &setpoints)
+    }
+
+    /// [`Machine::equilibrium`] with the AMB set-points `setpoints` (one
+    /// `[x, y]` per AMB plane) instead of the machine's.
+    fn equilibrium_with(
+        &self,
+        speed_rad_s: f64,
+        setpoints: &[[f64; 2]],
+    ) -> Result<Vec<f64>, SimError> {
         let r = self.layout.modes;
         let na = self.ambs.len();
         let m = r + 2 * na;
@@ -672,10 +715,10 @@ impl Machine {
             rhs[i] = self.gravity[i];
         }
         let row = |p: usize, axis: usize| &self.rows[(2 * p + axis) * r..(2 * p + axis + 1) * r];
-        for (k, amb) in self.ambs.iter().enumerate() {
+        for (k, (amb, setpoint)) in self.ambs.iter().zip(setpoints).enumerate() {
             let gi = amb.axis.gains;
             let pid = amb.axis.pid;
-            for axis in 0..2 {
+            for (axis, &setpoint) in setpoint.iter().enumerate() {
                 let c = r + 2 * k + axis;
                 let (ra, rs) = (row(amb.amb_point, axis), row(amb.sensor_point, axis));
                 // K eta - Phi_a^T (k_s x_a + k_i i) = f_g, i = -(kp e + ki z).
@@ -685,14 +728,14 @@ impl Machine {
                         a[(i, j)] += ra[i] * gi.current_gain_n_a * pid.kp_a_m * rs[j];
                     }
                     a[(i, c)] += ra[i] * gi.current_gain_n_a * pid.ki_a_m_s;
-                    rhs[i] += ra[i] * gi.current_gain_n_a * pid.kp_a_m * amb.setpoint[axis];
+                    rhs[i] += ra[i] * gi.current_gain_n_a * pid.kp_a_m * setpoint;
                 }
                 if pid.ki_a_m_s > 0.0 {
                     // z' = e = 0: the sensor sits at its set-point.
                     for j in 0..r {
                         a[(c, j)] = rs[j];
                     }
-                    rhs[c] = amb.setpoint[axis];
+                    rhs[c] = setpoint;
                 } else {
                     a[(c, c)] = 1.0;
                 }
@@ -705,10 +748,10 @@ impl Machine {
         let l = self.layout;
         let mut y = vec![0.0; l.dim()];
         y[..r].copy_from_slice(&sol.as_slice()[..r]);
-        for (k, amb) in self.ambs.iter().enumerate() {
-            for axis in 0..2 {
+        for (k, (amb, setpoint)) in self.ambs.iter().zip(setpoints).enumerate() {
+            for (axis, &setpoint) in setpoint.iter().enumerate() {
                 let z = sol[r + 2 * k + axis];
-                let e = self.point_displacement(amb.sensor_point, &y)[axis] - amb.setpoint[axis];
+                let e = self.point_displacement(amb.sensor_point, &y)[axis] - setpoint;
                 y[l.amb_integral(k, axis)] = z;
                 y[l.amb_filter(k, axis)] = e;
                 y[l.amb_current(k, axis)] = amb.axis.command(e, z, e);
@@ -717,6 +760,57 @@ impl Machine {
         y[l.spin()] = speed_rad_s;
         y[l.drive_integral()] = self.drag_torque(speed_rad_s);
         Ok(y)
+    }
+
+    /// The AMB set-points (one `[x, y]` per AMB plane, m) that hold the
+    /// rotor centre at `targets` (one `[x, y]` per backup bearing, m) at the
+    /// backup-bearing planes in the static equilibrium.
+    ///
+    /// The equilibrium of the linearised machine ([`Machine::equilibrium`])
+    /// is affine in the set-points: the backup-plane centres are
+    /// `p = p_0 + G s`, with `p_0` those of zero set-points (the sag of the
+    /// shaft between sensors and backup bearings under gravity) and the
+    /// columns of `G` the response to each unit set-point, found by solving
+    /// the equilibrium once per set-point. The set-points are
+    /// `s = G^+ (targets - p_0)` with the pseudo-inverse `G^+`: exact with
+    /// as many AMB planes as backup bearings (the usual two and two, where
+    /// the rotor line through the two targets is bent by the sag exactly as
+    /// the set-points allow for), least squares with more backup bearings,
+    /// the smallest set-points with more AMBs.
+    pub fn setpoints_for_backup_targets(
+        &self,
+        targets: &[[f64; 2]],
+    ) -> Result<Vec<[f64; 2]>, SimError> {
+        let (na, nb) = (self.ambs.len(), self.backups.len());
+        let backup_centres = |y: &[f64]| -> Vec<f64> {
+            (0..nb)
+                .flat_map(|b| self.point_displacement(self.backups[b].point, y))
+                .collect()
+        };
+        let mut sp = vec![[0.0; 2]; na];
+        let p0 = backup_centres(&self.equilibrium_with(0.0, &sp)?);
+        let mut g = DMatrix::<f64>::zeros(2 * nb, 2 * na);
+        // A unit of 1e-4 m keeps the columns at the scale of the answer.
+        let unit = 1e-4;
+        for k in 0..na {
+            for axis in 0..2 {
+                sp[k][axis] = unit;
+                let p = backup_centres(&self.equilibrium_with(0.0, &sp)?);
+                sp[k][axis] = 0.0;
+                for i in 0..2 * nb {
+                    g[(i, 2 * k + axis)] = (p[i] - p0[i]) / unit;
+                }
+            }
+        }
+        let rhs = DVector::<f64>::from_iterator(
+            2 * nb,
+            (0..2 * nb).map(|i| targets[i / 2][i % 2] - p0[i]),
+        );
+        let s = g
+            .svd(true, true)
+            .solve(&rhs, 1e-12)
+            .map_err(|_| SimError::NoEquilibrium)?;
+        Ok((0..na).map(|k| [s[2 * k], s[2 * k + 1]]).collect())
     }
 
     /// The integrator's per-state tolerances for the stated accuracy `tol`
@@ -795,7 +889,38 @@ impl Machine {
             normal_force_n.push(f.normal);
             race_speed_rad_s.push(y[l.race_speed(b)]);
         }
+        // What the sensors report (see crate::sensor): the displacement,
+        // the runout, the noise of this sensor interval, through the ADC.
+        let sensors = of(PointKind::Sensor);
+        let backup_bearings = of(PointKind::BackupBearing);
+        let phi = y[l.angle()];
+        let noise = if self.sensors.noise.is_some() {
+            self.sensors.noise_of(self.sensors.clock.interval_of(t))
+        } else {
+            vec![0.0; self.sensors.channels()]
+        };
+        let ns = sensors.len();
+        let sensor_signals = sensors
+            .iter()
+            .enumerate()
+            .map(|(s, x)| {
+                let r = self.sensors.runout_at(s, phi);
+                [0, 1].map(|a| self.sensors.report(x[a] + r[a] + noise[2 * s + a]))
+            })
+            .collect();
+        let measured_backup_bearings = backup_bearings
+            .iter()
+            .enumerate()
+            .map(|(b, x)| [0, 1].map(|a| self.sensors.report(x[a] + noise[2 * (ns + b) + a])))
+            .collect();
         Sample {
+            sensor_signals,
+            measured_backup_bearings,
+            brake_torque_n_m: if self.brake_on {
+                self.brake.torque_on_rotor(t, y[l.spin()])
+            } else {
+                0.0
+            },
             housings,
             penetration_m,
             normal_force_n,
@@ -806,8 +931,8 @@ impl Machine {
             speed_rad_s: y[l.spin()],
             angle_rad: y[l.angle()],
             amb_on: self.amb_on,
-            backup_bearings: of(PointKind::BackupBearing),
-            sensors: of(PointKind::Sensor),
+            backup_bearings,
+            sensors,
             ambs: of(PointKind::Amb),
             amb_currents,
             amb_forces,
@@ -946,6 +1071,35 @@ impl Machine {
         }
     }
 
+    /// Samples and holds the sensors' noise and quantisation error for
+    /// sensor interval `j` from the state `y` at its instant `t_j`
+    /// ([`crate::sensor`]): `h = n_j + Q(v) - v`, `v = x + r + n_j`.
+    pub fn hold_sensors(&mut self, j: u64, y: &[f64]) {
+        let noise = self.sensors.noise_of(j);
+        let phi = y[self.layout.angle()];
+        let nb = self.backups.len();
+        for s in 0..self.held.len() / 2 {
+            // Sensor planes follow the backup bearings among the points.
+            let x = self.point_displacement(nb + s, y);
+            let r = self.sensors.runout_at(s, phi);
+            for a in 0..2 {
+                let v = x[a] + r[a] + noise[2 * s + a];
+                self.held[2 * s + a] = noise[2 * s + a] + (self.sensors.report(v) - v);
+            }
+        }
+        self.held_interval = Some(j);
+    }
+
+    /// The sensor model (surfaces, noise, ADC).
+    pub fn sensor_model(&self) -> &SensorModel {
+        &self.sensors
+    }
+
+    /// The AMB set-points in use, `[x, y]` per AMB plane, m.
+    pub fn amb_setpoints(&self) -> Vec<[f64; 2]> {
+        self.ambs.iter().map(|a| a.setpoint).collect()
+    }
+
     /// The contact memory of each backup bearing.
     pub fn contact_states(&self) -> &[ContactState] {
         &self.contact_states
@@ -1077,13 +1231,29 @@ impl OdeSystem for Machine {
         } else {
             (0.0, 0.0)
         };
-        let dw = (torque - self.drag_torque(w) + contact_torque) / self.polar_inertia;
+        let brake = if self.brake_on {
+            self.brake.torque_on_rotor(t, w)
+        } else {
+            0.0
+        };
+        let dw = (torque - self.drag_torque(w) + contact_torque + brake) / self.polar_inertia;
         dy[l.spin()] = dw;
         dy[l.angle()] = w;
         dy[l.drive_integral()] = dxw;
 
         // Forces in modal coordinates (gravity and contacts are in).
         let amb_on = self.amb_on;
+        // What the sensors add to the displacement: the held noise and
+        // quantisation error, and the sensing surfaces' runout.
+        let offsets = amb_on && (self.sensors.runout || self.sensors.held());
+        if offsets {
+            for s in 0..self.held.len() / 2 {
+                let r = self.sensors.runout_at(s, phi);
+                for (axis, r) in r.iter().enumerate() {
+                    self.sensor_offset[2 * s + axis] = self.held[2 * s + axis] + r;
+                }
+            }
+        }
         for k in 0..self.ambs.len() {
             let amb = &self.ambs[k];
             let axis_p = amb.axis;
@@ -1096,7 +1266,10 @@ impl OdeSystem for Machine {
                 );
                 let current = y[ii];
                 if amb_on {
-                    let e = self.disp[2 * amb.sensor_point + axis] - amb.setpoint[axis];
+                    let mut e = self.disp[2 * amb.sensor_point + axis] - amb.setpoint[axis];
+                    if offsets {
+                        e += self.sensor_offset[2 * amb.sensor + axis];
+                    }
                     let u = axis_p.command(e, y[iz], y[id]);
                     let lim = axis_p.pid.current_limit_a;
                     let winding = (u > lim && e < 0.0) || (u < -lim && e > 0.0);
@@ -1163,10 +1336,22 @@ pub struct Sample {
     pub angle_rad: f64,
     /// True while the AMBs are on.
     pub amb_on: bool,
-    /// Rotor-centre displacement `(x, y)` at each backup-bearing plane, m.
+    /// Rotor-centre displacement `(x, y)` at each backup-bearing plane, m
+    /// (the model's true value).
     pub backup_bearings: Vec<[f64; 2]>,
-    /// Displacement at each sensor plane, m (what the sensors read).
+    /// The measured rotor centre at each backup-bearing plane, m: the true
+    /// centre plus sensor noise, through the ADC ([`crate::sensor`]); what a
+    /// drop log's `<bearing>_x`, `<bearing>_y` hold. Equal to
+    /// `backup_bearings` without noise and ADC.
+    pub measured_backup_bearings: Vec<[f64; 2]>,
+    /// Rotor-centre displacement at each sensor plane, m (true value).
     pub sensors: Vec<[f64; 2]>,
+    /// What each sensor reports, m: the displacement plus the sensing
+    /// surface's runout plus noise, through the ADC ([`crate::sensor`]);
+    /// while the AMBs are on, what their controllers read at this instant.
+    pub sensor_signals: Vec<[f64; 2]>,
+    /// Active brake torque on the rotor, N*m (<= 0 for positive spin).
+    pub brake_torque_n_m: f64,
     /// Displacement at each AMB actuator plane, m.
     pub ambs: Vec<[f64; 2]>,
     /// Control current of each AMB plane `(i_x, i_y)`, A.
@@ -1242,6 +1427,24 @@ pub struct Scenario {
     pub tolerances: SimTolerances,
     /// Output rate, Hz (none: the rig's `fs_hz`).
     pub fs_hz: Option<f64>,
+    /// Delevitation angle `A`, deg: before the drop the AMB set-points hold
+    /// the rotor centre at this angle at every backup-bearing plane (0 deg
+    /// on `+x`, counter-clockwise, the rotor spinning counter-clockwise).
+    pub delevitation_angle_deg: f64,
+    /// Delevitation offset `f`, a fraction of each backup bearing's radial
+    /// clearance `c` in `[0, 1)`: the rotor centre sits at
+    /// `f c (cos A, sin A)` at each backup-bearing plane
+    /// ([`Machine::setpoints_for_backup_targets`]). 0 (the default) keeps
+    /// the rig's own AMB set-points.
+    pub delevitation_offset: f64,
+    /// Standard deviation of the Gaussian sensor noise per axis, m (0: none;
+    /// [`crate::sensor`]).
+    pub sensor_noise_m: f64,
+    /// ADC resolution (LSB size) of the sensor signals, m (none: no
+    /// quantisation).
+    pub adc_resolution_m: Option<f64>,
+    /// Seed of the sensor noise: the same seed gives bitwise the same run.
+    pub seed: u64,
 }
 
 impl Scenario {
@@ -1255,6 +1458,22 @@ impl Scenario {
             start: Start::Equilibrium,
             tolerances: SimTolerances::default(),
             fs_hz: None,
+            delevitation_angle_deg: 0.0,
+            delevitation_offset: 0.0,
+            sensor_noise_m: 0.0,
+            adc_resolution_m: None,
+            seed: 0,
+        }
+    }
+
+    /// A drop: levitated at `speed_rpm` from equilibrium, AMBs and drive off
+    /// at `delevitation_s` (the drive stops at delevitation), then
+    /// `drop_duration_s` more (the CLI's defaults: 1 s and 6 s).
+    pub fn drop(speed_rpm: f64, delevitation_s: f64, drop_duration_s: f64) -> Self {
+        Scenario {
+            amb_off_s: Some(delevitation_s),
+            drive_off_s: Some(delevitation_s),
+            ..Scenario::levitated(speed_rpm, delevitation_s + drop_duration_s)
         }
     }
 }
@@ -1344,6 +1563,67 @@ impl<D: DenseStepper> Simulation<D> {
         if !(tol.rtol > 0.0 && tol.displacement_atol_m > 0.0) {
             return bad("tolerances", format!("must be > 0, got {tol:?}"));
         }
+        let (angle, offset) = (
+            scenario.delevitation_angle_deg,
+            scenario.delevitation_offset,
+        );
+        if !angle.is_finite() {
+            return bad(
+                "delevitation_angle_deg",
+                format!("must be finite, got {angle}"),
+            );
+        }
+        if !(0.0..1.0).contains(&offset) {
+            return bad(
+                "delevitation_offset",
+                format!("must be in [0, 1) (a fraction of the clearance), got {offset}"),
+            );
+        }
+        let sigma = scenario.sensor_noise_m;
+        if !(sigma >= 0.0 && sigma.is_finite()) {
+            return bad("sensor_noise_m", format!("must be >= 0, got {sigma}"));
+        }
+        if let Some(q) = scenario.adc_resolution_m {
+            if !(q > 0.0 && q.is_finite()) {
+                return bad("adc_resolution_m", format!("must be > 0, got {q}"));
+            }
+        }
+        machine.sensors.noise = (sigma > 0.0).then(|| SensorNoise::new(scenario.seed, sigma));
+        machine.sensors.adc = scenario.adc_resolution_m.map(|lsb| Adc { lsb });
+        machine.held.iter_mut().for_each(|h| *h = 0.0);
+        machine.held_interval = None;
+        if offset > 0.0 {
+            if machine.backups.is_empty() || machine.ambs.is_empty() {
+                return bad(
+                    "delevitation_offset",
+                    "needs backup bearings and AMBs to place the rotor".into(),
+                );
+            }
+            let (s, c) = angle.to_radians().sin_cos();
+            let targets: Vec<[f64; 2]> = machine
+                .backups
+                .iter()
+                .map(|b| {
+                    let r = offset * b.contact.clearance;
+                    [r * c, r * s]
+                })
+                .collect();
+            let sp = machine.setpoints_for_backup_targets(&targets)?;
+            for (amb, sp) in machine.ambs.iter_mut().zip(&sp) {
+                if sp[0].hypot(sp[1]) >= amb.axis.air_gap_m {
+                    return bad(
+                        "delevitation_offset",
+                        format!(
+                            "puts the set-point of AMB {} at {:.3e} m, beyond its {:.3e} m air gap",
+                            amb.name,
+                            sp[0].hypot(sp[1]),
+                            amb.axis.air_gap_m
+                        ),
+                    );
+                }
+                amb.setpoint = *sp;
+            }
+        }
         let speed = scenario.speed_rpm * std::f64::consts::PI / 30.0;
         machine.speed_set = speed;
         machine.amb_off = scenario.amb_off_s.unwrap_or(f64::INFINITY);
@@ -1382,12 +1662,17 @@ impl<D: DenseStepper> Simulation<D> {
                 }
             }
         }
+        machine.brake_on = machine.brake.is_active() && machine.brake.start <= 0.0;
+        if machine.amb_on && machine.sensors.held() {
+            machine.hold_sensors(0, &y0);
+        }
         machine.contact_states = vec![ContactState::default(); machine.backups.len()];
         machine.update_contacts(&y0);
         stepper.restart(&mut machine, 0.0, &y0);
         let mut breaks: Vec<f64> = [scenario.amb_off_s, scenario.drive_off_s]
             .into_iter()
             .flatten()
+            .chain(machine.brake.break_points())
             .filter(|&b| b > 0.0 && b < scenario.duration_s)
             .collect();
         breaks.push(scenario.duration_s);
@@ -1425,6 +1710,10 @@ impl<D: DenseStepper> Simulation<D> {
         if t >= self.drive_off {
             self.machine.drive_on = false;
         }
+        let brake = self.machine.brake;
+        if brake.is_active() && t >= brake.start {
+            self.machine.brake_on = true;
+        }
         if t >= self.machine.amb_off && self.machine.amb_on {
             self.machine.amb_on = false;
             let l = self.machine.layout;
@@ -1453,14 +1742,33 @@ impl<D: DenseStepper> Simulation<D> {
     }
 
     fn advance(&mut self) -> Result<(), SimError> {
-        let target = self.breaks[0];
+        let mut target = self.breaks[0];
+        // Held sensor noise and quantisation (crate::sensor): while the AMB
+        // loop reads it, every sensor instant is a break point, with the
+        // held values of the interval that starts there.
+        let mut at_sensor_instant = false;
+        if self.machine.amb_on && self.machine.sensors.held() {
+            let clock = self.machine.sensors.clock;
+            let t0 = self.stepper.t();
+            let j = clock.interval_of(t0);
+            if self.machine.held_interval != Some(j) {
+                let y = self.stepper.y().to_vec();
+                self.machine.hold_sensors(j, &y);
+                self.stepper.resume(&mut self.machine);
+            }
+            let next = clock.time_of(j + 1);
+            if next < target {
+                target = next;
+                at_sensor_instant = true;
+            }
+        }
         self.stepper.step(&mut self.machine, target)?;
         let machine = &self.machine;
         let queue = &mut self.queue;
         let duration = self.duration;
-        // Samples at a switch time show the state after the switch: they
-        // are left for the restarted stepper.
-        let last_break = self.breaks.len() == 1;
+        // Samples at a switch time (or a sensor instant) show the state
+        // after the switch: they are left for the restarted stepper.
+        let last_break = self.breaks.len() == 1 && !at_sensor_instant;
         self.sampler.drain_until(
             &self.stepper,
             &mut self.buf,
@@ -1487,7 +1795,7 @@ impl<D: DenseStepper> Simulation<D> {
                 });
             }
         }
-        if t >= target {
+        if t >= target && !at_sensor_instant {
             self.breaks.remove(0);
             if self.breaks.is_empty() {
                 self.done = true;

@@ -11,6 +11,11 @@
 //! * `backup_bearings[*].radial_clearance_m`, or `backup_bearings.radial_clearance_m`:
 //!   every element at once.
 //!
+//! An array of tables (a surface's harmonics) is replaced whole by an array
+//! of inline tables, `backup_bearings[*].surface=[{order=1, amplitude_m=5e-6,
+//! phase_deg=0}]`, or its entries set one by one,
+//! `sensors[0].surface[0].amplitude_m=2e-6`.
+//!
 //! The value is TOML (`1e7`, `true`, `"hertz"`, `[1, 2]`); a bare word that
 //! is not TOML is taken as a string. The changed document then goes through
 //! the same parsing and validation as a rig file, so an unknown key, a wrong
@@ -118,10 +123,14 @@ fn set_in(
         .ok_or_else(|| err("empty key path".into()))?;
     if rest.is_empty() && *sel == Selector::None {
         if let Some(old) = table.get(key) {
-            if old.is_table()
-                || old
-                    .as_array()
-                    .is_some_and(|a| a.iter().any(Value::is_table))
+            // An array of tables may be replaced by an array (of inline
+            // tables: `surface=[{order=1, amplitude_m=5e-6}]`, or `[]`).
+            let array_for_array = old.is_array() && value.is_array();
+            if !array_for_array
+                && (old.is_table()
+                    || old
+                        .as_array()
+                        .is_some_and(|a| a.iter().any(Value::is_table)))
             {
                 return Err(err(format!("{key} is a table, not a value")));
             }
@@ -241,6 +250,48 @@ mod tests {
         assert_eq!(r.disks[2].mass_kg, 3.5);
         let r = set("fs_hz", "20000").unwrap();
         assert_eq!(r.fs_hz, 20_000.0);
+        let r = set("brake.torque_n_m", "0.5").unwrap();
+        assert_eq!(r.brake.torque_n_m, 0.5);
+        let r = set(
+            "backup_bearings[*].surface",
+            "[{order = 1, amplitude_m = 5e-6, phase_deg = 30.0}, {order = 3, amplitude_m = 1e-6}]",
+        )
+        .unwrap();
+        for b in &r.backup_bearings {
+            assert_eq!(b.surface.len(), 2);
+            assert_eq!(b.surface[0].amplitude_m, 5e-6);
+            assert_eq!(b.surface[1].order, 3);
+            assert_eq!(b.surface[1].phase_deg, 0.0);
+        }
+        let r = set(
+            "sensors[sensor_left].surface",
+            "[{order = 1, amplitude_m = 2e-6}]",
+        )
+        .unwrap();
+        assert_eq!(r.sensors[0].surface[0].amplitude_m, 2e-6);
+        assert!(r.sensors[1].surface.is_empty());
+        // Entry by entry, once the array exists.
+        let text = toml::to_string(&{
+            let mut doc: Table = DEFAULT.parse().unwrap();
+            apply(
+                &mut doc,
+                "sensors[*].surface",
+                &parse_value("[{order = 2, amplitude_m = 1e-6}]"),
+            )
+            .unwrap();
+            doc
+        })
+        .unwrap();
+        let r = rig_with_overrides(
+            &text,
+            &[(
+                "sensors[1].surface[0].amplitude_m".into(),
+                parse_value("4e-6"),
+            )],
+        )
+        .unwrap();
+        assert_eq!(r.sensors[1].surface[0].amplitude_m, 4e-6);
+        assert_eq!(r.sensors[0].surface[0].amplitude_m, 1e-6);
     }
 
     #[test]
@@ -256,6 +307,43 @@ mod tests {
         assert!(m.contains("colour"), "{m}");
         let m = msg(set("disks[0].mass_kg", "heavy"));
         assert!(m.contains("mass_kg"), "{m}");
+        let m = msg(set("brake.torque_n_m", "-0.1"));
+        assert!(m.contains("brake.torque_n_m"), "{m}");
+        let m = msg(set("brake.ramp_s", "nan"));
+        assert!(m.contains("brake.ramp_s"), "{m}");
+        let m = msg(set(
+            "backup_bearings[1].surface",
+            "[{order = 1, amplitude_m = -1e-6}]",
+        ));
+        assert!(
+            m.contains("backup_bearings[1].surface[0].amplitude_m"),
+            "{m}"
+        );
+        let m = msg(set(
+            "backup_bearings[0].surface",
+            "[{order = 1, amplitude_m = 3e-4}]",
+        ));
+        assert!(
+            m.contains("backup_bearings[0].surface") && m.contains("radial_clearance_m"),
+            "{m}"
+        );
+        let m = msg(set(
+            "sensors[0].surface",
+            "[{order = 0, amplitude_m = 1e-6}]",
+        ));
+        assert!(m.contains("sensors[0].surface[0].order"), "{m}");
+        let m = msg(set(
+            "sensors[0].surface",
+            "[{order = -1, amplitude_m = 1e-6}]",
+        ));
+        assert!(m.contains("order"), "{m}");
+        let m = msg(set(
+            "sensors[0].surface",
+            "[{order = 1, amplitude_m = 1e-6, phase_deg = inf}]",
+        ));
+        assert!(m.contains("sensors[0].surface[0].phase_deg"), "{m}");
+        let m = msg(set("sensors[0].surface", "[{order = 1, amplitude_um = 1}]"));
+        assert!(m.contains("amplitude_um"), "{m}");
         let m = msg(set("nothing.here", "1"));
         assert!(m.contains("no key \"nothing\""), "{m}");
         assert!(parse_set("novalue").is_err());

@@ -116,6 +116,87 @@ pub struct Rig {
     /// Aerodynamic (windage) drag torque on the spin, always acting.
     #[serde(default)]
     pub drag: Drag,
+    /// An active brake on the spin (none unless `torque_n_m > 0`).
+    #[serde(default)]
+    pub brake: BrakeSpec,
+}
+
+/// An active brake torque on the rotor ([`crate::brake`]): from `start_s`
+/// (time from the start of the run) it rises linearly over `ramp_s` (0: at
+/// once) to `torque_n_m`, always against the spin, regularised to vanish
+/// at zero speed as `tanh(w / speed_scale_rad_s)`.
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct BrakeSpec {
+    /// Full brake torque, N*m (0: no brake).
+    #[serde(default)]
+    pub torque_n_m: f64,
+    /// When the brake comes on, s from the start of the run.
+    #[serde(default)]
+    pub start_s: f64,
+    /// Time of the linear rise to the full torque, s (0: a step).
+    #[serde(default)]
+    pub ramp_s: f64,
+    /// Speed scale of the regularisation at zero speed, rad/s. Default 1
+    /// rad/s: below about 1 rad/s (10 rpm) the torque fades out.
+    #[serde(default = "default_brake_speed_scale")]
+    pub speed_scale_rad_s: f64,
+}
+
+fn default_brake_speed_scale() -> f64 {
+    1.0
+}
+
+impl Default for BrakeSpec {
+    fn default() -> Self {
+        BrakeSpec {
+            torque_n_m: 0.0,
+            start_s: 0.0,
+            ramp_s: 0.0,
+            speed_scale_rad_s: default_brake_speed_scale(),
+        }
+    }
+}
+
+impl BrakeSpec {
+    /// The brake of [`crate::brake`].
+    pub fn brake(&self) -> crate::brake::Brake {
+        crate::brake::Brake {
+            torque: self.torque_n_m,
+            start: self.start_s,
+            ramp: self.ramp_s,
+            speed_scale: self.speed_scale_rad_s,
+        }
+    }
+}
+
+/// One harmonic of a non-circular surface's radius ([`crate::surface`]):
+/// `dr(psi) = amplitude_m cos(order psi + phase_deg)`, `psi` the angle in
+/// the rotor's frame from its reference mark (counter-clockwise).
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct HarmonicSpec {
+    /// Order `k` >= 1 (1: an eccentric surface, 2: oval, 3: three lobes).
+    pub order: u32,
+    /// Amplitude, m (>= 0; a negative radius change is a phase of 180 deg).
+    pub amplitude_m: f64,
+    /// Phase, deg.
+    #[serde(default)]
+    pub phase_deg: f64,
+}
+
+/// The surface of a list of harmonics (empty: round).
+pub fn surface_of(harmonics: &[HarmonicSpec]) -> crate::surface::Surface {
+    crate::surface::Surface {
+        harmonics: harmonics
+            .iter()
+            .map(|h| crate::surface::Harmonic {
+                order: h.order,
+                amplitude: h.amplitude_m,
+                phase: h.phase_deg.to_radians(),
+            })
+            .collect(),
+    }
 }
 
 /// The spin drive: a PI speed loop with a torque limit,
@@ -349,6 +430,11 @@ pub struct SensorPlane {
     pub name: String,
     /// Axial position, m.
     pub z_m: f64,
+    /// The sensing surface the sensor reads, as harmonics of its radius
+    /// (`[[sensors.surface]]`; none: round). Its runout adds to what the
+    /// sensor reports ([`crate::sensor`]).
+    #[serde(default)]
+    pub surface: Vec<HarmonicSpec>,
 }
 
 /// A backup (touchdown) bearing plane: the rotor's contact surface, the
@@ -436,6 +522,13 @@ pub struct BackupBearing {
     /// Support damping on `y`, N*s/m, when it differs from `x`.
     #[serde(default)]
     pub support_damping_y_n_s_m: Option<f64>,
+    /// The rotor's contact surface at this plane, as harmonics of its radius
+    /// (`[[backup_bearings.surface]]`; none: round): its deviation eats
+    /// into the clearance at the contact point ([`crate::bearing`]).
+    /// Default round: a ground sleeve's out-of-roundness (a few um) is far
+    /// below the 250 um clearance.
+    #[serde(default)]
+    pub surface: Vec<HarmonicSpec>,
 }
 
 impl BackupBearing {
@@ -459,12 +552,12 @@ impl BackupBearing {
     pub fn massless_housing(&self) -> bool {
         self.housing_mass_kg == 0.0
     }
-    /// The contact physics of [`crate::bearing`] (round contact surface).
+    /// The contact physics of [`crate::bearing`].
     pub fn contact_model(&self) -> crate::bearing::BackupContact {
         crate::bearing::BackupContact {
             clearance: self.radial_clearance_m,
             rotor_radius: self.contact_radius_m,
-            contact_surface: crate::surface::Surface::round(),
+            contact_surface: surface_of(&self.surface),
             law: self.contact.law(),
             friction: self.friction(),
         }
@@ -848,6 +941,7 @@ impl Rig {
             let key = format!("sensors[{i}]");
             name_check(format!("{key}.name"), &s.name)?;
             on_shaft(&format!("{key}.z_m"), s.z_m, extent)?;
+            harmonics(&format!("{key}.surface"), &s.surface)?;
         }
         for (i, a) in self.ambs.iter().enumerate() {
             let key = format!("ambs[{i}]");
@@ -984,6 +1078,17 @@ impl Rig {
             if let Some(v) = b.support_damping_y_n_s_m {
                 non_negative(&format!("{key}.support_damping_y_n_s_m"), v)?;
             }
+            harmonics(&format!("{key}.surface"), &b.surface)?;
+            let dev: f64 = b.surface.iter().map(|h| h.amplitude_m).sum();
+            if dev >= b.radial_clearance_m {
+                return Err(RigError::invalid(
+                    format!("{key}.surface"),
+                    format!(
+                        "the largest deviation (sum of amplitudes) {dev} m must be < radial_clearance_m ({} m): the surface would touch the race everywhere",
+                        b.radial_clearance_m
+                    ),
+                ));
+            }
             if b.massless_housing() {
                 // The massless housing moves by c x' = F - k x: it needs
                 // damping on both axes to be a well-posed first-order state.
@@ -1014,6 +1119,10 @@ impl Rig {
         non_negative("drive.torque_limit_n_m", self.drive.torque_limit_n_m)?;
         non_negative("drag.c1_n_m_s", self.drag.c1_n_m_s)?;
         non_negative("drag.c2_n_m_s2", self.drag.c2_n_m_s2)?;
+        non_negative("brake.torque_n_m", self.brake.torque_n_m)?;
+        non_negative("brake.start_s", self.brake.start_s)?;
+        non_negative("brake.ramp_s", self.brake.ramp_s)?;
+        positive("brake.speed_scale_rad_s", self.brake.speed_scale_rad_s)?;
         for (i, u) in self.unbalance.iter().enumerate() {
             let key = format!("unbalance[{i}]");
             if let Some(name) = &u.name {
@@ -1025,6 +1134,29 @@ impl Rig {
         }
         Ok(())
     }
+}
+
+/// A surface's harmonics: order >= 1, amplitude >= 0, finite phase, each
+/// order once.
+fn harmonics(key: &str, hs: &[HarmonicSpec]) -> Result<(), RigError> {
+    for (j, h) in hs.iter().enumerate() {
+        let k = format!("{key}[{j}]");
+        if h.order == 0 {
+            return Err(RigError::invalid(
+                format!("{k}.order"),
+                "must be >= 1 (order 0 would be a change of the whole radius)",
+            ));
+        }
+        if hs[..j].iter().any(|o| o.order == h.order) {
+            return Err(RigError::invalid(
+                format!("{k}.order"),
+                format!("order {} is given twice", h.order),
+            ));
+        }
+        non_negative(&format!("{k}.amplitude_m"), h.amplitude_m)?;
+        finite(&format!("{k}.phase_deg"), h.phase_deg)?;
+    }
+    Ok(())
 }
 
 fn finite(key: &str, v: f64) -> Result<(), RigError> {
