@@ -649,6 +649,57 @@ impl Machine {
         let w = spin_rad_s;
         let i = C64::new(0.0, 1.0);
         let row = |p: usize, axis: usize| &self.rows[(2 * p + axis) * r..(2 * p + axis + 1) * r];
+        let mut f = DVector::<C64>::zeros(r);
+        for &(p, u, beta) in &self.unbalance {
+            let fx = C64::from_polar(u * w * w, beta);
+            let fy = -i * fx;
+            for a in 0..r {
+                f[a] += fx * row(p, 0)[a] + fy * row(p, 1)[a];
+            }
+        }
+        self.harmonic_response(w, &f)
+    }
+
+    /// Steady-state orbits of every point at constant spin `spin_rad_s`
+    /// caused by the first-order (once-per-revolution) harmonics of the
+    /// sensing surfaces alone (no unbalance), with the AMB loops linearised:
+    /// a sensor reading the runout `r` commands the current `-H(s) r`
+    /// ([`crate::amb`]), so the actuator applies `-k_i H(i w) r`. An
+    /// order-1 harmonic `(a, p)` reads as `x = Re(a e^{-ip} e^{i w t})`,
+    /// `y = Re(-i a e^{-ip} e^{i w t})` ([`crate::surface::Surface::sensed`]
+    /// with the rotor angle `w t`). The rotor moves by the complementary
+    /// sensitivity: the loop drives the *reported* signal towards the
+    /// set-point, so the rotor follows `-r` inside the loop's bandwidth.
+    pub fn harmonic_runout(&self, spin_rad_s: f64) -> Option<Vec<Orbit>> {
+        let r = self.layout.modes;
+        let w = spin_rad_s;
+        let i = C64::new(0.0, 1.0);
+        let row = |p: usize, axis: usize| &self.rows[(2 * p + axis) * r..(2 * p + axis + 1) * r];
+        let mut f = DVector::<C64>::zeros(r);
+        for amb in &self.ambs {
+            let mut rx = C64::new(0.0, 0.0);
+            for h in &self.sensors.surfaces[amb.sensor].harmonics {
+                if h.order == 1 {
+                    rx += C64::from_polar(h.amplitude, -h.phase);
+                }
+            }
+            let h = amb.axis.controller_tf(C64::new(0.0, w));
+            for (axis, ra) in [rx, -i * rx].into_iter().enumerate() {
+                let ph = row(amb.amb_point, axis);
+                for a in 0..r {
+                    f[a] -= amb.axis.gains.current_gain_n_a * h * ra * ph[a];
+                }
+            }
+        }
+        self.harmonic_response(w, &f)
+    }
+
+    /// Solves the linearised machine at spin and frequency `w` for the
+    /// modal force amplitudes `f`: `Z(w) eta = f` with the dynamic stiffness
+    /// `Z = K_r - w^2 + i w (C_r + w G_r) - sum Phi_a^T (k_s - k_i H) Phi_s`.
+    fn harmonic_response(&self, w: f64, f: &DVector<C64>) -> Option<Vec<Orbit>> {
+        let r = self.layout.modes;
+        let row = |p: usize, axis: usize| &self.rows[(2 * p + axis) * r..(2 * p + axis + 1) * r];
         let mut z = DMatrix::<C64>::from_fn(r, r, |a, b| {
             let m = if a == b { 1.0 } else { 0.0 };
             C64::new(
@@ -668,15 +719,7 @@ impl Machine {
                 }
             }
         }
-        let mut f = DVector::<C64>::zeros(r);
-        for &(p, u, beta) in &self.unbalance {
-            let fx = C64::from_polar(u * w * w, beta);
-            let fy = -i * fx;
-            for a in 0..r {
-                f[a] += fx * row(p, 0)[a] + fy * row(p, 1)[a];
-            }
-        }
-        let eta = z.lu().solve(&f)?;
+        let eta = z.lu().solve(f)?;
         Some(
             (0..self.points.len())
                 .map(|p| Orbit {
@@ -1052,9 +1095,18 @@ impl Machine {
         let rotor = self.point_displacement(self.backups[b].point, y);
         if self.clear_of_bearing(b, y, rotor) {
             let h = self.layout.housing(b);
-            let e = ((rotor[0] - y[h]).powi(2) + (rotor[1] - y[h + 1]).powi(2)).sqrt();
+            let (dx, dy) = (rotor[0] - y[h], rotor[1] - y[h + 1]);
+            let e = (dx * dx + dy * dy).sqrt();
+            // The gap along the line of centres, where contact would be
+            // ([`crate::bearing`]): the contact surface's deviation there.
+            let surface = &self.backups[b].contact.contact_surface;
+            let dr = if surface.is_round() || e == 0.0 {
+                0.0
+            } else {
+                surface.deviation(dy.atan2(dx) - y[self.layout.angle()])
+            };
             return ContactForces {
-                penetration: e - self.backups[b].contact.clearance,
+                penetration: e - self.backups[b].contact.clearance + dr,
                 ..ContactForces::default()
             };
         }

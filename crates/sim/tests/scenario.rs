@@ -303,3 +303,292 @@ fn the_seed_decides_the_noise_bitwise() {
         assert_eq!(s.sensor_signals, s.sensors);
     }
 }
+
+type C64 = nalgebra::Complex<f64>;
+
+/// The complex amplitude `X` of `x = Re(X e^{i w t})` over whole periods.
+fn harmonic(samples: &[&Sample], w: f64, value: impl Fn(&Sample) -> f64) -> C64 {
+    let n = samples.len() as f64;
+    samples
+        .iter()
+        .map(|s| value(s) * C64::from_polar(2.0 / n, -w * s.t_s))
+        .sum()
+}
+
+/// An eccentric (order 1) sensing surface, levitated at 3000 rpm without
+/// unbalance: the sensors report the true displacement plus once-per-rev
+/// runout of the set amplitude and phase (`a cos(p - phi)` on `x`,
+/// `a cos(pi/2 + p - phi)` on `y`); the AMB loop acts on it, and the rotor
+/// moves by the linearised closed loop's response to that runout
+/// ([`Machine::harmonic_runout`]): the time integration agrees with the
+/// frequency domain.
+#[test]
+fn an_eccentric_sensing_surface_reads_as_once_per_rev_runout() {
+    let (a, p_deg) = (5e-6, 30.0);
+    let rig = rig_with(&[
+        ("unbalance[*].magnitude_kg_m", "0.0"),
+        (
+            "sensors[sensor_left].surface",
+            "[{order = 1, amplitude_m = 5e-6, phase_deg = 30.0}]",
+        ),
+    ]);
+    let rpm = 3000.0;
+    let w = rpm * std::f64::consts::PI / 30.0;
+    let machine = Machine::from_rig(&rig, &MachineOptions::default()).unwrap();
+    let predicted = machine.harmonic_runout(w).unwrap();
+    let sensor_points = machine.points_of(touchdown_sim::machine::PointKind::Sensor);
+    let samples = run(&rig, &Scenario::levitated(rpm, 3.0));
+    // The last 0.5 s: 25 revolutions.
+    let tail: Vec<&Sample> = samples[samples.len() - 5001..samples.len() - 1]
+        .iter()
+        .collect();
+    let p = f64::to_radians(p_deg);
+    for s in 0..2 {
+        let runout = [
+            harmonic(&tail, w, |x| x.sensor_signals[s][0] - x.sensors[s][0]),
+            harmonic(&tail, w, |x| x.sensor_signals[s][1] - x.sensors[s][1]),
+        ];
+        let expected = if s == 0 {
+            [
+                C64::from_polar(a, -p),
+                C64::from_polar(a, -p - std::f64::consts::FRAC_PI_2),
+            ]
+        } else {
+            [C64::new(0.0, 0.0); 2]
+        };
+        let motion = [
+            harmonic(&tail, w, |x| x.sensors[s][0]),
+            harmonic(&tail, w, |x| x.sensors[s][1]),
+        ];
+        let orbit = &predicted[sensor_points[s]];
+        println!(
+            "sensor {s}: runout x {:.4} um at {:.2} deg, y {:.4} um at {:.2} deg; rotor 1X x {:.4} um at {:.2} deg vs predicted {:.4} um at {:.2} deg",
+            runout[0].norm() * 1e6,
+            runout[0].arg().to_degrees(),
+            runout[1].norm() * 1e6,
+            runout[1].arg().to_degrees(),
+            motion[0].norm() * 1e6,
+            motion[0].arg().to_degrees(),
+            orbit.x.norm() * 1e6,
+            orbit.x.arg().to_degrees()
+        );
+        for k in 0..2 {
+            assert!((runout[k] - expected[k]).norm() < 1e-9 * a, "{runout:?}");
+        }
+        for (m, o) in motion.iter().zip([orbit.x, orbit.y]) {
+            assert!((m - o).norm() < 1e-3 * o.norm().max(1e-3 * a), "{m} vs {o}");
+        }
+        if s == 0 {
+            // The loop acts on the runout: the rotor really moves, here by
+            // more than the runout itself (50 Hz is near a closed-loop
+            // rigid-body mode).
+            assert!(motion[0].norm() > 0.5 * a);
+        }
+    }
+}
+
+/// A round surface (no harmonics, or harmonics of zero amplitude) leaves
+/// the run bitwise unchanged, and the sensors report the displacement.
+#[test]
+fn a_round_surface_changes_nothing() {
+    let plain = rig_with(&[]);
+    let zero = rig_with(&[
+        ("sensors[*].surface", "[{order = 1, amplitude_m = 0.0}]"),
+        (
+            "backup_bearings[*].surface",
+            "[{order = 2, amplitude_m = 0.0}]",
+        ),
+    ]);
+    let scenario = Scenario::drop(3000.0, 0.05, 0.05);
+    let (a, b) = (run(&plain, &scenario), run(&zero, &scenario));
+    assert_eq!(a, b);
+    for s in &a {
+        assert_eq!(s.sensor_signals, s.sensors);
+    }
+}
+
+/// The contact surface's runout in a free fall (rotor at rest, angle 0):
+/// the rotor falls straight down, so it touches where its surface points
+/// down, at `psi = -pi/2` in its own frame, when the fall reaches
+/// `c - dr(-pi/2)`: `t = sqrt(2 (c - a cos(p - pi/2)) / g)` for an order-1
+/// harmonic `(a, p)`. A bump at the bottom (`p = 90 deg`) touches earlier,
+/// a flat there (`p = -90 deg`) later, `p = 0` (the bump on `+x`) at the
+/// round surface's time.
+#[test]
+fn contact_runout_moves_the_first_contact_of_a_free_fall() {
+    let a = 50e-6;
+    let g = 9.81;
+    for p_deg in [90.0, -90.0, 0.0, 150.0] {
+        let value = format!("[{{order = 1, amplitude_m = {a:e}, phase_deg = {p_deg}}}]");
+        let rig = rig_with(&[("backup_bearings[*].surface", value.as_str())]);
+        let scenario = Scenario {
+            amb_off_s: Some(0.0),
+            drive_off_s: Some(0.0),
+            start: touchdown_sim::Start::Centred,
+            fs_hz: Some(1e5),
+            ..Scenario::levitated(0.0, 0.01)
+        };
+        let samples = run(&rig, &scenario);
+        for (b, bb) in rig.backup_bearings.iter().enumerate() {
+            let c = bb.radial_clearance_m;
+            let dr = a * (f64::to_radians(p_deg) - std::f64::consts::FRAC_PI_2).cos();
+            let expected = (2.0 * (c - dr) / g).sqrt();
+            let k = samples
+                .iter()
+                .position(|s| s.penetration_m[b] > 0.0)
+                .expect("no contact");
+            let (s0, s1) = (&samples[k - 1], &samples[k]);
+            let (p0, p1) = (s0.penetration_m[b], s1.penetration_m[b]);
+            let t = s0.t_s + (s1.t_s - s0.t_s) * (-p0) / (p1 - p0);
+            let err = (t - expected) / expected;
+            println!(
+                "phase {p_deg} deg: {} first contact {:.4} ms vs sqrt(2 (c - dr)/g) = {:.4} ms (dr = {:.1} um, {err:+.2e}; round: {:.4} ms)",
+                bb.name,
+                t * 1e3,
+                expected * 1e3,
+                dr * 1e6,
+                (2.0 * c / g).sqrt() * 1e3
+            );
+            assert!(err.abs() < 1e-5, "{err}");
+        }
+    }
+}
+
+/// The active brake on a levitated rotor with the drive off: with linear
+/// drag `c1` only, `J w' = -T(t) - c1 w`, whose solution is, during the
+/// ramp `T = T_b tau / t_r` (`tau = t - t_0`, `a = c1 / J`,
+/// `b = T_b / (J t_r)`), `w = (w_0 - b / a^2) e^{-a tau} - (b / a) tau +
+/// b / a^2`, and after it `w = (w_1 + T_b / c1) e^{-a (t - t_1)} - T_b /
+/// c1`; before the brake, `w = w_d e^{-a (t - t_d)}` from the drive's
+/// switch-off. The brake never drives the rotor backwards: it comes to rest
+/// and stays there.
+#[test]
+fn the_brake_slows_the_rotor_as_j_dw_dt_equals_minus_t_minus_drag() {
+    let (torque, start, ramp) = (2.0, 0.15, 0.1);
+    let rig = rig_with(&[
+        ("drag.c2_n_m_s2", "0.0"),
+        ("brake.torque_n_m", "2.0"),
+        ("brake.start_s", "0.15"),
+        ("brake.ramp_s", "0.1"),
+    ]);
+    let c1 = rig.drag.c1_n_m_s;
+    let rpm = 600.0;
+    let drive_off = 0.05;
+    let scenario = Scenario {
+        drive_off_s: Some(drive_off),
+        ..Scenario::levitated(rpm, 0.9)
+    };
+    let machine = Machine::from_rig(&rig, &MachineOptions::default()).unwrap();
+    let j = machine.polar_inertia_kg_m2();
+    let samples = run(&rig, &scenario);
+    let w0 = rpm * std::f64::consts::PI / 30.0;
+    let a = c1 / j;
+    let b = torque / (j * ramp);
+    let w_start = w0 * (-a * (start - drive_off)).exp();
+    let ramp_speed =
+        |tau: f64| (w_start - b / (a * a)) * (-a * tau).exp() - b / a * tau + b / (a * a);
+    let w_end = ramp_speed(ramp);
+    let analytic = |t: f64| {
+        if t <= drive_off {
+            w0
+        } else if t <= start {
+            w0 * (-a * (t - drive_off)).exp()
+        } else if t <= start + ramp {
+            ramp_speed(t - start)
+        } else {
+            (w_end + torque / c1) * (-a * (t - start - ramp)).exp() - torque / c1
+        }
+    };
+    let mut worst = 0.0f64;
+    let mut stopped = None;
+    for s in &samples {
+        let w = analytic(s.t_s);
+        if w > 20.0 {
+            // Far above the regularisation's speed scale (1 rad/s).
+            worst = worst.max((s.speed_rad_s - w).abs() / w0);
+        } else if stopped.is_none() {
+            stopped = Some(s.t_s);
+        }
+        assert!(s.speed_rad_s > -1e-9, "the brake drove the rotor backwards");
+        if s.t_s > start {
+            assert!(s.brake_torque_n_m <= 0.0);
+        } else {
+            assert_eq!(s.brake_torque_n_m, 0.0);
+        }
+    }
+    let last = samples.last().unwrap();
+    println!(
+        "J = {j:.4e} kg m^2: speed vs the analytic coast-down and braking: worst {worst:.2e} of w0; analytic speed below 20 rad/s at {stopped:?} s; final speed {:.3e} rad/s",
+        last.speed_rad_s
+    );
+    assert!(worst < 1e-6, "{worst}");
+    assert!(stopped.is_some_and(|t| t < 0.6));
+    assert!(last.speed_rad_s.abs() < 1e-3);
+}
+
+/// Impossible scenario values are refused with the field's name.
+#[test]
+fn impossible_scenario_values_name_the_field() {
+    let rig = Rig::from_toml_str(&default_rig_text()).unwrap();
+    let refuse = |scenario: Scenario, key: &str| {
+        let machine = Machine::from_rig(&rig, &MachineOptions::default()).unwrap();
+        let e = Simulation::new(machine, &scenario)
+            .err()
+            .unwrap_or_else(|| panic!("{key}: accepted"))
+            .to_string();
+        assert!(e.starts_with(key), "{key}: {e}");
+    };
+    let base = Scenario::drop(3000.0, 0.1, 0.1);
+    for f in [1.0, 1.5, -0.1, f64::NAN] {
+        refuse(
+            Scenario {
+                delevitation_offset: f,
+                ..base.clone()
+            },
+            "delevitation_offset",
+        );
+    }
+    refuse(
+        Scenario {
+            delevitation_angle_deg: f64::INFINITY,
+            ..base.clone()
+        },
+        "delevitation_angle_deg",
+    );
+    for s in [-1e-6, f64::NAN, f64::INFINITY] {
+        refuse(
+            Scenario {
+                sensor_noise_m: s,
+                ..base.clone()
+            },
+            "sensor_noise_m",
+        );
+    }
+    for q in [0.0, -1e-6, f64::NAN] {
+        refuse(
+            Scenario {
+                adc_resolution_m: Some(q),
+                ..base.clone()
+            },
+            "adc_resolution_m",
+        );
+    }
+    // An offset that needs set-points beyond the AMB air gap: a 2 mm
+    // clearance at 0.9 is 1.8 mm, the air gap 0.5 mm.
+    let wide = rig_with(&[("backup_bearings[*].radial_clearance_m", "2e-3")]);
+    let machine = Machine::from_rig(&wide, &MachineOptions::default()).unwrap();
+    let e = Simulation::new(
+        machine,
+        &Scenario {
+            delevitation_offset: 0.9,
+            ..base.clone()
+        },
+    )
+    .err()
+    .unwrap()
+    .to_string();
+    assert!(
+        e.starts_with("delevitation_offset") && e.contains("air gap"),
+        "{e}"
+    );
+}
