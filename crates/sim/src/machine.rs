@@ -28,11 +28,23 @@
 //! of [`crate::unbalance`] at constant speed).
 //!
 //! AMBs: per plane and axis the controller and actuator of [`crate::amb`],
-//! reading the displacement at the sensor node, acting at the actuator node.
+//! reading the sensor signal at the sensor node, acting at the actuator
+//! node. The sensor signal is the displacement plus the sensing surface's
+//! runout plus the noise and quantisation error held over each sensor
+//! interval ([`crate::sensor`]; the simulation breaks its steps at the
+//! sensor instants while the loop reads a held part).
 //!
-//! Spin: `J_p w' = T_drive - T_drag` with the polar inertia `J_p` of the
+//! Delevitation angle and offset ([`Scenario::delevitation_angle_deg`],
+//! [`Scenario::delevitation_offset`]): the AMB set-points are replaced by
+//! those that hold the rotor centre at `f c (cos A, sin A)` at every
+//! backup-bearing plane in the static equilibrium
+//! ([`Machine::setpoints_for_backup_targets`]), so the run starts there
+//! and the levitated phase stays there until the drop.
+//!
+//! Spin: `J_p w' = T_drive - T_drag + T_brake` with the polar inertia `J_p` of the
 //! whole rotor ([`crate::RigSummary`]), the drag `T_drag = c1 w + c2 w |w|`
-//! always acting, and the drive a PI speed loop with a torque limit,
+//! always acting, the active brake `T_brake` of [`crate::brake`] from its
+//! start time, and the drive a PI speed loop with a torque limit,
 //! `T_drive = clamp(kp (w_set - w) + x_w, -T_max, T_max)`,
 //! `x_w' = ki (w_set - w)` (conditional integration while saturated), which
 //! stops at [`Scenario::drive_off_s`]. The loop starts with `x_w` at the
@@ -657,7 +669,7 @@ impl Machine {
                 f[a] += fx * row(p, 0)[a] + fy * row(p, 1)[a];
             }
         }
-        self.harmonic_response(w, &f)
+        self.harmonic_response(w, w, &f)
     }
 
     /// Steady-state orbits of every point at constant spin `spin_rad_s`
@@ -671,40 +683,62 @@ impl Machine {
     /// sensitivity: the loop drives the *reported* signal towards the
     /// set-point, so the rotor follows `-r` inside the loop's bandwidth.
     pub fn harmonic_runout(&self, spin_rad_s: f64) -> Option<Vec<Orbit>> {
-        let r = self.layout.modes;
-        let w = spin_rad_s;
         let i = C64::new(0.0, 1.0);
+        let inputs: Vec<[C64; 2]> = self
+            .sensors
+            .surfaces
+            .iter()
+            .map(|s| {
+                let rx: C64 = s
+                    .harmonics
+                    .iter()
+                    .filter(|h| h.order == 1)
+                    .map(|h| C64::from_polar(h.amplitude, -h.phase))
+                    .sum();
+                [rx, -i * rx]
+            })
+            .collect();
+        self.sensor_input_response(spin_rad_s, spin_rad_s, &inputs)
+    }
+
+    /// Steady-state orbits of every point for a harmonic input on the
+    /// sensor signals, `Re(R e^{i w t})` added to what sensor `s` reports on
+    /// `axis` (`inputs[s][axis] = R`), at constant spin `spin_rad_s`, with
+    /// the AMB loops linearised: the actuator applies `-k_i H(i w) R`. The
+    /// transfer from sensor noise to rotor motion at frequency `w`.
+    pub fn sensor_input_response(
+        &self,
+        spin_rad_s: f64,
+        w: f64,
+        inputs: &[[C64; 2]],
+    ) -> Option<Vec<Orbit>> {
+        let r = self.layout.modes;
         let row = |p: usize, axis: usize| &self.rows[(2 * p + axis) * r..(2 * p + axis + 1) * r];
         let mut f = DVector::<C64>::zeros(r);
         for amb in &self.ambs {
-            let mut rx = C64::new(0.0, 0.0);
-            for h in &self.sensors.surfaces[amb.sensor].harmonics {
-                if h.order == 1 {
-                    rx += C64::from_polar(h.amplitude, -h.phase);
-                }
-            }
             let h = amb.axis.controller_tf(C64::new(0.0, w));
-            for (axis, ra) in [rx, -i * rx].into_iter().enumerate() {
+            for (axis, ra) in inputs.get(amb.sensor)?.iter().enumerate() {
                 let ph = row(amb.amb_point, axis);
                 for a in 0..r {
                     f[a] -= amb.axis.gains.current_gain_n_a * h * ra * ph[a];
                 }
             }
         }
-        self.harmonic_response(w, &f)
+        self.harmonic_response(spin_rad_s, w, &f)
     }
 
-    /// Solves the linearised machine at spin and frequency `w` for the
-    /// modal force amplitudes `f`: `Z(w) eta = f` with the dynamic stiffness
-    /// `Z = K_r - w^2 + i w (C_r + w G_r) - sum Phi_a^T (k_s - k_i H) Phi_s`.
-    fn harmonic_response(&self, w: f64, f: &DVector<C64>) -> Option<Vec<Orbit>> {
+    /// Solves the linearised machine at spin `spin` and frequency `w` for
+    /// the modal force amplitudes `f`: `Z(w) eta = f` with the dynamic
+    /// stiffness `Z = K_r - w^2 + i w (C_r + spin G_r) - sum Phi_a^T (k_s -
+    /// k_i H(i w)) Phi_s`.
+    fn harmonic_response(&self, spin: f64, w: f64, f: &DVector<C64>) -> Option<Vec<Orbit>> {
         let r = self.layout.modes;
         let row = |p: usize, axis: usize| &self.rows[(2 * p + axis) * r..(2 * p + axis + 1) * r];
         let mut z = DMatrix::<C64>::from_fn(r, r, |a, b| {
             let m = if a == b { 1.0 } else { 0.0 };
             C64::new(
                 self.k.entry(a, b, r) - w * w * m,
-                w * (self.c.entry(a, b, r) + w * self.g[a * r + b]),
+                w * (self.c.entry(a, b, r) + spin * self.g[a * r + b]),
             )
         });
         for amb in &self.ambs {

@@ -452,7 +452,9 @@ pub struct BackupBearing {
     pub name: String,
     /// Axial position, m.
     pub z_m: f64,
-    /// Radial clearance between rotor and the bearing's inner race, m.
+    /// Radial clearance between rotor and the bearing's inner race, m
+    /// (required; the default rig's 0.25 mm is half its AMB air gap, the
+    /// usual rule, so the rotor lands here before it can touch the AMBs).
     pub radial_clearance_m: f64,
     /// Radius of the rotor's contact surface, m; the race bore radius is
     /// this plus the clearance. Default 0.01475 m: a 6006's 30 mm bore less
@@ -496,7 +498,10 @@ pub struct BackupBearing {
     #[serde(default = "default_race_drag_constant")]
     pub race_drag_constant_n_m: f64,
     /// Speed scale of the constant drag's regularisation
-    /// `tanh(w / scale)`, rad/s. Default 1 rad/s.
+    /// `tanh(w / scale)`, rad/s. Default 1 rad/s (10 rpm): far below every
+    /// race speed of interest (a rolling race turns at hundreds of rad/s),
+    /// and it keeps the drag's rate at rest, `T_c / (J_r scale)` = 50 1/s,
+    /// far below the friction's stick-zone rate.
     #[serde(default = "default_race_drag_speed_scale")]
     pub race_drag_speed_scale_rad_s: f64,
     /// Mass of the bearing's outer race and housing, kg; 0 for a massless

@@ -592,3 +592,97 @@ fn impossible_scenario_values_name_the_field() {
         "{e}"
     );
 }
+
+/// The AMB loop's response to the held sensor noise: the rotor's own
+/// jitter at a sensor plane has the variance that the linearised closed
+/// loop predicts, `sum_ch 2 int_0^inf |T_ch(f)|^2 S(f) df`, with `T_ch` the
+/// transfer from the noise on channel `ch` to the displacement
+/// ([`Machine::sensor_input_response`]) and `S(f) = sigma^2 T_s sinc^2(f
+/// T_s)` the (two-sided) spectrum of white noise sampled and held over
+/// `T_s = 1 / fs`. At zero speed `x` and `y` decouple; both sensors' noise
+/// on the same axis contributes.
+#[test]
+fn the_rotor_jitters_as_the_closed_loop_filters_the_held_noise() {
+    let rig = Rig::from_toml_str(&default_rig_text()).unwrap();
+    let machine = Machine::from_rig(&rig, &MachineOptions::default()).unwrap();
+    let sensor_points = machine.points_of(touchdown_sim::machine::PointKind::Sensor);
+    let sigma = 1e-6;
+    let ts = 1.0 / rig.fs_hz;
+    let zero = C64::new(0.0, 0.0);
+    let one = C64::new(1.0, 0.0);
+    // Predicted variance at each sensor plane on x (y is the same by
+    // symmetry of the linearised loop at zero speed).
+    // (The band below 0.25 Hz, which the 2 s run cannot show anyway, holds
+    // about 1e-3 of the variance.)
+    let mut predicted = [0.0f64; 2];
+    let mut f = 0.25;
+    let mut last = [f64::NAN; 2];
+    while f < 4.0 * rig.fs_hz {
+        let df = if f < 2000.0 { 0.25 } else { 5.0 };
+        let w = 2.0 * std::f64::consts::PI * f;
+        let x = std::f64::consts::PI * f * ts;
+        let sinc2 = if x == 0.0 { 1.0 } else { (x.sin() / x).powi(2) };
+        let s = sigma * sigma * ts * sinc2;
+        let mut now = [0.0f64; 2];
+        for ch in 0..2 {
+            let mut inputs = vec![[zero, zero]; 2];
+            inputs[ch][0] = one;
+            let o = machine.sensor_input_response(0.0, w, &inputs).unwrap();
+            for (p, n) in now.iter_mut().enumerate() {
+                *n += o[sensor_points[p]].x.norm_sqr() * s;
+            }
+        }
+        if !last[0].is_nan() {
+            for p in 0..2 {
+                predicted[p] += 2.0 * 0.5 * df * (now[p] + last[p]);
+            }
+        }
+        last = now;
+        f += df;
+    }
+    // Three seeds of 2 s each (the first 0.1 s of each left out).
+    let runs: Vec<Vec<Sample>> = [3u64, 4, 5]
+        .iter()
+        .map(|&seed| {
+            run(
+                &rig,
+                &Scenario {
+                    duration_s: 2.0,
+                    ..noisy(seed, sigma, None)
+                },
+            )
+        })
+        .collect();
+    for (p, predicted) in predicted.iter().enumerate() {
+        let var = |axis: usize| -> Vec<f64> {
+            runs.iter()
+                .map(|r| {
+                    std_dev(
+                        &r[1000..]
+                            .iter()
+                            .map(|s| s.sensors[p][axis])
+                            .collect::<Vec<_>>(),
+                    )
+                    .powi(2)
+                })
+                .collect()
+        };
+        let (vx, vy) = (var(0), var(1));
+        let measured = (vx.iter().sum::<f64>() + vy.iter().sum::<f64>()) / 6.0;
+        let each: Vec<String> = vx
+            .iter()
+            .chain(&vy)
+            .map(|v| format!("{:.4}", v.sqrt() * 1e6))
+            .collect();
+        println!(
+            "sensor {p}: rotor jitter std {:.4} um (runs x, y: {}) vs closed-loop prediction {:.4} um ({:+.2e})",
+            measured.sqrt() * 1e6,
+            each.join(" "),
+            predicted.sqrt() * 1e6,
+            measured.sqrt() / predicted.sqrt() - 1.0
+        );
+        // Pooled over six runs of about 1000 independent samples each: the
+        // statistical spread is about 1 %.
+        assert!((measured.sqrt() / predicted.sqrt() - 1.0).abs() < 0.05);
+    }
+}
