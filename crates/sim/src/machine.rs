@@ -859,6 +859,12 @@ impl Machine {
         targets: &[[f64; 2]],
     ) -> Result<Vec<[f64; 2]>, SimError> {
         let (na, nb) = (self.ambs.len(), self.backups.len());
+        if targets.len() != nb {
+            return Err(SimError::Scenario {
+                key: "delevitation_offset",
+                reason: format!("{} targets for {nb} backup bearings", targets.len()),
+            });
+        }
         let backup_centres = |y: &[f64]| -> Vec<f64> {
             (0..nb)
                 .flat_map(|b| self.point_displacement(self.backups[b].point, y))

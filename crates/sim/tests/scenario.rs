@@ -686,3 +686,39 @@ fn the_rotor_jitters_as_the_closed_loop_filters_the_held_noise() {
         assert!((measured.sqrt() / predicted.sqrt() - 1.0).abs() < 0.05);
     }
 }
+
+/// Surfaces and the brake as a rig file writes them: `[[sensors.surface]]`
+/// and `[[backup_bearings.surface]]` belong to the plane above them, and
+/// reach the machine's sensor model and contact.
+#[test]
+fn surfaces_and_brake_parse_from_a_rig_file() {
+    let text = default_rig_text()
+        .replacen(
+            "name = \"sensor_right\"\nz_m = 0.63\n",
+            "name = \"sensor_right\"\nz_m = 0.63\n\n[[sensors.surface]]\norder = 1\namplitude_m = 3.0e-6\nphase_deg = 45.0\n\n[[sensors.surface]]\norder = 2\namplitude_m = 1.0e-6\n",
+            1,
+        )
+        .replacen(
+            "[[backup_bearings]]\nname = \"bb_right\"",
+            "[[backup_bearings.surface]]\norder = 3\namplitude_m = 2.0e-6\nphase_deg = -10.0\n\n[[backup_bearings]]\nname = \"bb_right\"",
+            1,
+        )
+        .replace("torque_n_m = 0.0", "torque_n_m = 0.25");
+    let rig = Rig::from_toml_str(&text).unwrap();
+    assert!(rig.sensors[0].surface.is_empty());
+    assert_eq!(rig.sensors[1].surface.len(), 2);
+    assert_eq!(rig.sensors[1].surface[0].phase_deg, 45.0);
+    assert_eq!(rig.sensors[1].surface[1].phase_deg, 0.0);
+    assert_eq!(rig.backup_bearings[0].surface[0].order, 3);
+    assert!(rig.backup_bearings[1].surface.is_empty());
+    assert_eq!(rig.brake.torque_n_m, 0.25);
+    let contact = rig.backup_bearings[0].contact_model();
+    assert_eq!(contact.contact_surface.max_deviation(), 2.0e-6);
+    assert!((contact.contact_surface.harmonics[0].phase + 10f64.to_radians()).abs() < 1e-15);
+    let machine = Machine::from_rig(&rig, &MachineOptions::default()).unwrap();
+    let sensors = machine.sensor_model();
+    assert!(sensors.runout && sensors.surfaces[0].is_round());
+    // The right sensor at rotor angle 0 reads r_x = 3 cos(45 deg) + 1 um.
+    let r = sensors.runout_at(1, 0.0);
+    assert!((r[0] - (3e-6 * 45f64.to_radians().cos() + 1e-6)).abs() < 1e-18);
+}
