@@ -332,3 +332,51 @@ fn backup_bearing_keys_parse_default_and_validate() {
     }
     set(&[("backup_bearings[0].housing_mass_kg", "0")]).unwrap();
 }
+
+#[test]
+fn brake_and_surface_values_name_their_keys() {
+    refused("torque_n_m = 0.0", "torque_n_m = nan", "brake.torque_n_m");
+    refused(
+        "torque_n_m = 0.0",
+        "torque_n_m = -0.5",
+        "brake.torque_n_m: must be >= 0",
+    );
+    refused(
+        "start_s = 0.0",
+        "start_s = -1.0",
+        "brake.start_s: must be >= 0",
+    );
+    refused("ramp_s = 0.0", "ramp_s = inf", "brake.ramp_s");
+    refused(
+        "\nspeed_scale_rad_s = 1.0",
+        "\nspeed_scale_rad_s = 0.0",
+        "brake.speed_scale_rad_s: must be > 0",
+    );
+    refused("torque_n_m = 0.0", "torque_nm = 0.0", "torque_nm");
+    let sensor = "name = \"sensor_left\"\nz_m = 0.07\n";
+    let with = |h: &str| format!("{sensor}\n[[sensors.surface]]\n{h}\n");
+    refused(
+        sensor,
+        &with("order = 1\namplitude_m = nan"),
+        "sensors[0].surface[0].amplitude_m",
+    );
+    refused(
+        sensor,
+        &with("order = 0\namplitude_m = 1e-6"),
+        "sensors[0].surface[0].order: must be >= 1",
+    );
+    refused(
+        sensor,
+        &with(
+            "order = 2\namplitude_m = 1e-6\n\n[[sensors.surface]]\norder = 2\namplitude_m = 1e-6",
+        ),
+        "sensors[0].surface[1].order: order 2 is given twice",
+    );
+    refused(sensor, &with("amplitude_m = 1e-6"), "order");
+    let right = "[[backup_bearings]]\nname = \"bb_right\"";
+    refused(
+        right,
+        &format!("[[backup_bearings.surface]]\norder = 1\namplitude_m = 0.2e-3\n\n[[backup_bearings.surface]]\norder = 4\namplitude_m = 0.06e-3\n\n{right}"),
+        "backup_bearings[0].surface: the largest deviation",
+    );
+}
