@@ -32,6 +32,28 @@ pub struct DropOptions {
     /// Rotor speed at delevitation, rpm.
     #[arg(long, value_name = "RPM")]
     pub speed_rpm: f64,
+    /// Delevitation angle, deg: before the drop the AMB set-points hold the
+    /// rotor centre at this angle at the backup-bearing planes (0 deg on +x,
+    /// counter-clockwise; the rotor spins counter-clockwise).
+    #[arg(
+        long,
+        value_name = "DEG",
+        default_value_t = 0.0,
+        allow_hyphen_values = true
+    )]
+    pub angle_deg: f64,
+    /// Delevitation offset: the rotor centre's distance from the bearing
+    /// centre there, a fraction of the clearance in [0, 1) (0: the rig's own
+    /// AMB set-points).
+    #[arg(long, value_name = "FRACTION", default_value_t = 0.0)]
+    pub offset: f64,
+    /// Gaussian sensor noise per axis (standard deviation), m: the AMB loop
+    /// and the logged positions see it.
+    #[arg(long, value_name = "M", default_value_t = 0.0)]
+    pub noise_m: f64,
+    /// ADC resolution (LSB size) of the sensor signals, m.
+    #[arg(long, value_name = "M")]
+    pub adc_resolution_m: Option<f64>,
     /// Drop duration after delevitation, s.
     #[arg(long, visible_alias = "duration-s", value_name = "S", default_value_t = DEFAULT_DROP_DURATION_S)]
     pub duration: f64,
@@ -89,6 +111,10 @@ impl DropOptions {
                 StartArg::Equilibrium => DropStart::Equilibrium,
                 StartArg::Centred => DropStart::Centred,
             },
+            angle_deg: self.angle_deg,
+            offset: self.offset,
+            sensor_noise_m: self.noise_m,
+            adc_resolution_m: self.adc_resolution_m,
         };
         spec.check().map_err(bad)?;
         Ok(spec)
@@ -138,8 +164,9 @@ pub struct SimulateArgs {
     #[command(flatten)]
     pub drop: DropOptions,
     /// Write the drop log here (CSV, DESIGN section 3): t, speed_rpm,
-    /// <bearing>_x, <bearing>_y, then per bearing the inner-race speed,
-    /// normal force and penetration, and amb_on.
+    /// <bearing>_x, <bearing>_y (measured: with sensor noise and ADC), then
+    /// per bearing the inner-race speed, normal force and penetration, and
+    /// amb_on.
     #[arg(long, value_name = "FILE")]
     pub out: Option<PathBuf>,
     /// Draw the orbit at every backup bearing from delevitation (.png/.svg).
@@ -321,7 +348,7 @@ impl Recorder {
         let to_rpm = 30.0 / std::f64::consts::PI;
         if let (Some((path, w)), None) = (&mut self.log, &self.error) {
             self.values.clear();
-            for p in &s.backup_bearings {
+            for p in &s.measured_backup_bearings {
                 self.values.extend_from_slice(p);
             }
             for b in 0..s.backup_bearings.len() {
@@ -336,7 +363,7 @@ impl Recorder {
         }
         if let Some(orbits) = &mut self.orbits {
             if !s.amb_on {
-                for (o, p) in orbits.iter_mut().zip(&s.backup_bearings) {
+                for (o, p) in orbits.iter_mut().zip(&s.measured_backup_bearings) {
                     o.t_s.push(s.t_s);
                     o.x_m.push(p[0]);
                     o.y_m.push(p[1]);

@@ -261,3 +261,78 @@ fn free_fall_first_contact_at_sqrt_2c_over_g() {
         assert!(t < want && t > 0.9 * want, "{t} vs {want}");
     }
 }
+
+/// The drop scenario's flags reach the model: the delevitation angle and
+/// offset put the rotor centre where they say before the drop (here 0.5 of
+/// the clearance at 45 deg), and sensor noise shows in the logged
+/// positions with its standard deviation (estimated from the levitated
+/// part, where the true centre is steady at 0 rpm).
+#[test]
+fn angle_offset_and_noise_flags_reach_the_drop() {
+    let dir = tempfile::tempdir().unwrap();
+    let log = dir.path().join("drop.csv");
+    let o = touchdown(&[
+        "simulate",
+        "--rig",
+        DEFAULT_RIG,
+        "--speed-rpm",
+        "0",
+        "--angle-deg",
+        "45",
+        "--offset",
+        "0.5",
+        "--noise-m",
+        "1e-6",
+        "--seed",
+        "3",
+        "--delevitation-s",
+        "0.3",
+        "--duration",
+        "0.05",
+        "--out",
+        log.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", common::stderr(&o));
+    let text = std::fs::read_to_string(&log).unwrap();
+    let rows: Vec<Vec<f64>> = text
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').map(|v| v.parse().unwrap()).collect())
+        .collect();
+    // Levitated samples from 0.1 s to delevitation (columns 2, 3: bb_left).
+    let lev: Vec<&Vec<f64>> = rows.iter().filter(|r| r[0] >= 0.1 && r[0] < 0.3).collect();
+    let n = lev.len() as f64;
+    let (mx, my) = (
+        lev.iter().map(|r| r[2]).sum::<f64>() / n,
+        lev.iter().map(|r| r[3]).sum::<f64>() / n,
+    );
+    let c = 0.25e-3;
+    let a = std::f64::consts::FRAC_PI_4;
+    assert!((mx - 0.5 * c * a.cos()).abs() < 0.02 * c, "x {mx}");
+    assert!((my - 0.5 * c * a.sin()).abs() < 0.02 * c, "y {my}");
+    let sx = (lev.iter().map(|r| (r[2] - mx).powi(2)).sum::<f64>() / (n - 1.0)).sqrt();
+    assert!(sx > 0.8e-6 && sx < 1.25e-6, "noise std {sx}");
+    fails(
+        &[
+            "simulate",
+            "--rig",
+            DEFAULT_RIG,
+            "--speed-rpm",
+            "0",
+            "--offset",
+            "1.5",
+        ],
+        &["offset"],
+    );
+    fails(
+        &[
+            "simulate",
+            "--rig",
+            DEFAULT_RIG,
+            "--speed-rpm",
+            "0",
+            "--noise-m=-1",
+        ],
+        &["sensor_noise_m"],
+    );
+}
