@@ -41,10 +41,11 @@
 //! derivative filter (1e4 rad/s), the amplifier (about 9.4e3 rad/s) and the
 //! highest kept rotor mode; the step limit (about 0.3 ms) is longer than the
 //! 0.1 ms sampling interval, so an explicit method is the efficient choice
-//! here and no L-stable method is needed yet. The drop (part 2) adds the
-//! inner-race friction eigenvalue near 1e5 1/s; there a Rosenbrock method
-//! implementing [`DenseStepper`] (with the Jacobian from
-//! [`OdeSystem::jacobian`]) is the right tool.
+//! here. The drop (part 2) adds the inner-race friction eigenvalue near
+//! 1e5 1/s (and up to about 3e5 1/s with the housings and the contact
+//! damping), which pins this method at about 13 us steps; there the
+//! Rosenbrock-W method of [`crate::rosenbrock`] takes over, with the
+//! contacts' Jacobian from [`OdeSystem::stiff_jacobian`].
 //!
 //! # Determinism
 //!
@@ -80,6 +81,21 @@ pub trait OdeSystem {
                 jac[j * n + i] = (f1[i] - f0[i]) / h;
             }
         }
+    }
+
+    /// The stiff part of the Jacobian as a low-rank product `A = U V^T`
+    /// (into `out`, which arrives empty), for the Rosenbrock-W method of
+    /// [`crate::rosenbrock`], whose order holds for any `A`: only the
+    /// stability of the stiff modes depends on it. Returns `false` (the
+    /// default) when the system has no such factorisation; the stepper then
+    /// uses [`OdeSystem::jacobian`].
+    fn stiff_jacobian(
+        &mut self,
+        _t: f64,
+        _y: &[f64],
+        _out: &mut crate::rosenbrock::LowRank,
+    ) -> bool {
+        false
     }
 }
 
@@ -176,6 +192,35 @@ pub trait DenseStepper {
     fn interpolate(&self, t: f64, out: &mut [f64]);
     /// Counters.
     fn stats(&self) -> StepStats;
+    /// Called before the restart at a switch of the system (the AMB
+    /// switch-off): `stiff` says whether the system is stiff from then on
+    /// (the drop's contacts), `tol` the tolerances from then on. A stepper
+    /// holding several methods switches between them
+    /// ([`crate::rosenbrock::Stepper`]); both take effect at the next
+    /// [`DenseStepper::restart`]. The default ignores the call.
+    fn change_phase(&mut self, _stiff: bool, _tol: &Tolerances) {}
+}
+
+/// Checks that `tol` fits `dim` states and is positive and finite.
+pub fn check_tolerances(tol: &Tolerances, dim: usize) -> Result<(), IntegratorError> {
+    if !(tol.rtol > 0.0 && tol.rtol.is_finite()) {
+        return Err(IntegratorError::BadTolerances(format!(
+            "rtol must be > 0, got {}",
+            tol.rtol
+        )));
+    }
+    if !(tol.atol.len() == 1 || tol.atol.len() == dim) {
+        return Err(IntegratorError::BadTolerances(format!(
+            "atol has {} entries for {dim} states",
+            tol.atol.len()
+        )));
+    }
+    if let Some(a) = tol.atol.iter().find(|a| !(**a > 0.0 && a.is_finite())) {
+        return Err(IntegratorError::BadTolerances(format!(
+            "atol must be > 0, got {a}"
+        )));
+    }
+    Ok(())
 }
 
 // Dormand-Prince 5(4) coefficients (Hairer, Norsett & Wanner 1993, table II.5.2).
@@ -244,23 +289,7 @@ impl Dopri5 {
     /// step limit `h_max` (s). Call [`DenseStepper::restart`] before the
     /// first step.
     pub fn new(dim: usize, tol: Tolerances, h_max: f64) -> Result<Self, IntegratorError> {
-        if !(tol.rtol > 0.0 && tol.rtol.is_finite()) {
-            return Err(IntegratorError::BadTolerances(format!(
-                "rtol must be > 0, got {}",
-                tol.rtol
-            )));
-        }
-        if !(tol.atol.len() == 1 || tol.atol.len() == dim) {
-            return Err(IntegratorError::BadTolerances(format!(
-                "atol has {} entries for {dim} states",
-                tol.atol.len()
-            )));
-        }
-        if let Some(a) = tol.atol.iter().find(|a| !(**a > 0.0 && a.is_finite())) {
-            return Err(IntegratorError::BadTolerances(format!(
-                "atol must be > 0, got {a}"
-            )));
-        }
+        check_tolerances(&tol, dim)?;
         if h_max.is_nan() || h_max <= 0.0 {
             return Err(IntegratorError::BadTolerances(format!(
                 "h_max must be > 0, got {h_max}"
@@ -288,6 +317,13 @@ impl Dopri5 {
     /// The tolerances.
     pub fn tolerances(&self) -> &Tolerances {
         &self.tol
+    }
+
+    /// Other tolerances (checked as in [`Dopri5::new`]), from the next step on.
+    pub fn set_tolerances(&mut self, tol: Tolerances) -> Result<(), IntegratorError> {
+        check_tolerances(&tol, self.y.len())?;
+        self.tol = tol;
+        Ok(())
     }
 
     fn scale(&self, i: usize, a: f64, b: f64) -> f64 {
@@ -508,6 +544,12 @@ impl DenseStepper for Dopri5 {
 
     fn stats(&self) -> StepStats {
         self.stats
+    }
+
+    /// Takes the new tolerances (checked when the system was built; a
+    /// mismatch keeps the old ones).
+    fn change_phase(&mut self, _stiff: bool, tol: &Tolerances) {
+        let _ = self.set_tolerances(tol.clone());
     }
 }
 

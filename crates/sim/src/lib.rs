@@ -20,6 +20,10 @@
 //!   eigenvalues and modes, unbalance response;
 //! - [`integrator`]: adaptive time integration with dense output
 //!   (Dormand-Prince 5(4)) behind the [`integrator::DenseStepper`] API;
+//! - [`rosenbrock`]: the Rosenbrock-W method ROS34PW2 for the stiff drop,
+//!   with a low-rank Jacobian of the contacts, and the
+//!   [`rosenbrock::Stepper`] that runs Dormand-Prince while levitated and
+//!   ROS34PW2 once the AMBs are off (the default);
 //! - [`machine`]: the levitated machine in the time domain (modal rotor, AMB
 //!   loops, gravity, unbalance, spin) and [`machine::Simulation`], a stream
 //!   of samples at exactly `fs`.
@@ -49,6 +53,7 @@ pub mod modal;
 pub mod overrides;
 pub mod reduction;
 pub mod rig;
+pub mod rosenbrock;
 pub mod summary;
 pub mod surface;
 pub mod unbalance;

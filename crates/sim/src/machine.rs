@@ -66,15 +66,18 @@
 
 use std::collections::VecDeque;
 
+mod stiff;
+
 use nalgebra::{Complex, DMatrix, DVector};
 
 use crate::amb::AmbAxis;
 use crate::assembly::{dof_index, Dof, ModelError, RotorModel};
 use crate::bearing::{BackupContact, ContactForces, ContactKinematics, InnerRace};
 use crate::contact::{ContactState, MIN_IMPACT_VELOCITY};
-use crate::integrator::{DenseStepper, Dopri5, IntegratorError, OdeSystem, Sampler, Tolerances};
+use crate::integrator::{DenseStepper, IntegratorError, OdeSystem, Sampler, Tolerances};
 use crate::reduction::{ModalBasis, ReductionError};
 use crate::rig::{Drag, Drive, Rig, RigError};
+use crate::rosenbrock::{LowRank, Method, Stepper};
 use crate::summary::RigSummary;
 use crate::unbalance::Orbit;
 
@@ -723,7 +726,8 @@ impl Machine {
     /// of a run at `speed_rad_s` (see [`SimTolerances`]): relative
     /// `rtol f`, absolute `atol_m f sqrt(m_total)` on the modal coordinates
     /// (mass-normalised modes: `|Phi| ~ 1/sqrt(m)`), times `1e3 1/s` on
-    /// their velocities, `atol_m f * 1 s` on the integral states,
+    /// their velocities, `atol_m f` and `1e3 atol_m f` on the housing
+    /// positions and velocities, `atol_m f * 1 s` on the integral states,
     /// `atol_m f` on the filter states, `kp atol_m f` on the currents,
     /// `1e-9 w + 1e-9` on the speed, `1e-9` rad on the angle and `1e-9` N*m
     /// on the drive integral, with `f` = [`LOCAL_TOLERANCE_FACTOR`].
@@ -757,6 +761,35 @@ impl Machine {
             rtol: tol.rtol * LOCAL_TOLERANCE_FACTOR,
             atol,
         }
+    }
+
+    /// The integrator's tolerances for the drop (from the AMB switch-off
+    /// on): those of [`Machine::tolerances`] with the velocity tolerances
+    /// scaled to each oscillator's frequency, `max(omega_j, 1e3 1/s)` times
+    /// the displacement tolerance for mode `j`, `max(sqrt(k_s / m_h),
+    /// 1e3 1/s)` for a housing (an oscillation at `omega` with the
+    /// displacement error `e` has the velocity error `omega e`). The
+    /// impacts excite the highest kept modes, whose velocities would
+    /// otherwise set the step; the drop's accuracy is checked on what it is
+    /// for, the severity figures (the convergence test in
+    /// `tests/drop_integration.rs`).
+    pub fn drop_tolerances(&self, tol: &SimTolerances, speed_rad_s: f64) -> Tolerances {
+        let l = self.layout;
+        let mut t = self.tolerances(tol, speed_rad_s);
+        for j in 0..l.modes {
+            t.atol[l.eta_dot(j)] = t.atol[l.eta(j)] * self.mode_frequencies_rad_s[j].max(1e3);
+        }
+        for (b, bb) in self.backups.iter().enumerate() {
+            for axis in 0..2 {
+                let w = if bb.housing_mass > 0.0 {
+                    (bb.support_stiffness[axis] / bb.housing_mass).sqrt()
+                } else {
+                    0.0
+                };
+                t.atol[l.housing_velocity(b) + axis] = t.atol[l.housing(b) + axis] * w.max(1e3);
+            }
+        }
+        t
     }
 
     fn sample_of(&self, index: u64, t: f64, y: &[f64]) -> Sample {
@@ -994,6 +1027,12 @@ impl OdeSystem for Machine {
         self.layout.dim()
     }
 
+    /// The backup-bearing contacts' Jacobian ([`stiff`]).
+    fn stiff_jacobian(&mut self, _t: f64, y: &[f64], out: &mut LowRank) -> bool {
+        self.contact_jacobian(y, out);
+        true
+    }
+
     fn rhs(&mut self, t: f64, y: &[f64], dy: &mut [f64]) {
         let l = self.layout;
         let r = l.modes;
@@ -1216,6 +1255,20 @@ pub struct SimTolerances {
 /// [`SimTolerances`].
 pub const LOCAL_TOLERANCE_FACTOR: f64 = 0.02;
 
+impl SimTolerances {
+    /// The default accuracy of a drop (from the AMB switch-off on): 20 nm
+    /// plus `2e-4` of the largest displacement (50 nm at the default rig's
+    /// 0.25 mm clearance). Halving it changes Vval(1000) and Vvala of a
+    /// settled drop by far less than 1 % (the convergence test in
+    /// `tests/drop_integration.rs`); the levitated default is a thousand
+    /// times tighter, which would make a drop's contact transients cost
+    /// about ten times the steps for no visible change in the severity.
+    pub const DROP: SimTolerances = SimTolerances {
+        rtol: 2e-4,
+        displacement_atol_m: 2e-8,
+    };
+}
+
 impl Default for SimTolerances {
     fn default() -> Self {
         SimTolerances {
@@ -1238,10 +1291,17 @@ pub struct Scenario {
     pub drive_off_s: Option<f64>,
     /// Initial state.
     pub start: Start,
-    /// Integrator tolerances.
+    /// Integrator tolerances while the AMBs are on.
     pub tolerances: SimTolerances,
+    /// Integrator tolerances from the AMB switch-off on (default
+    /// [`SimTolerances::DROP`]).
+    pub drop_tolerances: SimTolerances,
     /// Output rate, Hz (none: the rig's `fs_hz`).
     pub fs_hz: Option<f64>,
+    /// Integration method of [`Simulation::new`] (default
+    /// [`Method::Auto`]: the explicit Dormand-Prince 5(4) while levitated,
+    /// the Rosenbrock-W method ROS34PW2 from the AMB switch-off on).
+    pub method: Method,
 }
 
 impl Scenario {
@@ -1254,7 +1314,9 @@ impl Scenario {
             drive_off_s: None,
             start: Start::Equilibrium,
             tolerances: SimTolerances::default(),
+            drop_tolerances: SimTolerances::DROP,
             fs_hz: None,
+            method: Method::Auto,
         }
     }
 }
@@ -1263,7 +1325,7 @@ impl Scenario {
 /// runs, so a consumer can stream them), each `Ok(Sample)` or, once, the
 /// error that stopped it.
 #[derive(Debug)]
-pub struct Simulation<D = Dopri5> {
+pub struct Simulation<D = Stepper> {
     machine: Machine,
     stepper: D,
     sampler: Sampler,
@@ -1273,6 +1335,8 @@ pub struct Simulation<D = Dopri5> {
     buf: Vec<f64>,
     done: bool,
     drive_off: f64,
+    /// The integrator tolerances from the AMB switch-off on.
+    drop_tolerances: Tolerances,
     /// An error met while samples before it were still queued.
     error: Option<SimError>,
 }
@@ -1291,16 +1355,19 @@ impl<D: Clone> Clone for Simulation<D> {
             buf: self.buf.clone(),
             done: self.done,
             drive_off: self.drive_off,
+            drop_tolerances: self.drop_tolerances.clone(),
             error: None,
         }
     }
 }
 
-impl Simulation<Dopri5> {
-    /// Starts a run with the Dormand-Prince 5(4) method (steps of at most
-    /// 1 ms) and the tolerances of [`Machine::tolerances`].
+impl Simulation<Stepper> {
+    /// Starts a run with the scenario's [`Method`] (steps of at most 1 ms)
+    /// and the tolerances of [`Machine::tolerances`].
     pub fn new(machine: Machine, scenario: &Scenario) -> Result<Simulation, SimError> {
-        Simulation::with_stepper(machine, scenario, |dim, tol| Dopri5::new(dim, tol, 1e-3))
+        Simulation::with_stepper(machine, scenario, |dim, tol| {
+            Stepper::new(scenario.method, dim, tol, 1e-3)
+        })
     }
 }
 
@@ -1340,10 +1407,19 @@ impl<D: DenseStepper> Simulation<D> {
                 }
             }
         }
-        let tol = scenario.tolerances;
-        if !(tol.rtol > 0.0 && tol.displacement_atol_m > 0.0) {
-            return bad("tolerances", format!("must be > 0, got {tol:?}"));
+        for (key, tol) in [
+            ("tolerances", scenario.tolerances),
+            ("drop_tolerances", scenario.drop_tolerances),
+        ] {
+            if !(tol.rtol > 0.0
+                && tol.displacement_atol_m > 0.0
+                && tol.rtol.is_finite()
+                && tol.displacement_atol_m.is_finite())
+            {
+                return bad(key, format!("must be > 0, got {tol:?}"));
+            }
         }
+        let tol = scenario.tolerances;
         let speed = scenario.speed_rpm * std::f64::consts::PI / 30.0;
         machine.speed_set = speed;
         machine.amb_off = scenario.amb_off_s.unwrap_or(f64::INFINITY);
@@ -1384,6 +1460,10 @@ impl<D: DenseStepper> Simulation<D> {
         }
         machine.contact_states = vec![ContactState::default(); machine.backups.len()];
         machine.update_contacts(&y0);
+        let drop_tolerances = machine.drop_tolerances(&scenario.drop_tolerances, speed);
+        if !machine.amb_on {
+            stepper.change_phase(true, &drop_tolerances);
+        }
         stepper.restart(&mut machine, 0.0, &y0);
         let mut breaks: Vec<f64> = [scenario.amb_off_s, scenario.drive_off_s]
             .into_iter()
@@ -1396,6 +1476,7 @@ impl<D: DenseStepper> Simulation<D> {
         let drive_off = scenario.drive_off_s.unwrap_or(f64::INFINITY);
         let sim = Simulation {
             drive_off,
+            drop_tolerances,
             buf: vec![0.0; l.dim()],
             machine,
             stepper,
@@ -1417,6 +1498,11 @@ impl<D: DenseStepper> Simulation<D> {
     /// Integrator counters so far.
     pub fn stats(&self) -> crate::integrator::StepStats {
         self.stepper.stats()
+    }
+
+    /// The stepper (its counters, its last step).
+    pub fn stepper(&self) -> &D {
+        &self.stepper
     }
 
     /// Switches at time `t` (the AMBs, the drive) and the state jumps they
@@ -1492,7 +1578,13 @@ impl<D: DenseStepper> Simulation<D> {
             if self.breaks.is_empty() {
                 self.done = true;
             } else {
+                let amb_was_on = self.machine.amb_on;
                 self.apply_switches(t);
+                if amb_was_on && !self.machine.amb_on {
+                    // The contacts make the system stiff once the AMBs are
+                    // off; the drop's tolerances apply.
+                    self.stepper.change_phase(true, &self.drop_tolerances);
+                }
                 let y = self.stepper.y().to_vec();
                 self.stepper.restart(&mut self.machine, t, &y);
             }

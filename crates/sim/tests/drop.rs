@@ -8,7 +8,12 @@ use nalgebra::DVector;
 use touchdown_sim::assembly::dof_index;
 use touchdown_sim::machine::SimTolerances;
 use touchdown_sim::overrides::{parse_value, rig_with_overrides};
+use touchdown_sim::rosenbrock::Method;
 use touchdown_sim::{Dof, Machine, MachineOptions, Rig, Scenario, Simulation, Start};
+
+/// Every drop test runs with the default method (the Rosenbrock-W method
+/// once the AMBs are off) and with the explicit Dormand-Prince 5(4).
+const METHODS: [Method; 2] = [Method::Auto, Method::Dopri5];
 
 fn rig_with(text: &str, sets: &[(&str, &str)]) -> Rig {
     let o: Vec<_> = sets
@@ -24,10 +29,18 @@ fn rig_with(text: &str, sets: &[(&str, &str)]) -> Rig {
 /// orthogonality), so each bearing plane first touches at `sqrt(2 c / g)`.
 #[test]
 fn free_fall_first_contact_at_sqrt_2c_over_g() {
+    for method in METHODS {
+        println!("{method:?}:");
+        free_fall_first_contact_at_sqrt_2c_over_g_with(method);
+    }
+}
+
+fn free_fall_first_contact_at_sqrt_2c_over_g_with(method: Method) {
     let rig = Rig::from_toml_str(&default_rig_text()).unwrap();
     let machine = Machine::from_rig(&rig, &MachineOptions::default()).unwrap();
     let fs = 1e5;
     let scenario = Scenario {
+        method,
         amb_off_s: Some(0.0),
         drive_off_s: Some(0.0),
         start: Start::Centred,
@@ -75,6 +88,13 @@ fn free_fall_first_contact_at_sqrt_2c_over_g() {
 /// (rotor kinetic and strain, housings, contact springs).
 #[test]
 fn frictionless_hertz_bounces_keep_their_energy() {
+    for method in METHODS {
+        println!("{method:?}:");
+        frictionless_hertz_bounces_keep_their_energy_with(method);
+    }
+}
+
+fn frictionless_hertz_bounces_keep_their_energy_with(method: Method) {
     let text = default_rig_text().replace(
         "law = \"hunt_crossley\"\nstiffness_n_m_n = 1.3e10\nexponent = 1.5\nrestitution = 0.5",
         "law = \"hertz\"\nstiffness_n_m1_5 = 1.3e10",
@@ -113,11 +133,12 @@ fn frictionless_hertz_bounces_keep_their_energy() {
         y0[l.eta_dot(j)] = *v;
     }
     let scenario = Scenario {
+        method,
         amb_off_s: Some(0.0),
         drive_off_s: Some(0.0),
         start: Start::State(y0),
         fs_hz: Some(20000.0),
-        tolerances: SimTolerances {
+        drop_tolerances: SimTolerances {
             rtol: 1e-8,
             displacement_atol_m: 1e-12,
         },
@@ -165,6 +186,13 @@ fn frictionless_hertz_bounces_keep_their_energy() {
 /// massless housing.
 #[test]
 fn a_rotor_at_rest_settles_onto_its_bearings_in_static_balance() {
+    for method in METHODS {
+        println!("{method:?}:");
+        a_rotor_at_rest_settles_onto_its_bearings_in_static_balance_with(method);
+    }
+}
+
+fn a_rotor_at_rest_settles_onto_its_bearings_in_static_balance_with(method: Method) {
     for mass in ["1.0", "0.0"] {
         let rig = rig_with(
             &default_rig_text(),
@@ -179,6 +207,7 @@ fn a_rotor_at_rest_settles_onto_its_bearings_in_static_balance() {
         );
         let machine = Machine::from_rig(&rig, &MachineOptions::default()).unwrap();
         let scenario = Scenario {
+            method,
             amb_off_s: Some(0.0),
             drive_off_s: Some(0.0),
             start: Start::Centred,
@@ -232,11 +261,19 @@ fn a_rotor_at_rest_settles_onto_its_bearings_in_static_balance() {
 /// surface, `w_r ~ w R_r / R_ir`.
 #[test]
 fn races_spin_up_by_mu_n_r_over_j_until_slip_ends() {
+    for method in METHODS {
+        println!("{method:?}:");
+        races_spin_up_by_mu_n_r_over_j_until_slip_ends_with(method);
+    }
+}
+
+fn races_spin_up_by_mu_n_r_over_j_until_slip_ends_with(method: Method) {
     let rig = Rig::from_toml_str(&default_rig_text()).unwrap();
     let machine = Machine::from_rig(&rig, &MachineOptions::default()).unwrap();
     let jp = machine.polar_inertia_kg_m2();
     let fs = 1e6;
     let scenario = Scenario {
+        method,
         amb_off_s: Some(0.0),
         drive_off_s: Some(0.0),
         start: Start::Centred,
