@@ -1,18 +1,34 @@
-//! `touchdown replay`: a recorded drop as a live feed.
+//! `touchdown replay`: a recorded (`--log`) or simulated (`--sim`) drop as
+//! a live feed.
 
 use crate::logargs::LogMapping;
 use crate::Failure;
 use clap::Args;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::time::Duration;
 use touchdown_feed::ServiceNames;
-use touchdown_replay::{LogFileSource, ReplayError, ReplayOptions, ReplayReport};
+use touchdown_replay::{
+    LogFileSource, RelevitateListener, ReplayError, ReplayOptions, ReplayReport, SimRunReport,
+    SimSource, SimSourceOptions, Source,
+};
+use touchdown_sim::{Machine, MachineOptions, Rig, Scenario, Simulation, Start};
 
 #[derive(Args, Debug)]
+#[command(
+    group = clap::ArgGroup::new("source").required(true).args(["log", "sim"]),
+    mut_arg("clearances", |a| a.required_unless_present_any(["rig", "sim"]))
+)]
 pub struct ReplayArgs {
     /// The drop log to replay (column mapping as in `touchdown analyze`).
     #[arg(long, value_name = "FILE")]
-    pub log: PathBuf,
+    pub log: Option<PathBuf>,
+    /// Simulate a drop on this rig while publishing it (the simulator runs
+    /// ahead of the clock on its own thread; its planes are the rig's
+    /// backup bearings).
+    #[arg(long, value_name = "RIG.toml")]
+    pub sim: Option<PathBuf>,
+    #[command(flatten)]
+    pub drop: SimFlags,
     #[command(flatten)]
     pub mapping: LogMapping,
     /// Service-name prefix (services <PREFIX>/samples and <PREFIX>/wake).
@@ -53,13 +69,97 @@ fn failure(e: ReplayError) -> Failure {
     }
 }
 
+/// The simulated drop (`--sim`): levitated at `--speed-rpm` until
+/// `--delevitation-s`, when the AMBs and the drive switch off, then
+/// `--duration` seconds of drop.
+#[derive(Args, Debug, Clone)]
+pub struct SimFlags {
+    /// Rotor speed, rpm (with --sim; the drive holds it until the drop).
+    #[arg(long, value_name = "RPM")]
+    pub speed_rpm: Option<f64>,
+    /// Delevitation time (AMBs and drive off), s (with --sim).
+    #[arg(long, value_name = "S", default_value_t = 1.0)]
+    pub delevitation_s: f64,
+    /// Override a rig value by its key path, e.g.
+    /// `backup_bearings[*].friction_coefficient=0.1` (repeatable; with --sim).
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub set: Vec<String>,
+    /// With --sim: listen on the monitor's relevitate event and switch the
+    /// simulated AMBs back on at that instant (the closed loop of a safe
+    /// drop test).
+    #[arg(long)]
+    pub relevitate_on_alert: bool,
+    /// With --sim: simulated time produced ahead of the clock (the
+    /// prefilled buffer), s.
+    #[arg(long, value_name = "S", default_value_t = 2.0)]
+    pub lookahead_s: f64,
+    /// With --relevitate-on-alert: samples between the copies of the
+    /// simulation kept for re-running from the re-levitation instant.
+    #[arg(long, value_name = "N", default_value_t = 10)]
+    pub checkpoint_every: u64,
+}
+
+/// Drop duration after delevitation with --sim when --duration is not
+/// given, s.
+const DEFAULT_DROP_DURATION_S: f64 = 6.0;
+
+fn bad(msg: impl std::fmt::Display) -> Failure {
+    Failure {
+        status: 2,
+        error: anyhow::anyhow!("{msg}"),
+    }
+}
+
+/// Reads the rig with its `--set` overrides.
+fn load_rig(path: &Path, sets: &[String]) -> Result<Rig, Failure> {
+    let text = std::fs::read_to_string(path).map_err(|e| Failure {
+        status: 1,
+        error: anyhow::anyhow!("{}: {e}", path.display()),
+    })?;
+    let mut overrides = Vec::new();
+    for s in sets {
+        let (k, v) = s
+            .split_once('=')
+            .ok_or_else(|| bad(format!("--set {s:?}: expected KEY=VALUE")))?;
+        overrides.push((
+            k.trim().to_string(),
+            touchdown_sim::overrides::parse_value(v.trim()),
+        ));
+    }
+    touchdown_sim::overrides::rig_with_overrides(&text, &overrides)
+        .map_err(|e| bad(format!("{}: {e}", path.display())))
+}
+
+/// The rig, the simulation and its scenario of `--sim` and the drop flags.
+fn simulation(path: &Path, f: &SimFlags, duration: f64) -> Result<(Rig, Simulation), Failure> {
+    let speed = f.speed_rpm.ok_or_else(|| bad("--sim needs --speed-rpm"))?;
+    if !(f.delevitation_s.is_finite() && f.delevitation_s >= 0.0) {
+        return Err(bad(format!(
+            "--delevitation-s {}: must be >= 0 s",
+            f.delevitation_s
+        )));
+    }
+    if !(duration.is_finite() && duration > 0.0) {
+        return Err(bad(format!("--duration {duration}: must be > 0 s")));
+    }
+    let rig = load_rig(path, &f.set)?;
+    let machine = Machine::from_rig(&rig, &MachineOptions::default())
+        .map_err(|e| bad(format!("{}: {e}", path.display())))?;
+    let scenario = Scenario {
+        amb_off_s: Some(f.delevitation_s),
+        drive_off_s: Some(f.delevitation_s),
+        start: Start::Equilibrium,
+        ..Scenario::levitated(speed, f.delevitation_s + duration)
+    };
+    let sim = Simulation::new(machine, &scenario).map_err(|e| bad(format!("{e}")))?;
+    Ok((rig, sim))
+}
+
 pub fn run(args: &ReplayArgs) -> Result<(), Failure> {
-    let opts = args.mapping.options()?;
     if !(args.wait_timeout.is_finite() && args.wait_timeout >= 0.0) {
         return Err(anyhow::anyhow!("--wait-timeout {}: must be >= 0 s", args.wait_timeout).into());
     }
     touchdown_replay::stop_on_signals();
-    let mut source = LogFileSource::open(&args.log, &opts).map_err(failure)?;
     let ropts = ReplayOptions {
         names: ServiceNames::with_prefix(&args.prefix),
         rate: args.rate,
@@ -70,7 +170,183 @@ pub fn run(args: &ReplayArgs) -> Result<(), Failure> {
         max_samples: args.max_samples,
         amb_off_at_s: args.amb_off_at,
     };
-    let fs = touchdown_replay::Source::fs_hz(&source);
+    match (&args.log, &args.sim) {
+        (Some(log), None) => run_log(args, log, ropts),
+        (None, Some(rig)) => run_sim(args, rig, ropts),
+        _ => Err(bad("give one of --log FILE or --sim RIG")),
+    }
+}
+
+fn run_sim(args: &ReplayArgs, path: &Path, ropts: ReplayOptions) -> Result<(), Failure> {
+    let f = &args.drop;
+    if args.amb_off_at.is_some() {
+        return Err(bad(
+            "--amb-off-at is for --log; with --sim the drop is at --delevitation-s",
+        ));
+    }
+    if !(f.lookahead_s.is_finite() && f.lookahead_s > 0.0) {
+        return Err(bad(format!("--lookahead-s {}: must be > 0", f.lookahead_s)));
+    }
+    if f.checkpoint_every == 0 {
+        return Err(bad("--checkpoint-every must be > 0"));
+    }
+    // With --sim, --duration (the log event's span for --log) is the drop's
+    // duration after delevitation.
+    let duration = args.mapping.duration_s.unwrap_or(DEFAULT_DROP_DURATION_S);
+    let (rig, sim) = simulation(path, f, duration)?;
+    let fs = 1.0 / (sim.sample_time_s(1) - sim.sample_time_s(0));
+    let sopts = SimSourceOptions {
+        lookahead: ((f.lookahead_s * fs).ceil() as usize).max(1),
+        relevitate: f.relevitate_on_alert,
+        checkpoint_every: f.checkpoint_every,
+    };
+    let mut source = SimSource::start(sim, &rig, sopts).map_err(failure)?;
+    let listener = if f.relevitate_on_alert {
+        let l = RelevitateListener::spawn(&ropts.names).map_err(failure)?;
+        source.relevitate_on(l.flag());
+        Some(l)
+    } else {
+        None
+    };
+    let queued = source.prefill(Duration::from_secs_f64(f.lookahead_s * 100.0 + 10.0));
+    let pre = source.report();
+    if !args.json {
+        eprintln!(
+            "replay: simulating {} at {} rpm, drop at {} s, {} s after it; {} samples ({:.2} s) prefilled at {:.1}x real time{}",
+            path.display(),
+            f.speed_rpm.unwrap_or(f64::NAN),
+            f.delevitation_s,
+            duration,
+            queued,
+            queued as f64 / fs,
+            pre.prefill_speed,
+            if f.relevitate_on_alert {
+                "; re-levitates on the monitor's relevitate event"
+            } else {
+                ""
+            }
+        );
+        if pre.prefill_speed < 1.0 {
+            eprintln!(
+                "replay: the simulator runs slower than real time ({:.2}x): the prefilled {:.2} s of samples carry the feed for about {:.2} s, then samples come late (counted; the clock is not slowed)",
+                pre.prefill_speed,
+                queued as f64 / fs,
+                queued as f64 / fs / (1.0 - pre.prefill_speed)
+            );
+        }
+    }
+    let report = touchdown_replay::replay(&mut source, &ropts).map_err(failure)?;
+    let sim_report = source.report();
+    let notifications = listener.as_ref().map_or(0, |l| l.notifications());
+    let clearances = source.clearances_m().to_vec();
+    let names = source.bearings().to_vec();
+    if args.json {
+        let mut v = to_json(&report, fs);
+        v["sim"] = sim_json(&sim_report, &names, &clearances, notifications, fs);
+        println!("{}", serde_json::to_string_pretty(&v)?);
+    } else {
+        eprint!("{}", text(&report, fs));
+        eprint!("{}", sim_text(&sim_report, &names, notifications));
+    }
+    Ok(())
+}
+
+fn sim_json(
+    r: &SimRunReport,
+    names: &[String],
+    clearances: &[f64],
+    notifications: u64,
+    fs: f64,
+) -> serde_json::Value {
+    let num = |v: f64| {
+        if v.is_finite() {
+            serde_json::json!(v)
+        } else {
+            serde_json::Value::Null
+        }
+    };
+    serde_json::json!({
+        "ran_dry": r.ran_dry,
+        "ran_dry_relevitation": r.ran_dry_relevitation,
+        "prefilled": r.prefilled,
+        "prefilled_s": r.prefilled as f64 / fs,
+        "prefill_speed": num(r.prefill_speed),
+        "run_speed": num(r.run_speed),
+        "relevitate_notifications": notifications,
+        "relevitated": r.relevitated.map(|(k, t)| serde_json::json!({"sample": k, "t_s": t})),
+        "relevitation_refused": r.relevitation_refused,
+        "final_amb_on": r.final_amb_on,
+        "final_speed_rpm": r.final_speed_rpm.map(num),
+        "final": names.iter().enumerate().map(|(b, n)| serde_json::json!({
+            "bearing": n,
+            "clearance_m": clearances[b],
+            "radius_clearances": r.final_radius_clearances.get(b).copied().map(num),
+            "normal_force_n": r.final_normal_force_n.get(b),
+            "tail_s": touchdown_replay::sim::TAIL_S,
+            "tail_centre_clearances": r.tail_centre_clearances.get(b).copied().map(num),
+            "tail_max_radius_clearances": r.tail_max_radius_clearances.get(b).copied().map(num),
+            "tail_max_normal_force_n": r.tail_max_normal_force_n.get(b),
+        })).collect::<Vec<_>>(),
+    })
+}
+
+fn sim_text(r: &SimRunReport, names: &[String], notifications: u64) -> String {
+    let mut s = format!(
+        "replay: simulator at {:.1}x real time over the run; buffer ran dry for {} sample(s)",
+        r.run_speed, r.ran_dry
+    );
+    if r.ran_dry_relevitation > 0 {
+        s += &format!(
+            " (+{} while re-running from the re-levitation instant)",
+            r.ran_dry_relevitation
+        );
+    }
+    s.push('\n');
+    if let Some((k, t)) = r.relevitated {
+        s += &format!(
+            "replay: RELEVITATED at sample {k} (t = {t:.4} s) on the monitor's relevitate event ({notifications} notification(s))\n"
+        );
+    }
+    if let Some(why) = &r.relevitation_refused {
+        s += &format!("replay: the re-levitation was refused: {why}\n");
+    }
+    let fin: Vec<String> = names
+        .iter()
+        .enumerate()
+        .map(|(b, n)| {
+            let get = |v: &[f64]| v.get(b).copied().unwrap_or(f64::NAN);
+            format!(
+                "{n} at {:.3} of the clearance from centre (last {} s: orbit centre {:.3}, largest radius {:.3}), contact force {:.1} N (last {} s: max {:.1} N)",
+                get(&r.final_radius_clearances),
+                touchdown_replay::sim::TAIL_S,
+                get(&r.tail_centre_clearances),
+                get(&r.tail_max_radius_clearances),
+                get(&r.final_normal_force_n),
+                touchdown_replay::sim::TAIL_S,
+                get(&r.tail_max_normal_force_n),
+            )
+        })
+        .collect();
+    s += &format!(
+        "replay: at the end ({}, {:.0} rpm): {}\n",
+        match r.final_amb_on {
+            Some(true) => "levitated",
+            Some(false) => "AMBs off",
+            None => "no samples",
+        },
+        r.final_speed_rpm.unwrap_or(f64::NAN),
+        fin.join("; ")
+    );
+    s
+}
+
+fn run_log(args: &ReplayArgs, log: &Path, ropts: ReplayOptions) -> Result<(), Failure> {
+    let opts = args.mapping.options()?;
+    if args.drop.relevitate_on_alert {
+        return Err(bad("--relevitate-on-alert needs --sim"));
+    }
+    let mut source = LogFileSource::open(log, &opts).map_err(failure)?;
+    let fs = source.fs_hz();
     let report = touchdown_replay::replay(&mut source, &ropts).map_err(failure)?;
     // The offline figures of the last pass (complete passes only), to set
     // beside what the monitor saw.

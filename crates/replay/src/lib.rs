@@ -15,14 +15,23 @@
 //!   [`touchdown_droplog::analyze`] on a thread of its own and streams the
 //!   samples through a bounded queue, so a log of any length replays in
 //!   bounded memory and the parser's work stays off the paced thread).
-//! * the simulator (`--sim`), when it can stream: it implements [`Source`]
-//!   the same way, and says so when it cannot keep up rather than slowing
-//!   the clock (the report's `late` counts tell).
+//! * [`SimSource`] (`--sim`): the simulator on a thread of its own,
+//!   running ahead of the clock into a bounded, prefilled queue; it never
+//!   slows the clock (samples it could not deliver in time are counted),
+//!   and it can switch the simulated AMBs back on when the monitor raises
+//!   relevitate ([`RelevitateListener`], [`SimSource::relevitate_on`]),
+//!   re-running from a copy of the simulation taken before that instant.
 //!
 //! Sleeping to a deadline uses `clock_nanosleep(CLOCK_MONOTONIC,
 //! TIMER_ABSTIME)` with the thread's timer slack set to 1 ns; a paced
 //! publisher uses [`Backpressure::Discard`] so a stalled subscriber can never
 //! stall the clock (it sees the loss as sequence gaps).
+
+mod listen;
+pub mod sim;
+
+pub use listen::RelevitateListener;
+pub use sim::{SimRunReport, SimSource, SimSourceOptions};
 
 use crossbeam_channel::{bounded, Receiver};
 use std::path::{Path, PathBuf};
@@ -47,6 +56,8 @@ pub enum ReplayError {
     NoSubscriber { service: String, waited_s: f64 },
     #[error("--rate {0}: must be a finite number > 0")]
     Rate(f64),
+    #[error("simulation: {0}")]
+    Sim(String),
 }
 
 impl ReplayError {
@@ -56,7 +67,7 @@ impl ReplayError {
         match self {
             ReplayError::Log(e) => e.is_bad_input(),
             ReplayError::Rate(_) | ReplayError::Source(_) => true,
-            ReplayError::Feed(_) | ReplayError::NoSubscriber { .. } => false,
+            ReplayError::Feed(_) | ReplayError::NoSubscriber { .. } | ReplayError::Sim(_) => false,
         }
     }
 }

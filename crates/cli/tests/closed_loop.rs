@@ -1,0 +1,164 @@
+//! The closed loop of a safe drop test without hardware, with real
+//! processes and real iceoryx2 services: `touchdown monitor` with a low
+//! danger setpoint, armed on the drop, and `touchdown replay --sim
+//! configs/rigs/default.toml --relevitate-on-alert` dropping the rotor at
+//! 5000 rpm. The monitor trips, replay switches the simulated AMBs back on
+//! at that instant, and the rotor ends levitated near the centre; the same
+//! drop without the flag ends on the backup bearings. This test process is
+//! the AMB controller's seat: it reads the monitor's alerts.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output, Stdio};
+use std::time::{Duration, Instant};
+use touchdown_feed::{alert_kind, event_id, Alert, ServiceNames};
+
+const BIN: &str = env!("CARGO_BIN_EXE_touchdown");
+const DEFAULT_RIG: &str = concat!(
+    env!("CARGO_MANIFEST_DIR"),
+    "/../../configs/rigs/default.toml"
+);
+const R: f64 = 250e-6;
+
+/// Kills (SIGKILL) and reaps the child when dropped.
+struct Guard(Option<std::process::Child>);
+
+impl Drop for Guard {
+    fn drop(&mut self) {
+        if let Some(mut c) = self.0.take() {
+            let _ = c.kill();
+            if let Ok(o) = c.wait_with_output() {
+                if std::thread::panicking() {
+                    eprintln!("--- monitor ---\n{}", String::from_utf8_lossy(&o.stderr));
+                }
+            }
+        }
+    }
+}
+
+fn monitor_config(dir: &Path, prefix: &str) -> PathBuf {
+    // Vval 60 /s: above the levitated unbalance orbit's (about 45 /s at
+    // bb_left at 5000 rpm, so the re-levitated rotor does not trip again),
+    // reached within milliseconds of the drop's first impacts.
+    let text = format!(
+        "fs_hz = 10000.0\nwindow_samples = 1000\nstatus_rate_hz = 20\n\
+         [services]\nprefix = \"{prefix}\"\n\
+         [[bearing]]\nname = \"bb_left\"\nplane = 0\nclearance_m = {R}\n\
+         [[bearing]]\nname = \"bb_right\"\nplane = 1\nclearance_m = {R}\n\
+         [setpoints.vval]\ndanger_per_s = 60.0\n\
+         [alarm]\nlatching = true\narming = \"amb-off\"\n\
+         [capture]\ndir = \"{}\"\non = \"never\"\n",
+        dir.join("captures").display()
+    );
+    let p = dir.join("monitor.toml");
+    std::fs::write(&p, text).expect("write config");
+    p
+}
+
+fn replay_sim(prefix: &str, extra: &[&str]) -> Output {
+    Command::new(BIN)
+        .args(["replay", "--sim", DEFAULT_RIG, "--prefix", prefix])
+        .args(["--speed-rpm", "5000", "--delevitation-s", "0.3"])
+        .args(["--duration", "1.2", "--json"])
+        .args(extra)
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .output()
+        .expect("run replay")
+}
+
+fn json(o: &Output) -> serde_json::Value {
+    assert!(
+        o.status.success(),
+        "replay failed: {}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    serde_json::from_slice(&o.stdout).expect("replay JSON")
+}
+
+#[test]
+fn relevitate_on_alert_catches_the_dropped_rotor_and_it_ends_levitated_at_the_centre() {
+    touchdown_feed::quiet_iceoryx2_logs();
+    let dir = tempfile::tempdir().unwrap();
+    let prefix = format!("tdtest-closed-loop-{}", std::process::id());
+    let names = ServiceNames::with_prefix(&prefix);
+    let node = touchdown_feed::node("tdtest-closed-loop", false).unwrap();
+    let cfg = monitor_config(dir.path(), &prefix);
+    let mon = Guard(Some(
+        Command::new(BIN)
+            .args(["monitor", "--config"])
+            .arg(&cfg)
+            .stdout(Stdio::null())
+            .stderr(Stdio::piped())
+            .spawn()
+            .expect("start monitor"),
+    ));
+    // The controller's seat: alerts and the relevitate event.
+    let alerts = touchdown_feed::open_alerts(&node, &names.alerts).unwrap();
+    let sub = alerts.subscriber_builder().create().unwrap();
+    let _ = sub.has_samples();
+    let relev = touchdown_feed::open_relevitate(&node, &names.relevitate).unwrap();
+    let listener = relev.listener_builder().create().unwrap();
+
+    // replay waits for the monitor's subscription (--wait-for 1).
+    let out = replay_sim(&prefix, &["--relevitate-on-alert"]);
+    let v = json(&out);
+    let mut trips: Vec<Alert> = vec![];
+    let mut wakeups = 0;
+    let start = Instant::now();
+    while start.elapsed() < Duration::from_millis(500) {
+        let _ = listener.try_wait(|e| {
+            if e.id.as_value() == event_id::RELEVITATE {
+                wakeups += 1;
+            }
+        });
+        while let Some(a) = sub.receive().unwrap() {
+            if a.kind == alert_kind::RELEVITATE {
+                trips.push(*a);
+            }
+        }
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    drop(mon);
+    let sim = &v["sim"];
+    println!("{}", serde_json::to_string_pretty(sim).unwrap());
+    assert_eq!(trips.len(), 1, "{trips:?}");
+    assert_eq!(wakeups, 1);
+    let trip = trips[0];
+    // The drop is at 0.3 s (sample 3000); the monitor trips after it.
+    assert!(trip.seq > 3000, "{}", trip.seq);
+    let k = sim["relevitated"]["sample"].as_u64().expect("relevitated");
+    let t = sim["relevitated"]["t_s"].as_f64().unwrap();
+    println!(
+        "trip on sample {} (t = {} s), re-levitated at sample {k} ({} samples later)",
+        trip.seq,
+        trip.t_s,
+        k - trip.seq
+    );
+    // At the first sample replay fetched after the notification: a few
+    // sample periods on this shared machine (the monitor's decision and
+    // the wake-up take tens to hundreds of microseconds); 20 ms allowed.
+    assert!(k > trip.seq && k <= trip.seq + 200, "{k} vs {}", trip.seq);
+    assert!((t - k as f64 / 1e4).abs() < 1e-9);
+    assert_eq!(sim["final_amb_on"], true);
+    for b in sim["final"].as_array().unwrap() {
+        let centre = b["tail_centre_clearances"].as_f64().unwrap();
+        let radius = b["tail_max_radius_clearances"].as_f64().unwrap();
+        let force = b["tail_max_normal_force_n"].as_f64().unwrap();
+        // Levitated about the centre: the orbit's centre within 5 % of the
+        // clearance, the unbalance orbit (about 0.09 c at bb_left) well
+        // inside it, no contact over the last 0.1 s.
+        assert!(centre < 0.05, "{b}");
+        assert!(radius < 0.2, "{b}");
+        assert_eq!(force, 0.0, "{b}");
+    }
+
+    // The same drop without the flag: nobody catches it.
+    let v = json(&replay_sim(&format!("{prefix}-open"), &["--wait-for", "0"]));
+    let sim = &v["sim"];
+    assert!(sim["relevitated"].is_null());
+    assert_eq!(sim["final_amb_on"], false);
+    for b in sim["final"].as_array().unwrap() {
+        let radius = b["tail_max_radius_clearances"].as_f64().unwrap();
+        assert!(radius > 0.95, "{b}");
+    }
+}
