@@ -11,7 +11,9 @@ use touchdown_replay::{
     LogFileSource, RelevitateListener, ReplayError, ReplayOptions, ReplayReport, SimRunReport,
     SimSource, SimSourceOptions, Source,
 };
-use touchdown_sim::{Machine, MachineOptions, Rig, Scenario, Simulation, Start};
+use crate::simulate::{DropOptions, StartArg};
+use touchdown_sim::drop::DEFAULT_DROP_DURATION_S;
+use touchdown_sim::{Machine, MachineOptions, Rig, Simulation};
 
 #[derive(Args, Debug)]
 #[command(
@@ -78,12 +80,23 @@ pub struct SimFlags {
     #[arg(long, value_name = "RPM")]
     pub speed_rpm: Option<f64>,
     /// Delevitation time (AMBs and drive off), s (with --sim).
-    #[arg(long, value_name = "S", default_value_t = 1.0)]
+    #[arg(long, value_name = "S", default_value_t = touchdown_sim::drop::DEFAULT_DELEVITATION_S)]
     pub delevitation_s: f64,
     /// Override a rig value by its key path, e.g.
     /// `backup_bearings[*].friction_coefficient=0.1` (repeatable; with --sim).
     #[arg(long = "set", value_name = "KEY=VALUE")]
     pub set: Vec<String>,
+    /// Seed of the run's random inputs (with --sim).
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// Standard deviation of a seeded shift of the delevitation instant, s
+    /// (with --sim).
+    #[arg(long, value_name = "S", default_value_t = 0.0)]
+    pub delevitation_jitter_s: f64,
+    /// Relative tolerance of the integrator (with --sim; default: the
+    /// simulator's).
+    #[arg(long)]
+    pub rtol: Option<f64>,
     /// With --sim: listen on the monitor's relevitate event and switch the
     /// simulated AMBs back on at that instant (the closed loop of a safe
     /// drop test).
@@ -99,10 +112,6 @@ pub struct SimFlags {
     pub checkpoint_every: u64,
 }
 
-/// Drop duration after delevitation with --sim when --duration is not
-/// given, s.
-const DEFAULT_DROP_DURATION_S: f64 = 6.0;
-
 fn bad(msg: impl std::fmt::Display) -> Failure {
     Failure {
         status: 2,
@@ -110,47 +119,30 @@ fn bad(msg: impl std::fmt::Display) -> Failure {
     }
 }
 
-/// Reads the rig with its `--set` overrides.
-fn load_rig(path: &Path, sets: &[String]) -> Result<Rig, Failure> {
-    let text = std::fs::read_to_string(path).map_err(|e| Failure {
-        status: 1,
-        error: anyhow::anyhow!("{}: {e}", path.display()),
-    })?;
-    let mut overrides = Vec::new();
-    for s in sets {
-        let (k, v) = s
-            .split_once('=')
-            .ok_or_else(|| bad(format!("--set {s:?}: expected KEY=VALUE")))?;
-        overrides.push((
-            k.trim().to_string(),
-            touchdown_sim::overrides::parse_value(v.trim()),
-        ));
-    }
-    touchdown_sim::overrides::rig_with_overrides(&text, &overrides)
-        .map_err(|e| bad(format!("{}: {e}", path.display())))
-}
-
-/// The rig, the simulation and its scenario of `--sim` and the drop flags.
+/// The rig and the simulation of `--sim` and the drop flags, through the
+/// shared drop options of `touchdown simulate` ([`DropOptions`]: the same
+/// checks, `--set` handling and scenario). Replay cannot flatten
+/// `DropOptions` itself: its `--duration` and `--start` are also the log
+/// options' (`--duration` is the drop's duration here too; the start is
+/// the levitated equilibrium).
 fn simulation(path: &Path, f: &SimFlags, duration: f64) -> Result<(Rig, Simulation), Failure> {
-    let speed = f.speed_rpm.ok_or_else(|| bad("--sim needs --speed-rpm"))?;
-    if !(f.delevitation_s.is_finite() && f.delevitation_s >= 0.0) {
-        return Err(bad(format!(
-            "--delevitation-s {}: must be >= 0 s",
-            f.delevitation_s
-        )));
-    }
-    if !(duration.is_finite() && duration > 0.0) {
-        return Err(bad(format!("--duration {duration}: must be > 0 s")));
-    }
-    let rig = load_rig(path, &f.set)?;
+    let speed_rpm = f
+        .speed_rpm
+        .ok_or_else(|| bad("--sim needs --speed-rpm"))?;
+    let opts = DropOptions {
+        speed_rpm,
+        duration,
+        delevitation_s: f.delevitation_s,
+        set: f.set.clone(),
+        seed: f.seed,
+        delevitation_jitter_s: f.delevitation_jitter_s,
+        rtol: f.rtol,
+        start: StartArg::Equilibrium,
+    };
+    let (rig, spec) = opts.rig_and_spec(path)?;
+    let scenario = spec.scenario().map_err(|e| bad(format!("{e}")))?;
     let machine = Machine::from_rig(&rig, &MachineOptions::default())
         .map_err(|e| bad(format!("{}: {e}", path.display())))?;
-    let scenario = Scenario {
-        amb_off_s: Some(f.delevitation_s),
-        drive_off_s: Some(f.delevitation_s),
-        start: Start::Equilibrium,
-        ..Scenario::levitated(speed, f.delevitation_s + duration)
-    };
     let sim = Simulation::new(machine, &scenario).map_err(|e| bad(format!("{e}")))?;
     Ok((rig, sim))
 }
