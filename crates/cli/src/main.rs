@@ -6,6 +6,7 @@
 
 mod analyze;
 mod bench;
+mod demo;
 mod logargs;
 mod monitor;
 mod plot;
@@ -39,8 +40,10 @@ enum Command {
     Study(study::StudyCommand),
     /// The live monitor daemon (`--config FILE`), or a command to a running one.
     Monitor(monitor::MonitorArgs),
-    /// Play a recorded drop log into the sample feed as if it were live.
+    /// Play a recorded (--log) or simulated (--sim) drop into the sample feed as if it were live.
     Replay(replay::ReplayArgs),
+    /// The closed loop in one command: a monitor and a simulated 5000 rpm drop it catches.
+    Demo(demo::DemoArgs),
     /// Benchmarks of the live path on this machine.
     #[command(subcommand)]
     Bench(bench::BenchCommand),
@@ -86,7 +89,10 @@ fn default_sigpipe() {
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
-    if !matches!(cli.command, Command::Monitor(_) | Command::Replay(_)) {
+    if !matches!(
+        cli.command,
+        Command::Monitor(_) | Command::Replay(_) | Command::Demo(_)
+    ) {
         default_sigpipe();
     }
     let result = match cli.command {
@@ -96,6 +102,7 @@ fn main() -> ExitCode {
         Command::Study(cmd) => study::run(&cmd),
         Command::Monitor(args) => monitor::run(&args),
         Command::Replay(args) => replay::run(&args),
+        Command::Demo(args) => demo::run(&args),
         Command::Bench(cmd) => bench::run(&cmd),
         Command::Rig(cmd) => rig::run(&cmd),
     };

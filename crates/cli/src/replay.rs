@@ -2,6 +2,7 @@
 //! a live feed.
 
 use crate::logargs::LogMapping;
+use crate::simulate::{DropOptions, StartArg};
 use crate::Failure;
 use clap::Args;
 use std::path::{Path, PathBuf};
@@ -11,7 +12,6 @@ use touchdown_replay::{
     LogFileSource, RelevitateListener, ReplayError, ReplayOptions, ReplayReport, SimRunReport,
     SimSource, SimSourceOptions, Source,
 };
-use crate::simulate::{DropOptions, StartArg};
 use touchdown_sim::drop::DEFAULT_DROP_DURATION_S;
 use touchdown_sim::{Machine, MachineOptions, Rig, Simulation};
 
@@ -126,9 +126,7 @@ fn bad(msg: impl std::fmt::Display) -> Failure {
 /// options' (`--duration` is the drop's duration here too; the start is
 /// the levitated equilibrium).
 fn simulation(path: &Path, f: &SimFlags, duration: f64) -> Result<(Rig, Simulation), Failure> {
-    let speed_rpm = f
-        .speed_rpm
-        .ok_or_else(|| bad("--sim needs --speed-rpm"))?;
+    let speed_rpm = f.speed_rpm.ok_or_else(|| bad("--sim needs --speed-rpm"))?;
     let opts = DropOptions {
         speed_rpm,
         duration,

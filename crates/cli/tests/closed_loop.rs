@@ -162,3 +162,121 @@ fn relevitate_on_alert_catches_the_dropped_rotor_and_it_ends_levitated_at_the_ce
         assert!(radius > 0.95, "{b}");
     }
 }
+
+/// `touchdown demo --out DIR`: both processes start, the drop is caught,
+/// the folder holds the captured drop log (which `analyze` reads: two
+/// bearings, a drop in it) and its orbit plot (a PNG).
+#[test]
+fn the_demo_leaves_a_capture_that_analyze_reads_and_its_orbit_plot() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("tmp");
+    let o = Command::new(BIN)
+        .arg("demo")
+        .arg("--out")
+        .arg(&out)
+        .output()
+        .expect("run demo");
+    let err = String::from_utf8_lossy(&o.stderr).to_string();
+    assert!(o.status.success(), "demo failed: {err}");
+    assert!(err.contains("RELEVITATE"), "{err}");
+    assert!(err.contains("RELEVITATED at sample"), "{err}");
+    let caps: Vec<PathBuf> = std::fs::read_dir(out.join("captures"))
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|x| x == "csv"))
+        .collect();
+    assert_eq!(caps.len(), 1, "{caps:?}");
+    let a = Command::new(BIN)
+        .arg("analyze")
+        .arg(&caps[0])
+        .arg("--rig")
+        .arg(out.join("rig.toml"))
+        .arg("--json")
+        .output()
+        .unwrap();
+    assert!(a.status.success(), "{}", String::from_utf8_lossy(&a.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&a.stdout).unwrap();
+    let bearings = v["bearings"].as_array().unwrap();
+    assert_eq!(bearings.len(), 2, "{v}");
+    // The capture holds the drop: the rotor reached its backup bearing.
+    let png = std::fs::read(out.join("orbit.png")).unwrap();
+    assert_eq!(&png[..8], b"\x89PNG\r\n\x1a\n");
+    assert!(png.len() > 10_000);
+    let text = std::fs::read_to_string(&caps[0]).unwrap();
+    let mut cols = text.lines().next().unwrap().split(',');
+    let ix = cols.position(|c| c == "bb_left_x").unwrap();
+    let max_r = text
+        .lines()
+        .skip(1)
+        .map(|l| {
+            let f: Vec<f64> = l.split(',').map(|x| x.parse().unwrap_or(0.0)).collect();
+            f[ix].hypot(f[ix + 1])
+        })
+        .fold(0.0f64, f64::max);
+    assert!(max_r > 0.9 * R, "{max_r}");
+}
+
+/// Processes but `except` whose command line mentions `needle`.
+fn processes_mentioning(needle: &str, except: u32) -> Vec<String> {
+    let mut found = vec![];
+    for e in std::fs::read_dir("/proc").unwrap().flatten() {
+        let name = e.file_name().to_string_lossy().to_string();
+        if !name.chars().all(|c| c.is_ascii_digit()) || name == except.to_string() {
+            continue;
+        }
+        if let Ok(cmd) = std::fs::read(e.path().join("cmdline")) {
+            let cmd = String::from_utf8_lossy(&cmd).replace('\0', " ");
+            if cmd.contains(needle) {
+                found.push(format!("{name}: {cmd}"));
+            }
+        }
+    }
+    found
+}
+
+/// Ctrl-C (SIGINT to the demo alone, so its own clean-up is what is
+/// tested) while the drop runs: the demo exits non-zero and leaves neither
+/// its monitor nor its replay running.
+#[test]
+fn an_interrupted_demo_stops_both_children() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("interrupted");
+    let needle = out.to_string_lossy().to_string();
+    let mut demo = Command::new(BIN)
+        .arg("demo")
+        .arg("--out")
+        .arg(&out)
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("start demo");
+    let pid = demo.id();
+    // Until both children run (replay's command line names the rig copy in
+    // the output folder, the monitor's its config there).
+    let t0 = Instant::now();
+    while processes_mentioning(&needle, pid).len() < 2 {
+        assert!(t0.elapsed() < Duration::from_secs(20), "children never ran");
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    // SAFETY: kill(2) on our own child's pid.
+    unsafe {
+        libc::kill(demo.id() as i32, libc::SIGINT);
+    }
+    let t0 = Instant::now();
+    let status = loop {
+        if let Some(s) = demo.try_wait().unwrap() {
+            break s;
+        }
+        if t0.elapsed() > Duration::from_secs(10) {
+            let _ = demo.kill();
+            panic!("the demo did not stop on SIGINT");
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    };
+    let err = String::from_utf8_lossy(&demo.wait_with_output().unwrap().stderr).to_string();
+    assert!(!status.success(), "{err}");
+    assert!(err.contains("interrupted"), "{err}");
+    let left = processes_mentioning(&needle, pid);
+    println!("{err}");
+    assert!(left.is_empty(), "still running: {left:?}\n{err}");
+}

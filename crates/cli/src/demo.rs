@@ -1,0 +1,380 @@
+//! `touchdown demo`: the closed loop of a safe drop test in one command.
+//!
+//! Two processes of this same binary: a monitor (its own config, written
+//! into the output folder, with service names unique to this demo so two
+//! demos never meet) and `replay --sim` dropping the rotor of the default
+//! rig at 5000 rpm with `--relevitate-on-alert`. The demo itself is a
+//! dashboard: it prints the monitor's status (per-bearing sliding Vval) a
+//! few times a second, the relevitate alert when it comes, and replay's
+//! report of the re-levitation; then it leaves the monitor's capture of the
+//! transient (a drop log) and its orbit plot in the output folder. Both
+//! children are stopped on any error and on Ctrl-C (guards kill them when
+//! dropped).
+
+use crate::Failure;
+use anyhow::{anyhow, bail, Context};
+use clap::Args;
+use std::io::{BufRead, BufReader};
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Stdio};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::{Duration, Instant};
+use touchdown_feed::{alert_kind, bearing_flags as bf, status_flags as sf, ServiceNames};
+
+/// The default rig, shipped inside the binary so the demo runs anywhere.
+const DEFAULT_RIG: &str = include_str!("../../../configs/rigs/default.toml");
+
+#[derive(Args, Debug)]
+pub struct DemoArgs {
+    /// Output folder: monitor config, event log, the captured drop log and
+    /// its orbit plot.
+    #[arg(long, value_name = "DIR", default_value = "touchdown-demo")]
+    pub out: PathBuf,
+    /// Rotor speed at the drop, rpm.
+    #[arg(long, value_name = "RPM", default_value_t = 5000.0)]
+    pub speed_rpm: f64,
+    /// Danger setpoint of the sliding Vval, 1/s (the monitor raises
+    /// relevitate above it). The default sits above the levitated rotor's
+    /// unbalance orbit (about 45 /s at 5000 rpm) and is crossed within
+    /// milliseconds of the first impacts.
+    #[arg(long, value_name = "PER_S", default_value_t = 60.0)]
+    pub danger_per_s: f64,
+    /// Status lines per second.
+    #[arg(long, value_name = "HZ", default_value_t = 4.0)]
+    pub status_hz: f64,
+}
+
+static INTERRUPTED: AtomicBool = AtomicBool::new(false);
+
+extern "C" fn on_signal(_: libc::c_int) {
+    INTERRUPTED.store(true, Ordering::Relaxed);
+}
+
+/// A child process: SIGTERM, then SIGKILL after a grace time, when dropped.
+struct Guard {
+    child: Option<Child>,
+    name: &'static str,
+}
+
+impl Guard {
+    fn pid(&self) -> u32 {
+        self.child.as_ref().map_or(0, |c| c.id())
+    }
+    fn running(&mut self) -> bool {
+        self.child
+            .as_mut()
+            .is_some_and(|c| matches!(c.try_wait(), Ok(None)))
+    }
+    /// Asks the child to stop (SIGINT: the monitor's clean exit) and waits.
+    fn stop(&mut self, grace: Duration) -> Option<std::process::ExitStatus> {
+        let mut c = self.child.take()?;
+        // SAFETY: kill(2) on our own child's pid.
+        unsafe {
+            libc::kill(c.id() as i32, libc::SIGINT);
+        }
+        let t0 = Instant::now();
+        loop {
+            if let Ok(Some(s)) = c.try_wait() {
+                return Some(s);
+            }
+            if t0.elapsed() > grace {
+                let _ = c.kill();
+                return c.wait().ok();
+            }
+            std::thread::sleep(Duration::from_millis(10));
+        }
+    }
+}
+
+impl Drop for Guard {
+    fn drop(&mut self) {
+        if self.child.is_some() {
+            eprintln!("demo: stopping {}", self.name);
+            self.stop(Duration::from_secs(2));
+        }
+    }
+}
+
+/// Forwards a child's stderr lines, prefixed, on a thread of its own.
+fn forward(child: &mut Child, tag: &'static str) -> std::thread::JoinHandle<()> {
+    let err = child.stderr.take();
+    std::thread::spawn(move || {
+        if let Some(err) = err {
+            for line in BufReader::new(err).lines().map_while(Result::ok) {
+                eprintln!("{tag} {line}");
+            }
+        }
+    })
+}
+
+fn monitor_config(out: &Path, prefix: &str, rig: &touchdown_sim::Rig, danger: f64) -> String {
+    let mut s = format!(
+        "# Written by `touchdown demo`: a monitor for the simulated drop.\n\
+         fs_hz = {fs}\nwindow_samples = 1000\nstatus_rate_hz = 10.0\n\n\
+         [services]\nprefix = \"{prefix}\"   # unique to this demo\n\n",
+        fs = rig.fs_hz
+    );
+    for (i, b) in rig.backup_bearings.iter().enumerate() {
+        s += &format!(
+            "[[bearing]]\nname = \"{}\"\nplane = {i}\nclearance_m = {:e}\n\n",
+            b.name, b.radial_clearance_m
+        );
+    }
+    s += &format!(
+        "[setpoints.vval]\ndanger_per_s = {danger:?}\n\n\
+         [alarm]\nlatching = true\nvotes = 1\narming = \"amb-off\"   # armed on the drop\n\n\
+         [capture]\ndir = \"{}\"\non = \"danger\"\npre_trigger_s = 0.3\npost_trigger_s = 1.0\n\n\
+         [log]\nformat = \"human\"\n",
+        out.join("captures").display()
+    );
+    s
+}
+
+pub fn run(args: &DemoArgs) -> Result<(), Failure> {
+    if !(args.status_hz > 0.0 && args.status_hz.is_finite()) {
+        return Err(anyhow!("--status-hz {}: must be > 0", args.status_hz).into());
+    }
+    // SAFETY: the handler only stores to an atomic (async-signal-safe).
+    unsafe {
+        libc::signal(libc::SIGINT, on_signal as *const () as libc::sighandler_t);
+        libc::signal(libc::SIGTERM, on_signal as *const () as libc::sighandler_t);
+    }
+    Ok(demo(args)?)
+}
+
+fn demo(args: &DemoArgs) -> anyhow::Result<()> {
+    let exe = std::env::current_exe().context("cannot find the touchdown binary")?;
+    let out = &args.out;
+    std::fs::create_dir_all(out.join("captures"))
+        .with_context(|| format!("cannot create {}", out.display()))?;
+    // Captures of an earlier demo in the same folder would be mistaken for
+    // this one's.
+    for e in std::fs::read_dir(out.join("captures"))? {
+        let p = e?.path();
+        if p.extension().is_some_and(|x| x == "csv") {
+            std::fs::remove_file(&p)?;
+        }
+    }
+    let rig_path = out.join("rig.toml");
+    std::fs::write(&rig_path, DEFAULT_RIG)?;
+    let rig = touchdown_sim::Rig::from_toml_str(DEFAULT_RIG)?;
+    let prefix = format!("touchdown-demo-{}", std::process::id());
+    let names = ServiceNames::with_prefix(&prefix);
+    let cfg = out.join("monitor.toml");
+    std::fs::write(&cfg, monitor_config(out, &prefix, &rig, args.danger_per_s))?;
+    eprintln!(
+        "demo: rig {} ({} backup bearings, clearance {} um), drop at {} rpm; monitor danger setpoint Vval {} /s; services {prefix}/*; output in {}",
+        rig.name.as_deref().unwrap_or("default"),
+        rig.backup_bearings.len(),
+        rig.backup_bearings
+            .iter()
+            .map(|b| format!("{:.0}", b.radial_clearance_m * 1e6))
+            .collect::<Vec<_>>()
+            .join("/"),
+        args.speed_rpm,
+        args.danger_per_s,
+        out.display()
+    );
+
+    touchdown_feed::quiet_iceoryx2_logs();
+    let node = touchdown_feed::node(&format!("touchdown-demo-{}", std::process::id()), false)?;
+    touchdown_feed::cleanup_dead_nodes(&node);
+    let status_svc = touchdown_feed::open_status(&node, &names.status)?;
+    let status = status_svc
+        .subscriber_builder()
+        .create()
+        .map_err(|e| anyhow!("status subscriber: {e:?}"))?;
+    let alerts_svc = touchdown_feed::open_alerts(&node, &names.alerts)?;
+    let alerts = alerts_svc
+        .subscriber_builder()
+        .create()
+        .map_err(|e| anyhow!("alert subscriber: {e:?}"))?;
+    let _ = alerts.has_samples();
+
+    // 1. The monitor.
+    let mut monitor = Guard {
+        child: Some(
+            Command::new(&exe)
+                .args(["monitor", "--config"])
+                .arg(&cfg)
+                .stdin(Stdio::null())
+                .stdout(Stdio::null())
+                .stderr(Stdio::piped())
+                .spawn()
+                .context("cannot start the monitor")?,
+        ),
+        name: "monitor",
+    };
+    let mon_log = forward(monitor.child.as_mut().expect("spawned"), "[monitor]");
+    let pid = monitor.pid();
+    let t0 = Instant::now();
+    loop {
+        if INTERRUPTED.load(Ordering::Relaxed) {
+            bail!("interrupted");
+        }
+        if !monitor.running() {
+            bail!("the monitor exited at start (its messages are above)");
+        }
+        if t0.elapsed() > Duration::from_secs(10) {
+            bail!("no status from the monitor within 10 s");
+        }
+        let mut seen = false;
+        while let Some(s) = status.receive().map_err(|e| anyhow!("status: {e:?}"))? {
+            seen |= s.pid == pid;
+        }
+        if seen {
+            break;
+        }
+        std::thread::sleep(Duration::from_millis(10));
+    }
+
+    // 2. The simulated drop, caught on the monitor's relevitate event.
+    let mut replay = Guard {
+        child: Some(
+            Command::new(&exe)
+                .args(["replay", "--sim"])
+                .arg(&rig_path)
+                .args(["--speed-rpm", &args.speed_rpm.to_string()])
+                .args(["--delevitation-s", "0.5", "--duration", "2.0"])
+                .args(["--prefix", &prefix, "--relevitate-on-alert"])
+                .stdin(Stdio::null())
+                .stdout(Stdio::null())
+                .stderr(Stdio::piped())
+                .spawn()
+                .context("cannot start replay")?,
+        ),
+        name: "replay",
+    };
+    let replay_log = forward(replay.child.as_mut().expect("spawned"), "[replay]");
+
+    // 3. Live figures until replay is done.
+    let period = Duration::from_secs_f64(1.0 / args.status_hz);
+    let mut next = Instant::now();
+    let mut latest = None;
+    let mut trip = None;
+    while replay.running() {
+        if INTERRUPTED.load(Ordering::Relaxed) {
+            bail!("interrupted");
+        }
+        if !monitor.running() {
+            bail!("the monitor stopped while the drop ran");
+        }
+        while let Some(s) = status.receive().map_err(|e| anyhow!("status: {e:?}"))? {
+            if s.pid == pid {
+                latest = Some(*s);
+            }
+        }
+        while let Some(a) = alerts.receive().map_err(|e| anyhow!("alerts: {e:?}"))? {
+            if a.kind == alert_kind::RELEVITATE && trip.is_none() {
+                eprintln!(
+                    "demo: >>> RELEVITATE from the monitor: bearing {} Vval {:.1} /s >= {:.1} /s on sample {} (t = {:.4} s)",
+                    a.bearing_name(),
+                    a.value,
+                    a.setpoint,
+                    a.seq,
+                    a.t_s
+                );
+                trip = Some(*a);
+            }
+        }
+        if Instant::now() >= next {
+            next += period;
+            if let Some(s) = &latest {
+                eprintln!("demo: {}", status_line(s));
+            }
+        }
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    let replay_status = replay.stop(Duration::from_secs(1));
+    let _ = replay_log.join();
+    if !replay_status.is_some_and(|s| s.success()) {
+        bail!("replay failed ({replay_status:?}; its messages are above)");
+    }
+    // The capture: the monitor writes it once its post-trigger span is in.
+    let t0 = Instant::now();
+    let capture = loop {
+        if let Some(p) = std::fs::read_dir(out.join("captures"))?
+            .filter_map(|e| e.ok().map(|e| e.path()))
+            .find(|p| p.extension().is_some_and(|x| x == "csv"))
+        {
+            break p;
+        }
+        if t0.elapsed() > Duration::from_secs(5) || INTERRUPTED.load(Ordering::Relaxed) {
+            bail!(
+                "no capture in {} (did the monitor trip?)",
+                out.join("captures").display()
+            );
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    };
+    if let Some(s) = status.receive().ok().flatten() {
+        latest = Some(*s);
+    }
+    monitor.stop(Duration::from_secs(5));
+    let _ = mon_log.join();
+    let trip = trip.ok_or_else(|| anyhow!("the monitor never raised relevitate"))?;
+    if let Some(s) = &latest {
+        eprintln!("demo: final monitor status: {}", status_line(s));
+    }
+
+    // 4. The orbit plot of the captured transient.
+    let png = out.join("orbit.png");
+    let plot = Command::new(&exe)
+        .args(["plot", "orbit"])
+        .arg(&capture)
+        .arg("--rig")
+        .arg(&rig_path)
+        .arg("--out")
+        .arg(&png)
+        .args([
+            "--title",
+            &format!(
+                "Drop at {} rpm caught by the monitor (trip on sample {})",
+                args.speed_rpm, trip.seq
+            ),
+        ])
+        .output()
+        .context("cannot run plot")?;
+    if !plot.status.success() {
+        bail!(
+            "plot orbit failed: {}",
+            String::from_utf8_lossy(&plot.stderr)
+        );
+    }
+    eprintln!(
+        "demo: done. Captured drop log {} (touchdown analyze {} --rig {}), orbit plot {}",
+        capture.display(),
+        capture.display(),
+        rig_path.display(),
+        png.display()
+    );
+    Ok(())
+}
+
+fn status_line(s: &touchdown_feed::Status) -> String {
+    let state = if s.flags & sf::TRIPPED != 0 {
+        "TRIPPED"
+    } else if s.flags & sf::ARMED != 0 {
+        "armed"
+    } else {
+        "levitated, not armed"
+    };
+    if s.received == 0 {
+        return "monitor up, waiting for samples".into();
+    }
+    let mut line = format!("t = {:.2} s  {state:<20}", s.last_t_s);
+    for b in s.bearing.iter().take(s.bearings as usize) {
+        line += &format!(
+            "  {}: Vval {:6.1} /s (max {:6.1}){}",
+            b.name(),
+            b.vval_per_s,
+            b.vval_max_per_s,
+            if b.flags & bf::VVAL_DANGER != 0 {
+                " DANGER"
+            } else {
+                ""
+            }
+        );
+    }
+    line
+}
