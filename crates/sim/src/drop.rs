@@ -5,6 +5,11 @@
 //! by the severity engine exactly as `touchdown analyze` computes them from a
 //! logged drop.
 //!
+//! Vval, Vvala and the regimes are computed from the *measured* positions
+//! (what the drop log holds: true centre plus sensor noise, through the
+//! ADC); contact figures (first contact, penetration, force) from the
+//! model's true state.
+//!
 //! The event that Vval and Vvala score starts at the delevitation sample
 //! (the first sample with the AMBs off, `t = delevitation_s`) and runs to the
 //! end of the simulation: DESIGN section 2 with `n = 1000` by default.
@@ -60,6 +65,23 @@ pub struct DropSpec {
     /// The state the run starts from (default: levitated equilibrium).
     #[serde(default)]
     pub start: DropStart,
+    /// Delevitation angle, deg: before the drop the AMB set-points hold the
+    /// rotor centre at this angle at the backup-bearing planes (0 deg on
+    /// `+x`, counter-clockwise, the rotor spinning counter-clockwise).
+    #[serde(default)]
+    pub angle_deg: f64,
+    /// Delevitation offset: the rotor centre's distance from the bearing
+    /// centre at delevitation, a fraction of the clearance in `[0, 1)`
+    /// (default 0: the rig's own AMB set-points).
+    #[serde(default)]
+    pub offset: f64,
+    /// Gaussian sensor noise per axis, standard deviation, m (default 0);
+    /// it enters what the AMB loop reads and the logged positions.
+    #[serde(default)]
+    pub sensor_noise_m: f64,
+    /// ADC resolution (LSB size) of the sensor signals, m (default: none).
+    #[serde(default)]
+    pub adc_resolution_m: Option<f64>,
 }
 
 /// The state a drop run starts from.
@@ -103,6 +125,10 @@ impl DropSpec {
             rtol: None,
             delevitation_jitter_s: 0.0,
             start: DropStart::Equilibrium,
+            angle_deg: 0.0,
+            offset: 0.0,
+            sensor_noise_m: 0.0,
+            adc_resolution_m: None,
         }
     }
 
@@ -157,6 +183,24 @@ impl DropSpec {
                 return Err(format!("rtol must be in (0, 1), got {r}"));
             }
         }
+        finite("angle_deg", self.angle_deg)?;
+        if !(self.offset >= 0.0 && self.offset < 1.0) {
+            return Err(format!(
+                "offset must be a fraction of the clearance in [0, 1), got {}",
+                self.offset
+            ));
+        }
+        if !(self.sensor_noise_m >= 0.0 && self.sensor_noise_m.is_finite()) {
+            return Err(format!(
+                "sensor_noise_m must be >= 0 m, got {}",
+                self.sensor_noise_m
+            ));
+        }
+        if let Some(q) = self.adc_resolution_m {
+            if !(q > 0.0 && q.is_finite()) {
+                return Err(format!("adc_resolution_m must be > 0 m, got {q}"));
+            }
+        }
         let j = self.delevitation_jitter_s;
         if !(j >= 0.0 && j.is_finite()) {
             return Err(format!("delevitation_jitter_s must be >= 0 s, got {j}"));
@@ -173,7 +217,7 @@ impl DropSpec {
         }
         use rand::SeedableRng;
         use rand_distr::Distribution;
-        let mut rng = rand::rngs::StdRng::seed_from_u64(splitmix64(self.seed ^ 0xde1e));
+        let mut rng = rand::rngs::ChaCha8Rng::seed_from_u64(splitmix64(self.seed ^ 0xde1e));
         let z: f64 = rand_distr::StandardNormal.sample(&mut rng);
         (self.delevitation_s + z * self.delevitation_jitter_s).max(0.0)
     }
@@ -196,6 +240,11 @@ impl DropSpec {
             DropStart::Equilibrium => crate::machine::Start::Equilibrium,
             DropStart::Centred => crate::machine::Start::Centred,
         };
+        s.delevitation_angle_deg = self.angle_deg;
+        s.delevitation_offset = self.offset;
+        s.sensor_noise_m = self.sensor_noise_m;
+        s.adc_resolution_m = self.adc_resolution_m;
+        s.seed = self.seed;
         Ok(s)
     }
 }
@@ -433,7 +482,9 @@ impl DropAnalyzer {
         self.last_speed = s.speed_rad_s;
         let t_event = (s.index - first) as f64 / self.fs_hz;
         for (b, st) in self.bearings.iter_mut().enumerate() {
-            let [x, y] = s.backup_bearings[b];
+            // Scored on what a drop log holds: the measured positions (the
+            // true centre plus sensor noise, through the ADC).
+            let [x, y] = s.measured_backup_bearings[b];
             st.severity
                 .push(s.index - first, x, y)
                 .map_err(|e| DropError::Severity {
