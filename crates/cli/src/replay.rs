@@ -86,6 +86,26 @@ pub struct SimFlags {
     /// `backup_bearings[*].friction_coefficient=0.1` (repeatable; with --sim).
     #[arg(long = "set", value_name = "KEY=VALUE")]
     pub set: Vec<String>,
+    /// With --sim: delevitation angle, deg (the AMB set-points hold the
+    /// rotor centre there before the drop; 0 deg on +x, counter-clockwise).
+    #[arg(
+        long,
+        value_name = "DEG",
+        default_value_t = 0.0,
+        allow_hyphen_values = true
+    )]
+    pub angle_deg: f64,
+    /// With --sim: delevitation offset, a fraction of the clearance in
+    /// [0, 1) (0: the rig's own set-points).
+    #[arg(long, value_name = "FRACTION", default_value_t = 0.0)]
+    pub offset: f64,
+    /// With --sim: Gaussian sensor noise per axis (standard deviation), m;
+    /// the AMB loop and the published positions see it.
+    #[arg(long, value_name = "M", default_value_t = 0.0)]
+    pub noise_m: f64,
+    /// With --sim: ADC resolution (LSB size) of the sensor signals, m.
+    #[arg(long, value_name = "M")]
+    pub adc_resolution_m: Option<f64>,
     /// Seed of the run's random inputs (with --sim).
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
@@ -136,6 +156,10 @@ fn simulation(path: &Path, f: &SimFlags, duration: f64) -> Result<(Rig, Simulati
         delevitation_jitter_s: f.delevitation_jitter_s,
         rtol: f.rtol,
         start: StartArg::Equilibrium,
+        angle_deg: f.angle_deg,
+        offset: f.offset,
+        noise_m: f.noise_m,
+        adc_resolution_m: f.adc_resolution_m,
     };
     let (rig, spec) = opts.rig_and_spec(path)?;
     let scenario = spec.scenario().map_err(|e| bad(format!("{e}")))?;

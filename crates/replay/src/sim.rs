@@ -432,7 +432,8 @@ fn feed_sample(s: &touchdown_sim::Sample) -> (Sample, [f64; MAX_PLANES]) {
         nb as u32,
     );
     let mut f = [0.0; MAX_PLANES];
-    out.xy_m[..nb].copy_from_slice(&s.backup_bearings[..nb]);
+    // What a DAQ would publish: the measured centre (sensor noise, ADC).
+    out.xy_m[..nb].copy_from_slice(&s.measured_backup_bearings[..nb]);
     f[..nb].copy_from_slice(&s.normal_force_n[..nb]);
     (out, f)
 }

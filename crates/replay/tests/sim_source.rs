@@ -72,7 +72,7 @@ fn relevitating_a_source_that_runs_ahead_equals_the_scheduled_run() {
         assert_eq!(g.planes, 2);
         for b in 0..2 {
             for axis in 0..2 {
-                worst = worst.max((g.xy_m[b][axis] - r.backup_bearings[b][axis]).abs());
+                worst = worst.max((g.xy_m[b][axis] - r.measured_backup_bearings[b][axis]).abs());
             }
         }
     }

@@ -249,6 +249,9 @@ struct AmbRt {
     /// Index of its sensor plane among the sensors.
     sensor: usize,
     setpoint: [f64; 2],
+    /// The rig's own set-point (`setpoint` may hold a delevitation
+    /// offset's); a re-levitation returns to it.
+    rig_setpoint: [f64; 2],
 }
 
 /// A backup bearing at run time.
@@ -479,6 +482,7 @@ impl Machine {
                 sensor_point,
                 sensor,
                 setpoint: [a.setpoint_x_m, a.setpoint_y_m],
+                rig_setpoint: [a.setpoint_x_m, a.setpoint_y_m],
             });
         }
         let mut unbalance = Vec::new();
@@ -1880,9 +1884,12 @@ impl<D: DenseStepper> Simulation<D> {
     /// filtered derivative `kd wf (e - d)` starts at zero instead of kicking
     /// with the whole fall), and its integral state to the value that holds
     /// the rotor's weight with the sensors at their set-points (the static
-    /// equilibrium of [`Machine::equilibrium`]; zero without integral
-    /// gain): the loop then only has to lift the rotor back to the
-    /// set-points (the centre), not wind its integral up again. The
+    /// equilibrium of [`Machine::equilibrium`] with the rig's own
+    /// set-points; zero without integral gain): the loop then only has to
+    /// lift the rotor back to the set-points, not wind its integral up
+    /// again. The set-points return to the rig's (the centre), also after a
+    /// drop from a delevitation offset. The filter starts from the
+    /// displacement at the sensor (without runout or noise). The
     /// amplifier current continues from its present (decayed) value, the
     /// bias current is back at once (the model has no bias dynamics).
     ///
@@ -1925,7 +1932,11 @@ impl<D: DenseStepper> Simulation<D> {
             ));
         }
         let l = self.machine.layout;
-        let eq = self.machine.equilibrium(self.machine.speed_set)?;
+        let rig_setpoints: Vec<[f64; 2]> =
+            self.machine.ambs.iter().map(|a| a.rig_setpoint).collect();
+        let eq = self
+            .machine
+            .equilibrium_with(self.machine.speed_set, &rig_setpoints)?;
         let eq = &eq;
         let integrals = (0..self.machine.ambs.len())
             .flat_map(|k| (0..2).map(move |axis| eq[l.amb_integral(k, axis)]))
@@ -1963,6 +1974,9 @@ impl<D: DenseStepper> Simulation<D> {
         m.amb_off = f64::INFINITY;
         let l = m.layout;
         let mut y = self.stepper.y().to_vec();
+        for amb in m.ambs.iter_mut() {
+            amb.setpoint = amb.rig_setpoint;
+        }
         for (k, amb) in m.ambs.iter().enumerate() {
             let sensor = m.point_displacement(amb.sensor_point, &y);
             for axis in 0..2 {

@@ -10,12 +10,19 @@ const DROP_S: f64 = 0.05;
 const RELEVITATE_S: f64 = DROP_S + 0.2;
 
 fn drop_at_3000_rpm(duration_s: f64) -> (Rig, Simulation) {
+    drop_from(duration_s, 0.0)
+}
+
+/// The drop from a delevitation offset (a fraction of the clearance, at
+/// 0 deg).
+fn drop_from(duration_s: f64, offset: f64) -> (Rig, Simulation) {
     let rig = Rig::from_toml_str(&default_rig_text()).unwrap();
     let machine = Machine::from_rig(&rig, &MachineOptions::default()).unwrap();
     let scenario = Scenario {
         amb_off_s: Some(DROP_S),
         drive_off_s: Some(DROP_S),
         start: Start::Equilibrium,
+        delevitation_offset: offset,
         ..Scenario::levitated(3000.0, duration_s)
     };
     (rig, Simulation::new(machine, &scenario).unwrap())
@@ -35,10 +42,21 @@ fn drop_at_3000_rpm(duration_s: f64) -> (Rig, Simulation) {
 /// ([`Machine::harmonic_unbalance`]) at the coasting speed within 10 %.
 #[test]
 fn relevitation_lifts_the_rotor_off_its_backup_bearings_back_to_the_centre() {
+    caught_and_back_at_the_centre(0.0);
+}
+
+/// The same after a drop from half the clearance off centre (the AMB
+/// set-points held the rotor there): the re-levitated rotor returns to the
+/// rig's own set-points, the centre, not to the offset.
+#[test]
+fn relevitation_after_an_offset_drop_returns_to_the_centre() {
+    caught_and_back_at_the_centre(0.5);
+}
+
+fn caught_and_back_at_the_centre(offset: f64) {
     let duration = RELEVITATE_S + 1.2;
-    let (rig, mut sim) = drop_at_3000_rpm(duration);
+    let (rig, mut sim) = drop_from(duration, offset);
     sim.relevitate_at(RELEVITATE_S).unwrap();
-    let machine = sim.machine().clone();
     let nb = rig.backup_bearings.len();
     let fs = rig.fs_hz;
     let k_relev = (RELEVITATE_S * fs).round() as u64;
@@ -68,6 +86,8 @@ fn relevitation_lifts_the_rotor_off_its_backup_bearings_back_to_the_centre() {
         }
     }
     assert_eq!(sim.relevitated_at_s(), Some(RELEVITATE_S));
+    // The machine with the set-points the run ended with (the rig's).
+    let machine = sim.machine().clone();
     let speed = late.last().unwrap().speed_rad_s;
     // Whole revolutions at the (slowly coasting) final speed.
     let per_rev = fs * 2.0 * std::f64::consts::PI / speed;
