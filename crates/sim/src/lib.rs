@@ -20,6 +20,10 @@
 //!   eigenvalues and modes, unbalance response;
 //! - [`integrator`]: adaptive time integration with dense output
 //!   (Dormand-Prince 5(4)) behind the [`integrator::DenseStepper`] API;
+//! - [`rosenbrock`]: the Rosenbrock-W method ROS34PW2 for the stiff drop,
+//!   with a low-rank Jacobian of the contacts, and the
+//!   [`rosenbrock::Stepper`] that runs Dormand-Prince while levitated and
+//!   ROS34PW2 once the AMBs are off (the default);
 //! - [`machine`]: the levitated machine in the time domain (modal rotor, AMB
 //!   loops, gravity, unbalance, spin) and [`machine::Simulation`], a stream
 //!   of samples at exactly `fs`.
@@ -27,7 +31,9 @@
 //! And the pieces of the drop (issue 4), each a pure force law tested on its
 //! own: [`contact`] (normal force laws, restitution), [`friction`]
 //! (regularised Coulomb, Stribeck), [`surface`] (non-circular surfaces),
-//! [`bearing`] (inner race, contact kinematics, power balance).
+//! [`bearing`] (inner race, contact kinematics, power balance), [`brake`]
+//! (the active brake's torque profile) and [`sensor`] (what the sensors
+//! report: runout, held Gaussian noise, ADC quantisation).
 //!
 //! Conventions: SI units; `z` along the shaft axis; `x`, `y` lateral,
 //! right-handed; nodal DOF `[x, y, theta_x, theta_y]` with `theta_y = dx/dz`
@@ -38,6 +44,7 @@ pub mod amb;
 pub mod assembly;
 pub mod beam;
 pub mod bearing;
+pub mod brake;
 pub mod closed_loop;
 pub mod contact;
 pub mod disk;
@@ -50,6 +57,8 @@ pub mod modal;
 pub mod overrides;
 pub mod reduction;
 pub mod rig;
+pub mod rosenbrock;
+pub mod sensor;
 pub mod summary;
 pub mod surface;
 pub mod unbalance;
