@@ -251,7 +251,8 @@ fn shard_index_from_the_batch_system_environment() {
 #[test]
 fn killed_study_resumes_with_every_run_exactly_once() {
     let dir = tempfile::tempdir().unwrap();
-    // 5 x 6 = 30 drops of 0.05 s + 0.3 s on one thread: a few seconds.
+    // 5 x 6 = 30 drops of 0.05 s + 0.5 s on one thread: seconds, while the
+    // kill comes within milliseconds of the second row.
     let study = study_file(
         dir.path(),
         "kill",
@@ -259,7 +260,7 @@ fn killed_study_resumes_with_every_run_exactly_once() {
 [scenario]
 speed_rpm = 3000.0
 delevitation_s = 0.05
-duration_s = 0.3
+duration_s = 0.5
 [[axes]]
 path = "backup_bearings[*].support_damping_n_s_m"
 log = { from = 100.0, to = 5000.0, count = 5 }
@@ -572,6 +573,7 @@ fn shipped_studies_validate() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../configs/studies");
     let expect = [
         ("support-stiffness-damping.toml", 1200),
+        ("delevitation-angle.toml", 72),
         ("friction.toml", 60),
         ("race-inertia.toml", 15),
         ("unbalance.toml", 15),
