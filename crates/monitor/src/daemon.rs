@@ -97,11 +97,12 @@ pub enum LogMsg {
     ReceiveError,
 }
 
-/// Messages to the capture thread.
+/// A capture's trigger: the alarm raised on sample `seq`.
 #[derive(Debug, Clone, Copy)]
-enum CaptureMsg {
-    Sample(Sample),
-    Trigger { seq: u64, bearing: u32, level: u32 },
+struct Trigger {
+    seq: u64,
+    bearing: u32,
+    level: u32,
 }
 
 struct Ports {
@@ -211,13 +212,18 @@ pub fn run(cfg: &MonitorConfig, stop: Option<Arc<AtomicBool>>) -> Result<RunSumm
         .spawn(move || crate::eventlog::log_thread(log_rx, &log_cfg))
         .map_err(|e| DaemonError::Thread("event log", e))?;
 
-    let capture_cap = ((cfg.fs_hz * 0.2) as usize).clamp(4096, 1 << 20);
-    let (cap_tx, cap_rx) = bounded::<CaptureMsg>(capture_cap);
+    // Room for 0.2 s of samples, and at least for what an unpaced feed
+    // (several M samples/s) brings while the capture thread sleeps 10 ms.
+    let capture_cap = ((cfg.fs_hz * 0.2) as usize).clamp(1 << 16, 1 << 20);
+    let (cap_tx, cap_rx) = bounded::<Sample>(capture_cap);
+    // Triggers have their own queue: a flood of samples that fills the
+    // sample queue (samples dropped and counted) never loses a capture.
+    let (trig_tx, trig_rx) = bounded::<Trigger>(256);
     let capture_enabled = cfg.capture.on != CaptureOn::Never;
     let cap_cfg = cfg.clone();
     let capture = std::thread::Builder::new()
         .name("monitor-capture".into())
-        .spawn(move || capture_thread(cap_rx, &cap_cfg))
+        .spawn(move || capture_thread(cap_rx, trig_rx, &cap_cfg))
         .map_err(|e| DaemonError::Thread("capture", e))?;
 
     let status_period_ns = (1e9 / cfg.status_rate_hz) as u64;
@@ -242,6 +248,7 @@ pub fn run(cfg: &MonitorConfig, stop: Option<Arc<AtomicBool>>) -> Result<RunSumm
         logic: &mut logic,
         log_tx,
         cap_tx,
+        trig_tx,
         capture_enabled,
         capture_on: cfg.capture.on,
         status_msg: Status::zeroed(),
@@ -328,8 +335,14 @@ pub fn run(cfg: &MonitorConfig, stop: Option<Arc<AtomicBool>>) -> Result<RunSumm
         captures: 0,
         dropped: state.dropped,
     };
-    let LoopState { log_tx, cap_tx, .. } = state;
+    let LoopState {
+        log_tx,
+        cap_tx,
+        trig_tx,
+        ..
+    } = state;
     drop(cap_tx);
+    drop(trig_tx);
     drop(log_tx);
     let captures = capture.join().unwrap_or(0);
     let _ = logger.join();
@@ -349,7 +362,8 @@ struct LoopState<'a> {
     ports: &'a Ports,
     logic: &'a mut AlarmLogic,
     log_tx: Sender<LogMsg>,
-    cap_tx: Sender<CaptureMsg>,
+    cap_tx: Sender<Sample>,
+    trig_tx: Sender<Trigger>,
     capture_enabled: bool,
     capture_on: CaptureOn,
     status_msg: Status,
@@ -402,7 +416,7 @@ impl LoopState<'_> {
                 self.latency.add(monotonic_ns().saturating_sub(s.sent_ns));
             }
             if self.capture_enabled {
-                if let Err(TrySendError::Full(_)) = self.cap_tx.try_send(CaptureMsg::Sample(s)) {
+                if let Err(TrySendError::Full(_)) = self.cap_tx.try_send(s) {
                     self.dropped += 1;
                 }
             }
@@ -456,12 +470,12 @@ impl LoopState<'_> {
                 && e.kind == alert_kind::RAISED
                 && (e.level == level::DANGER || self.capture_on == CaptureOn::Alert)
             {
-                let m = CaptureMsg::Trigger {
+                let m = Trigger {
                     seq,
                     bearing: e.bearing,
                     level: e.level,
                 };
-                if self.cap_tx.try_send(m).is_err() {
+                if self.trig_tx.try_send(m).is_err() {
                     self.dropped += 1;
                 }
             }
@@ -538,7 +552,12 @@ impl LoopState<'_> {
 
 /// The capture thread: pre-trigger ring, then post-trigger span, written as
 /// a drop log. Returns the number of logs written.
-fn capture_thread(rx: Receiver<CaptureMsg>, cfg: &MonitorConfig) -> u64 {
+/// Writes captures: samples come on `rx` (dropped by the sample loop when
+/// this queue is full), triggers on `triggers`. A trigger is sent before its
+/// sample, so when a sample arrives every trigger at or before its
+/// sequence number is already in `triggers`: checking it before each
+/// sample keeps their order.
+fn capture_thread(rx: Receiver<Sample>, triggers: Receiver<Trigger>, cfg: &MonitorConfig) -> u64 {
     use std::collections::VecDeque;
     use std::io::BufWriter;
     use touchdown_droplog::LogWriter;
@@ -572,89 +591,86 @@ fn capture_thread(rx: Receiver<CaptureMsg>, cfg: &MonitorConfig) -> u64 {
         }
         Err(e) => tracing::error!(path = %a.path.display(), error = %e, "capture not written"),
     };
+    let mut pending: VecDeque<Trigger> = VecDeque::new();
     let mut disconnected = false;
     while !disconnected {
         std::thread::sleep(Duration::from_millis(10));
         loop {
-            let m = match rx.try_recv() {
-                Ok(m) => m,
+            let s = match rx.try_recv() {
+                Ok(s) => s,
                 Err(crossbeam_channel::TryRecvError::Empty) => break,
                 Err(crossbeam_channel::TryRecvError::Disconnected) => {
                     disconnected = true;
                     break;
                 }
             };
-            match m {
-                CaptureMsg::Sample(s) => {
-                    if let Some(a) = active.as_mut() {
-                        if let Err(e) = row(&mut a.writer, &s) {
-                            tracing::error!(path = %a.path.display(), error = %e, "capture write failed");
-                            active = None;
-                        } else {
-                            a.remaining = a.remaining.saturating_sub(1);
-                            if a.remaining == 0 {
-                                if let Some(a) = active.take() {
-                                    finish(a, &mut written);
-                                }
+            pending.extend(triggers.try_iter());
+            // Triggers of this sample (or of samples that never reached
+            // this queue) start or extend a capture with this sample as
+            // its first post-trigger one.
+            while pending.front().is_some_and(|t| t.seq <= s.seq) {
+                let Some(t) = pending.pop_front() else { break };
+                if let Some(a) = active.as_mut() {
+                    // A trigger during a capture extends it.
+                    a.remaining = post_n;
+                    continue;
+                }
+                let which = cfg
+                    .bearings
+                    .get(t.bearing as usize)
+                    .map_or("feed", |b| b.name.as_str());
+                let path = cfg.capture.dir.join(format!(
+                    "drop-seq{}-{which}-{}.csv",
+                    t.seq,
+                    touchdown_feed::level::name(t.level)
+                ));
+                let opened = std::fs::create_dir_all(&cfg.capture.dir)
+                    .and_then(|()| std::fs::File::create(&path))
+                    .and_then(|f| LogWriter::new(BufWriter::new(f), &names, &["seq", "amb_on"]));
+                match opened {
+                    Ok(mut writer) => {
+                        let mut ok = true;
+                        for s in ring.drain(..) {
+                            if row(&mut writer, &s).is_err() {
+                                ok = false;
+                                break;
                             }
                         }
-                    } else if pre_n > 0 {
-                        if ring.len() == pre_n {
-                            ring.pop_front();
+                        if ok {
+                            let a = Active {
+                                writer,
+                                remaining: post_n,
+                                path,
+                            };
+                            if post_n == 0 {
+                                finish(a, &mut written);
+                            } else {
+                                active = Some(a);
+                            }
                         }
-                        ring.push_back(s);
+                    }
+                    Err(e) => {
+                        tracing::error!(path = %path.display(), error = %e, "cannot write capture")
                     }
                 }
-                CaptureMsg::Trigger {
-                    seq,
-                    bearing,
-                    level,
-                } => {
-                    if let Some(a) = active.as_mut() {
-                        // A trigger during a capture extends it.
-                        a.remaining = post_n;
-                        continue;
-                    }
-                    let which = cfg
-                        .bearings
-                        .get(bearing as usize)
-                        .map_or("feed", |b| b.name.as_str());
-                    let path = cfg.capture.dir.join(format!(
-                        "drop-seq{seq}-{which}-{}.csv",
-                        touchdown_feed::level::name(level)
-                    ));
-                    let opened = std::fs::create_dir_all(&cfg.capture.dir)
-                        .and_then(|()| std::fs::File::create(&path))
-                        .and_then(|f| {
-                            LogWriter::new(BufWriter::new(f), &names, &["seq", "amb_on"])
-                        });
-                    match opened {
-                        Ok(mut writer) => {
-                            let mut ok = true;
-                            for s in ring.drain(..) {
-                                if row(&mut writer, &s).is_err() {
-                                    ok = false;
-                                    break;
-                                }
-                            }
-                            if ok {
-                                let a = Active {
-                                    writer,
-                                    remaining: post_n,
-                                    path,
-                                };
-                                if post_n == 0 {
-                                    finish(a, &mut written);
-                                } else {
-                                    active = Some(a);
-                                }
-                            }
-                        }
-                        Err(e) => {
-                            tracing::error!(path = %path.display(), error = %e, "cannot write capture")
+            }
+            if let Some(a) = active.as_mut() {
+                if let Err(e) = row(&mut a.writer, &s) {
+                    tracing::error!(path = %a.path.display(), error = %e, "capture write failed");
+                    active = None;
+                } else {
+                    a.remaining = a.remaining.saturating_sub(1);
+                    if a.remaining == 0 {
+                        if let Some(a) = active.take() {
+                            finish(a, &mut written);
                         }
                     }
                 }
+            } else if pre_n > 0 {
+                if ring.len() == pre_n {
+                    ring.pop_front();
+                }
+                ring.push_back(s);
             }
         }
     }
