@@ -722,3 +722,64 @@ fn surfaces_and_brake_parse_from_a_rig_file() {
     let r = sensors.runout_at(1, 0.0);
     assert!((r[0] - (3e-6 * 45f64.to_radians().cos() + 1e-6)).abs() < 1e-18);
 }
+
+/// Re-levitation after a drop from an offset, with sensor noise: the AMBs
+/// return the rotor to the rig's own set-points (the offset only placed it
+/// for the drop), and the held noise acts on the loop again: the reported
+/// signals carry it, and the rotor jitters about its levitated position as
+/// much as before the drop.
+#[test]
+fn relevitation_returns_to_the_rig_set_points_and_the_noise_acts_again() {
+    let rig = Rig::from_toml_str(&default_rig_text()).unwrap();
+    let machine = Machine::from_rig(&rig, &MachineOptions::default()).unwrap();
+    let sigma = 1e-6;
+    let (drop_s, relev_s, end_s) = (0.3, 0.5, 1.6);
+    let scenario = Scenario {
+        delevitation_angle_deg: 45.0,
+        delevitation_offset: 0.6,
+        sensor_noise_m: sigma,
+        seed: 9,
+        ..Scenario::drop(0.0, drop_s, end_s - drop_s)
+    };
+    let mut sim = Simulation::new(machine, &scenario).unwrap();
+    sim.relevitate_at(relev_s).unwrap();
+    let samples: Vec<Sample> = sim.map(|s| s.unwrap()).collect();
+    let before: Vec<&Sample> = samples
+        .iter()
+        .filter(|s| s.t_s > 0.1 && s.t_s < drop_s)
+        .collect();
+    let after: Vec<&Sample> = samples.iter().filter(|s| s.t_s > end_s - 0.3).collect();
+    let centred = run(&rig, &Scenario::levitated(0.0, 0.05));
+    for b in 0..2 {
+        let c = rig.backup_bearings[b].radial_clearance_m;
+        let home = centred.last().unwrap().backup_bearings[b];
+        let mean = [0, 1].map(|a| {
+            after.iter().map(|s| s.backup_bearings[b][a]).sum::<f64>() / after.len() as f64
+        });
+        let off = (mean[0] - home[0]).hypot(mean[1] - home[1]);
+        let jitter = |set: &[&Sample]| {
+            std_dev(
+                &set.iter()
+                    .map(|s| s.backup_bearings[b][0])
+                    .collect::<Vec<_>>(),
+            )
+        };
+        let noise = std_dev(
+            &after
+                .iter()
+                .map(|s| s.measured_backup_bearings[b][0] - s.backup_bearings[b][0])
+                .collect::<Vec<_>>(),
+        );
+        println!(
+            "bearing {b}: after re-levitation {:.3e} c from the rig set-points' position; jitter {:.4} um before the drop, {:.4} um after; logged noise {:.4} um",
+            off / c,
+            jitter(&before) * 1e6,
+            jitter(&after) * 1e6,
+            noise * 1e6
+        );
+        assert!(off < 0.01 * c, "{off}");
+        assert!((noise / sigma - 1.0).abs() < 0.1);
+        let ratio = jitter(&after) / jitter(&before);
+        assert!(ratio > 0.75 && ratio < 1.33, "{ratio}");
+    }
+}
