@@ -981,24 +981,25 @@ impl Machine {
         let sensors = of(PointKind::Sensor);
         let backup_bearings = of(PointKind::BackupBearing);
         let phi = y[l.angle()];
-        let noise = if self.sensors.noise.is_some() {
-            self.sensors.noise_of(self.sensors.clock.interval_of(t))
-        } else {
-            vec![0.0; self.sensors.channels()]
-        };
+        let noise = self
+            .sensors
+            .noise
+            .is_some()
+            .then(|| self.sensors.noise_of(self.sensors.clock.interval_of(t)));
+        let noise = |ch: usize| noise.as_ref().map_or(0.0, |n| n[ch]);
         let ns = sensors.len();
         let sensor_signals = sensors
             .iter()
             .enumerate()
             .map(|(s, x)| {
                 let r = self.sensors.runout_at(s, phi);
-                [0, 1].map(|a| self.sensors.report(x[a] + r[a] + noise[2 * s + a]))
+                [0, 1].map(|a| self.sensors.report(x[a] + r[a] + noise(2 * s + a)))
             })
             .collect();
         let measured_backup_bearings = backup_bearings
             .iter()
             .enumerate()
-            .map(|(b, x)| [0, 1].map(|a| self.sensors.report(x[a] + noise[2 * (ns + b) + a])))
+            .map(|(b, x)| [0, 1].map(|a| self.sensors.report(x[a] + noise(2 * (ns + b) + a))))
             .collect();
         Sample {
             sensor_signals,
