@@ -783,3 +783,48 @@ fn relevitation_returns_to_the_rig_set_points_and_the_noise_acts_again() {
         assert!(ratio > 0.75 && ratio < 1.33, "{ratio}");
     }
 }
+
+/// A step brake with the default rig's full drag `c1 w + c2 w |w|`: for
+/// `w > 0`, `J w' = -(T + c1 w + c2 w^2)`, whose solution (with
+/// `q = sqrt(4 c2 T - c1^2)`, real for any brake above 1e-3 N*m here) is
+/// `w(t) = (q tan(atan((2 c2 w_0 + c1) / q) - q (t - t_0) / (2 J)) - c1) /
+/// (2 c2)`.
+#[test]
+fn a_step_brake_with_quadratic_drag_follows_the_riccati_solution() {
+    let (torque, start) = (0.3, 0.1);
+    let rig = rig_with(&[("brake.torque_n_m", "0.3"), ("brake.start_s", "0.1")]);
+    let (c1, c2) = (rig.drag.c1_n_m_s, rig.drag.c2_n_m_s2);
+    assert!(c2 > 0.0);
+    let rpm = 5000.0;
+    let scenario = Scenario {
+        drive_off_s: Some(start),
+        ..Scenario::levitated(rpm, 0.6)
+    };
+    let machine = Machine::from_rig(&rig, &MachineOptions::default()).unwrap();
+    let j = machine.polar_inertia_kg_m2();
+    let samples = run(&rig, &scenario);
+    let w0 = rpm * std::f64::consts::PI / 30.0;
+    let q = (4.0 * c2 * torque - c1 * c1).sqrt();
+    let phase = ((2.0 * c2 * w0 + c1) / q).atan();
+    let analytic = |t: f64| {
+        if t <= start {
+            w0
+        } else {
+            (q * (phase - q * (t - start) / (2.0 * j)).tan() - c1) / (2.0 * c2)
+        }
+    };
+    let worst = samples
+        .iter()
+        .map(|s| (s.speed_rad_s - analytic(s.t_s)).abs() / w0)
+        .fold(0.0f64, f64::max);
+    let last = samples.last().unwrap();
+    println!(
+        "5000 rpm, 0.3 N*m from 0.1 s: {:.3} rad/s at {} s vs {:.3} rad/s analytic; worst {worst:.2e} of w0",
+        last.speed_rad_s,
+        last.t_s,
+        analytic(last.t_s)
+    );
+    assert!(worst < 1e-6, "{worst}");
+    // It really brakes: about T / J = 26 rad/s^2.
+    assert!(w0 - last.speed_rad_s > 10.0);
+}
