@@ -1171,7 +1171,7 @@ impl Machine {
     /// Samples and holds the sensors' noise and quantisation error for
     /// sensor interval `j` from the state `y` at its instant `t_j`
     /// ([`crate::sensor`]): `h = n_j + Q(v) - v`, `v = x + r + n_j`.
-    pub fn hold_sensors(&mut self, j: u64, y: &[f64]) {
+    fn hold_sensors(&mut self, j: u64, y: &[f64]) {
         let noise = self.sensors.noise_of(j);
         let phi = y[self.layout.angle()];
         let nb = self.backups.len();
