@@ -14,12 +14,12 @@
 //! An array of tables (a surface's harmonics) is replaced whole by an array
 //! of inline tables, `backup_bearings[*].surface=[{order=1, amplitude_m=5e-6,
 //! phase_deg=0}]`, or its entries set one by one,
-//! `sensors[0].surface[0].amplitude_m=2e-6`.
+//! `sensors[0].surface[0].amplitude_m=2e-6`; a table by an inline table,
+//! `backup_bearings[*].contact={law = "linear", stiffness_n_m = 1e8}` (to
+//! switch a backup bearing's contact law with its own keys).
 //!
-//! The value is TOML (`1e7`, `true`, `"hertz"`, `[1, 2]`, an inline table
-//! `{law = "linear", stiffness_n_m = 1e8}` that replaces a whole table, e.g.
-//! to switch a backup bearing's contact law with its own keys); a bare word
-//! that is not TOML is taken as a string. The changed document then goes through
+//! The value is TOML (`1e7`, `true`, `"hertz"`, `[1, 2]`); a bare word that
+//! is not TOML is taken as a string. The changed document then goes through
 //! the same parsing and validation as a rig file, so an unknown key, a wrong
 //! type or an impossible value is refused with the key's path.
 

@@ -828,3 +828,74 @@ fn a_step_brake_with_quadratic_drag_follows_the_riccati_solution() {
     // It really brakes: about T / J = 26 rad/s^2.
     assert!(w0 - last.speed_rad_s > 10.0);
 }
+
+/// `y' = -a (y - u_j)` with an input `u_j` held over intervals of `T`:
+/// each interval relaxes exponentially towards its `u_j`,
+/// `y = u_j + (y_j - u_j) e^{-a (t - t_j)}`.
+struct Held {
+    a: f64,
+    u: f64,
+}
+
+impl touchdown_sim::integrator::OdeSystem for Held {
+    fn dim(&self) -> usize {
+        1
+    }
+    fn rhs(&mut self, _t: f64, y: &[f64], dy: &mut [f64]) {
+        dy[0] = -self.a * (y[0] - self.u);
+    }
+}
+
+/// Every method, resumed (not restarted) at each jump of a held input,
+/// follows the exact piecewise solution, and resuming costs fewer
+/// evaluations than restarting (the step size is kept).
+#[test]
+fn steppers_resume_across_a_held_input() {
+    use touchdown_sim::integrator::{DenseStepper, Dopri5, Tolerances};
+    use touchdown_sim::rosenbrock::{Method, RosenbrockW, Stepper};
+    fn run<D: DenseStepper>(mut st: D, resume: bool) -> (f64, u64) {
+        let (a, period) = (300.0, 1e-3);
+        let inputs = [1.0, -0.5, 2.0, 0.25, -1.0, 0.0, 1.5, 0.7];
+        let mut sys = Held { a, u: inputs[0] };
+        st.restart(&mut sys, 0.0, &[0.0]);
+        let (mut exact, mut worst) = (0.0f64, 0.0f64);
+        for (j, &u) in inputs.iter().enumerate() {
+            let t_end = (j + 1) as f64 * period;
+            while st.t() < t_end {
+                st.step(&mut sys, t_end).unwrap();
+            }
+            exact = u + (exact - u) * (-a * period).exp();
+            worst = worst.max((st.y()[0] - exact).abs());
+            if let Some(&next) = inputs.get(j + 1) {
+                sys.u = next;
+                if resume {
+                    st.resume(&mut sys);
+                } else {
+                    let y = st.y().to_vec();
+                    st.restart(&mut sys, t_end, &y);
+                }
+            }
+        }
+        (worst, st.stats().evaluations)
+    }
+    let tol = || Tolerances::uniform(1e-8, 1e-10);
+    for resume in [true, false] {
+        let results = [
+            ("dopri5", run(Dopri5::new(1, tol(), 1.0).unwrap(), resume)),
+            (
+                "rosenbrock",
+                run(RosenbrockW::new(1, tol(), 1.0).unwrap(), resume),
+            ),
+            (
+                "auto",
+                run(Stepper::new(Method::Auto, 1, tol(), 1.0).unwrap(), resume),
+            ),
+        ];
+        for (name, (worst, evals)) in results {
+            println!("{name} (resume {resume}): worst error {worst:.2e}, {evals} evaluations");
+            assert!(worst < 1e-6, "{name}: {worst}");
+        }
+    }
+    let evals = |resume| run(Dopri5::new(1, tol(), 1.0).unwrap(), resume).1;
+    assert!(evals(true) < evals(false));
+}
