@@ -252,8 +252,8 @@ struct AmbRt {
     /// Index of its sensor plane among the sensors.
     sensor: usize,
     setpoint: [f64; 2],
-    /// The rig's own set-point (`setpoint` may hold a delevitation
-    /// offset's); a re-levitation returns to it.
+    /// The rig's own set-point (the delevitation offset replaces
+    /// `setpoint` before the drop; re-levitation restores this one).
     rig_setpoint: [f64; 2],
 }
 
@@ -1014,24 +1014,25 @@ impl Machine {
         let sensors = of(PointKind::Sensor);
         let backup_bearings = of(PointKind::BackupBearing);
         let phi = y[l.angle()];
-        let noise = if self.sensors.noise.is_some() {
-            self.sensors.noise_of(self.sensors.clock.interval_of(t))
-        } else {
-            vec![0.0; self.sensors.channels()]
-        };
+        let noise = self
+            .sensors
+            .noise
+            .is_some()
+            .then(|| self.sensors.noise_of(self.sensors.clock.interval_of(t)));
+        let noise = |ch: usize| noise.as_ref().map_or(0.0, |n| n[ch]);
         let ns = sensors.len();
         let sensor_signals = sensors
             .iter()
             .enumerate()
             .map(|(s, x)| {
                 let r = self.sensors.runout_at(s, phi);
-                [0, 1].map(|a| self.sensors.report(x[a] + r[a] + noise[2 * s + a]))
+                [0, 1].map(|a| self.sensors.report(x[a] + r[a] + noise(2 * s + a)))
             })
             .collect();
         let measured_backup_bearings = backup_bearings
             .iter()
             .enumerate()
-            .map(|(b, x)| [0, 1].map(|a| self.sensors.report(x[a] + noise[2 * (ns + b) + a])))
+            .map(|(b, x)| [0, 1].map(|a| self.sensors.report(x[a] + noise(2 * (ns + b) + a))))
             .collect();
         Sample {
             sensor_signals,
@@ -1203,7 +1204,7 @@ impl Machine {
     /// Samples and holds the sensors' noise and quantisation error for
     /// sensor interval `j` from the state `y` at its instant `t_j`
     /// ([`crate::sensor`]): `h = n_j + Q(v) - v`, `v = x + r + n_j`.
-    pub fn hold_sensors(&mut self, j: u64, y: &[f64]) {
+    fn hold_sensors(&mut self, j: u64, y: &[f64]) {
         let noise = self.sensors.noise_of(j);
         let phi = y[self.layout.angle()];
         let nb = self.backups.len();
@@ -2018,6 +2019,8 @@ impl<D: DenseStepper> Simulation<D> {
             ));
         }
         let l = self.machine.layout;
+        // The integral states of the equilibrium about the set-points the
+        // re-levitation returns to (the rig's own, see `switch_ambs_on`).
         let rig_setpoints: Vec<[f64; 2]> =
             self.machine.ambs.iter().map(|a| a.rig_setpoint).collect();
         let eq = self
@@ -2060,14 +2063,24 @@ impl<D: DenseStepper> Simulation<D> {
         m.amb_off = f64::INFINITY;
         let l = m.layout;
         let mut y = self.stepper.y().to_vec();
-        for amb in m.ambs.iter_mut() {
+        // The filter starts at what the sensor reports (runout, and the
+        // noise held over the current sensor interval, included).
+        if m.sensors.held() {
+            m.hold_sensors(m.sensors.clock.interval_of(t), &y);
+        }
+        // Back to the rig's own set-points: the delevitation offset only
+        // placed the rotor for the drop.
+        for amb in &mut m.ambs {
             amb.setpoint = amb.rig_setpoint;
         }
+        let phi = y[l.angle()];
         for (k, amb) in m.ambs.iter().enumerate() {
             let sensor = m.point_displacement(amb.sensor_point, &y);
+            let runout = m.sensors.runout_at(amb.sensor, phi);
             for axis in 0..2 {
+                let reported = sensor[axis] + runout[axis] + m.held[2 * amb.sensor + axis];
                 y[l.amb_integral(k, axis)] = integrals[2 * k + axis];
-                y[l.amb_filter(k, axis)] = sensor[axis] - amb.setpoint[axis];
+                y[l.amb_filter(k, axis)] = reported - amb.setpoint[axis];
             }
         }
         self.stepper.restart(&mut self.machine, t, &y);

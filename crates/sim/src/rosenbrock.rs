@@ -762,6 +762,22 @@ impl DenseStepper for RosenbrockW {
         self.started = true;
     }
 
+    /// After a jump of `f` (a held input changed): the new `f` at the
+    /// current point, the step size, its controller and the Jacobian kept
+    /// (an additive input does not change `df/dy`).
+    fn resume<S: OdeSystem>(&mut self, system: &mut S) {
+        if !self.started {
+            let y = self.y.clone();
+            self.restart(system, self.t, &y);
+            return;
+        }
+        self.t_old = self.t;
+        self.y_old.copy_from_slice(&self.y);
+        system.rhs(self.t, &self.y, &mut self.f);
+        self.f_old.copy_from_slice(&self.f);
+        self.stats.evaluations += 1;
+    }
+
     fn step<S: OdeSystem>(&mut self, system: &mut S, t_max: f64) -> Result<f64, IntegratorError> {
         const K: f64 = 3.0; // embedded order + 1
         if !self.started {
@@ -969,6 +985,22 @@ impl DenseStepper for Stepper {
             self.ros.restart(system, t, y)
         } else {
             self.dopri.restart(system, t, y)
+        }
+    }
+
+    fn resume<S: OdeSystem>(&mut self, system: &mut S) {
+        let stiff = match self.method {
+            Method::Auto => self.want_stiff,
+            Method::Dopri5 => false,
+            Method::RosenbrockW => true,
+        };
+        if stiff != self.stiff {
+            let (t, y) = (self.t(), self.y().to_vec());
+            self.restart(system, t, &y);
+        } else if self.stiff {
+            self.ros.resume(system)
+        } else {
+            self.dopri.resume(system)
         }
     }
 

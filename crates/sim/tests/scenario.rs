@@ -722,3 +722,180 @@ fn surfaces_and_brake_parse_from_a_rig_file() {
     let r = sensors.runout_at(1, 0.0);
     assert!((r[0] - (3e-6 * 45f64.to_radians().cos() + 1e-6)).abs() < 1e-18);
 }
+
+/// Re-levitation after a drop from an offset, with sensor noise: the AMBs
+/// return the rotor to the rig's own set-points (the offset only placed it
+/// for the drop), and the held noise acts on the loop again: the reported
+/// signals carry it, and the rotor jitters about its levitated position as
+/// much as before the drop.
+#[test]
+fn relevitation_returns_to_the_rig_set_points_and_the_noise_acts_again() {
+    let rig = Rig::from_toml_str(&default_rig_text()).unwrap();
+    let machine = Machine::from_rig(&rig, &MachineOptions::default()).unwrap();
+    let sigma = 1e-6;
+    let (drop_s, relev_s, end_s) = (0.3, 0.5, 1.6);
+    let scenario = Scenario {
+        delevitation_angle_deg: 45.0,
+        delevitation_offset: 0.6,
+        sensor_noise_m: sigma,
+        seed: 9,
+        ..Scenario::drop(0.0, drop_s, end_s - drop_s)
+    };
+    let mut sim = Simulation::new(machine, &scenario).unwrap();
+    sim.relevitate_at(relev_s).unwrap();
+    let samples: Vec<Sample> = sim.map(|s| s.unwrap()).collect();
+    let before: Vec<&Sample> = samples
+        .iter()
+        .filter(|s| s.t_s > 0.1 && s.t_s < drop_s)
+        .collect();
+    let after: Vec<&Sample> = samples.iter().filter(|s| s.t_s > end_s - 0.3).collect();
+    let centred = run(&rig, &Scenario::levitated(0.0, 0.05));
+    for b in 0..2 {
+        let c = rig.backup_bearings[b].radial_clearance_m;
+        let home = centred.last().unwrap().backup_bearings[b];
+        let mean = [0, 1].map(|a| {
+            after.iter().map(|s| s.backup_bearings[b][a]).sum::<f64>() / after.len() as f64
+        });
+        let off = (mean[0] - home[0]).hypot(mean[1] - home[1]);
+        let jitter = |set: &[&Sample]| {
+            std_dev(
+                &set.iter()
+                    .map(|s| s.backup_bearings[b][0])
+                    .collect::<Vec<_>>(),
+            )
+        };
+        let noise = std_dev(
+            &after
+                .iter()
+                .map(|s| s.measured_backup_bearings[b][0] - s.backup_bearings[b][0])
+                .collect::<Vec<_>>(),
+        );
+        println!(
+            "bearing {b}: after re-levitation {:.3e} c from the rig set-points' position; jitter {:.4} um before the drop, {:.4} um after; logged noise {:.4} um",
+            off / c,
+            jitter(&before) * 1e6,
+            jitter(&after) * 1e6,
+            noise * 1e6
+        );
+        assert!(off < 0.01 * c, "{off}");
+        assert!((noise / sigma - 1.0).abs() < 0.1);
+        let ratio = jitter(&after) / jitter(&before);
+        assert!(ratio > 0.75 && ratio < 1.33, "{ratio}");
+    }
+}
+
+/// A step brake with the default rig's full drag `c1 w + c2 w |w|`: for
+/// `w > 0`, `J w' = -(T + c1 w + c2 w^2)`, whose solution (with
+/// `q = sqrt(4 c2 T - c1^2)`, real for any brake above 1e-3 N*m here) is
+/// `w(t) = (q tan(atan((2 c2 w_0 + c1) / q) - q (t - t_0) / (2 J)) - c1) /
+/// (2 c2)`.
+#[test]
+fn a_step_brake_with_quadratic_drag_follows_the_riccati_solution() {
+    let (torque, start) = (0.3, 0.1);
+    let rig = rig_with(&[("brake.torque_n_m", "0.3"), ("brake.start_s", "0.1")]);
+    let (c1, c2) = (rig.drag.c1_n_m_s, rig.drag.c2_n_m_s2);
+    assert!(c2 > 0.0);
+    let rpm = 5000.0;
+    let scenario = Scenario {
+        drive_off_s: Some(start),
+        ..Scenario::levitated(rpm, 0.6)
+    };
+    let machine = Machine::from_rig(&rig, &MachineOptions::default()).unwrap();
+    let j = machine.polar_inertia_kg_m2();
+    let samples = run(&rig, &scenario);
+    let w0 = rpm * std::f64::consts::PI / 30.0;
+    let q = (4.0 * c2 * torque - c1 * c1).sqrt();
+    let phase = ((2.0 * c2 * w0 + c1) / q).atan();
+    let analytic = |t: f64| {
+        if t <= start {
+            w0
+        } else {
+            (q * (phase - q * (t - start) / (2.0 * j)).tan() - c1) / (2.0 * c2)
+        }
+    };
+    let worst = samples
+        .iter()
+        .map(|s| (s.speed_rad_s - analytic(s.t_s)).abs() / w0)
+        .fold(0.0f64, f64::max);
+    let last = samples.last().unwrap();
+    println!(
+        "5000 rpm, 0.3 N*m from 0.1 s: {:.3} rad/s at {} s vs {:.3} rad/s analytic; worst {worst:.2e} of w0",
+        last.speed_rad_s,
+        last.t_s,
+        analytic(last.t_s)
+    );
+    assert!(worst < 1e-6, "{worst}");
+    // It really brakes: about T / J = 26 rad/s^2.
+    assert!(w0 - last.speed_rad_s > 10.0);
+}
+
+/// `y' = -a (y - u_j)` with an input `u_j` held over intervals of `T`:
+/// each interval relaxes exponentially towards its `u_j`,
+/// `y = u_j + (y_j - u_j) e^{-a (t - t_j)}`.
+struct Held {
+    a: f64,
+    u: f64,
+}
+
+impl touchdown_sim::integrator::OdeSystem for Held {
+    fn dim(&self) -> usize {
+        1
+    }
+    fn rhs(&mut self, _t: f64, y: &[f64], dy: &mut [f64]) {
+        dy[0] = -self.a * (y[0] - self.u);
+    }
+}
+
+/// Every method, resumed (not restarted) at each jump of a held input,
+/// follows the exact piecewise solution, and resuming costs fewer
+/// evaluations than restarting (the step size is kept).
+#[test]
+fn steppers_resume_across_a_held_input() {
+    use touchdown_sim::integrator::{DenseStepper, Dopri5, Tolerances};
+    use touchdown_sim::rosenbrock::{Method, RosenbrockW, Stepper};
+    fn run<D: DenseStepper>(mut st: D, resume: bool) -> (f64, u64) {
+        let (a, period) = (300.0, 1e-3);
+        let inputs = [1.0, -0.5, 2.0, 0.25, -1.0, 0.0, 1.5, 0.7];
+        let mut sys = Held { a, u: inputs[0] };
+        st.restart(&mut sys, 0.0, &[0.0]);
+        let (mut exact, mut worst) = (0.0f64, 0.0f64);
+        for (j, &u) in inputs.iter().enumerate() {
+            let t_end = (j + 1) as f64 * period;
+            while st.t() < t_end {
+                st.step(&mut sys, t_end).unwrap();
+            }
+            exact = u + (exact - u) * (-a * period).exp();
+            worst = worst.max((st.y()[0] - exact).abs());
+            if let Some(&next) = inputs.get(j + 1) {
+                sys.u = next;
+                if resume {
+                    st.resume(&mut sys);
+                } else {
+                    let y = st.y().to_vec();
+                    st.restart(&mut sys, t_end, &y);
+                }
+            }
+        }
+        (worst, st.stats().evaluations)
+    }
+    let tol = || Tolerances::uniform(1e-8, 1e-10);
+    for resume in [true, false] {
+        let results = [
+            ("dopri5", run(Dopri5::new(1, tol(), 1.0).unwrap(), resume)),
+            (
+                "rosenbrock",
+                run(RosenbrockW::new(1, tol(), 1.0).unwrap(), resume),
+            ),
+            (
+                "auto",
+                run(Stepper::new(Method::Auto, 1, tol(), 1.0).unwrap(), resume),
+            ),
+        ];
+        for (name, (worst, evals)) in results {
+            println!("{name} (resume {resume}): worst error {worst:.2e}, {evals} evaluations");
+            assert!(worst < 1e-6, "{name}: {worst}");
+        }
+    }
+    let evals = |resume| run(Dopri5::new(1, tol(), 1.0).unwrap(), resume).1;
+    assert!(evals(true) < evals(false));
+}
