@@ -141,6 +141,9 @@ pub struct SimSource {
     rx: Receiver<Item>,
     requests: Option<Sender<u64>>,
     worker: Option<JoinHandle<()>>,
+    /// The index after the last sample returned (the simulator thread
+    /// keeps the copies it needs to re-levitate from there on).
+    consumed: Arc<AtomicU64>,
     /// Simulated samples produced (for the speed figures).
     produced: Arc<AtomicU64>,
     /// The simulation has ended (its last item is queued).
@@ -182,7 +185,8 @@ impl SimSource {
         let fs_hz = 1.0 / fs_hz;
         let produced = Arc::new(AtomicU64::new(0));
         let ended = Arc::new(AtomicBool::new(false));
-        let (rx, requests, worker) = spawn(sim.clone(), opts, produced.clone(), ended.clone());
+        let (rx, requests, worker, consumed) =
+            spawn(sim.clone(), opts, produced.clone(), ended.clone());
         Ok(SimSource {
             ended,
             template: sim,
@@ -197,6 +201,7 @@ impl SimSource {
             rx,
             requests: Some(requests),
             worker: Some(worker),
+            consumed,
             produced,
             started: Instant::now(),
             generation: 0,
@@ -375,6 +380,7 @@ impl Source for SimSource {
                     ..
                 } => {
                     self.next_index = sample.seq + 1;
+                    self.consumed.store(self.next_index, Ordering::Release);
                     self.last = Some((sample, normal_force_n));
                     if self.tail.len() >= ((TAIL_S * self.fs_hz).round() as usize).max(1) {
                         self.tail.pop_front();
@@ -404,7 +410,7 @@ impl Source for SimSource {
     fn rewind(&mut self) -> Result<(), ReplayError> {
         self.stop_worker();
         self.ended.store(false, Ordering::Release);
-        let (rx, requests, worker) = spawn(
+        let (rx, requests, worker, consumed) = spawn(
             self.template.clone(),
             self.opts,
             self.produced.clone(),
@@ -413,6 +419,7 @@ impl Source for SimSource {
         self.rx = rx;
         self.requests = Some(requests);
         self.worker = Some(worker);
+        self.consumed = consumed;
         self.generation = 0;
         self.awaiting_relevitation = false;
         self.requested = false;
@@ -438,7 +445,7 @@ fn feed_sample(s: &touchdown_sim::Sample) -> (Sample, [f64; MAX_PLANES]) {
     (out, f)
 }
 
-type Spawned = (Receiver<Item>, Sender<u64>, JoinHandle<()>);
+type Spawned = (Receiver<Item>, Sender<u64>, JoinHandle<()>, Arc<AtomicU64>);
 
 fn spawn(
     sim: Simulation,
@@ -448,11 +455,20 @@ fn spawn(
 ) -> Spawned {
     let (tx, rx) = bounded(opts.lookahead);
     let (req_tx, req_rx) = bounded(4);
+    let consumed = Arc::new(AtomicU64::new(0));
+    let taken = consumed.clone();
     let worker = std::thread::Builder::new()
         .name("touchdown-sim".into())
-        .spawn(move || Worker::new(sim, opts, tx, req_rx, produced, ended).run())
+        .spawn(move || Worker::new(sim, opts, tx, req_rx, produced, ended, taken).run())
         .expect("spawn the simulator thread");
-    (rx, req_tx, worker)
+    (rx, req_tx, worker, consumed)
+}
+
+/// Whether a copy of the simulation (with the index of the next sample it
+/// yields) can be re-levitated at sample `k`, time `t_k`: it has produced
+/// no sample from `k` on and integrated no further than `t_k`.
+fn usable((next, sim): &(u64, Simulation), k: u64, t_k: f64) -> bool {
+    *next <= k && sim.integrated_to_s() <= t_k
 }
 
 /// The simulator thread.
@@ -471,6 +487,9 @@ struct Worker {
     skip_below: u64,
     /// The index of the next sample `sim` yields.
     next_index: u64,
+    /// The index after the last sample the consumer returned
+    /// ([`SimSource::consumed`]).
+    consumed: Arc<AtomicU64>,
 }
 
 enum Step {
@@ -486,8 +505,10 @@ impl Worker {
         requests: Receiver<u64>,
         produced: Arc<AtomicU64>,
         ended: Arc<AtomicBool>,
+        consumed: Arc<AtomicU64>,
     ) -> Self {
         Worker {
+            consumed,
             sim,
             opts,
             tx,
@@ -557,21 +578,37 @@ impl Worker {
 
     /// Keeps a copy every `checkpoint_every` samples (with re-levitation on
     /// and none done yet), and forgets copies the consumer has passed.
+    ///
+    /// A copy can re-levitate at sample `k` only if it has produced no
+    /// sample at or after `k` *and* its integrator has not stepped past
+    /// `t_k` (a stiff step in the drop spans many samples; its samples come
+    /// from the step's dense output): [`usable`]. So copies are taken
+    /// between steps, at least `checkpoint_every` samples apart.
     fn checkpoint(&mut self) {
         if !self.opts.relevitate || self.sim.relevitated_at_s().is_some() || self.skip_below > 0 {
             return;
         }
         let next = self.sim.next_sample_index();
-        if self
-            .checkpoints
-            .back()
-            .is_none_or(|(k, _)| next >= k + self.opts.checkpoint_every)
+        // Only between integrator steps with nothing left of the last one
+        // (its end before the next sample): such a copy can re-levitate at
+        // any later sample. (Within a long stiff step it could not.)
+        let between_steps = self.sim.integrated_to_s() <= self.sim.sample_time_s(next);
+        if between_steps
+            && self
+                .checkpoints
+                .back()
+                .is_none_or(|(k, _)| next >= k + self.opts.checkpoint_every)
         {
             self.checkpoints.push_back((next, self.sim.clone()));
         }
-        // The consumer is at (about) our position minus the queue.
-        let consumer = self.next_index.saturating_sub(self.tx.len() as u64 + 1);
-        while self.checkpoints.len() > 1 && self.checkpoints[1].0 <= consumer {
+        // The consumer has returned the samples before this index; it asks
+        // for re-levitation only at or after it (samples it drops while
+        // waiting for a re-run do not count: estimating its position from
+        // the queue's length would). A copy usable there is usable for any
+        // later request, so the copies before the newest usable one can go.
+        let consumer = self.consumed.load(Ordering::Acquire);
+        let t_c = self.sim.sample_time_s(consumer);
+        while self.checkpoints.len() > 1 && usable(&self.checkpoints[1], consumer, t_c) {
             self.checkpoints.pop_front();
         }
     }
@@ -581,7 +618,7 @@ impl Worker {
     fn relevitate(&mut self, k: u64) {
         self.generation += 1;
         let t_k = self.sim.sample_time_s(k);
-        let from = self.checkpoints.iter().rposition(|(n, _)| *n <= k);
+        let from = self.checkpoints.iter().rposition(|c| usable(c, k, t_k));
         let mut sim = match from {
             Some(i) => self.checkpoints[i].1.clone(),
             None => {
