@@ -16,6 +16,7 @@ use anyhow::anyhow;
 use clap::{Args, Subcommand};
 use serde_json::{json, Value};
 use touchdown_sim::closed_loop::OVERDAMPED_ZETA;
+use touchdown_sim::rosenbrock::Method;
 use touchdown_sim::{
     ClosedLoop, DampedOptions, Machine, MachineOptions, Rig, RigError, RigSummary, RotorModel,
     Scenario, Simulation, UnbalanceLoad, Whirl,
@@ -38,7 +39,8 @@ pub enum RigCommand {
     Modes(ModesArgs),
     /// Steady-state unbalance response (amplitude, phase) at every named plane.
     Unbalance(UnbalanceArgs),
-    /// Benchmark the time simulation: levitated run, wall time and real-time factor.
+    /// Benchmark the time simulation: a levitated run (or a drop with
+    /// --drop-at-s), wall time and real-time factor.
     Bench(BenchArgs),
 }
 
@@ -107,6 +109,16 @@ pub struct BenchArgs {
     /// Modal cut-off of the reduced rotor, Hz.
     #[arg(long, default_value_t = MachineOptions::default().modal_cutoff_hz)]
     pub modal_cutoff_hz: f64,
+    /// Benchmark a drop instead: the AMBs and the drive switch off at this
+    /// time, s (the issue-4 benchmark: `--speed-rpm 5000 --duration-s 7
+    /// --drop-at-s 1`).
+    #[arg(long, value_name = "S")]
+    pub drop_at_s: Option<f64>,
+    /// Integration method: `auto` (Dormand-Prince while levitated, the
+    /// Rosenbrock-W method ROS34PW2 once the AMBs are off), `dopri5` or
+    /// `rosenbrock`.
+    #[arg(long, default_value = "auto", value_parser = ["auto", "dopri5", "rosenbrock"])]
+    pub method: String,
     /// Print one JSON object.
     #[arg(long)]
     pub json: bool,
@@ -607,7 +619,24 @@ fn bench(args: &BenchArgs) -> Result<(), Failure> {
     let machine = Machine::from_rig(&rig, &options).map_err(bad)?;
     let build_s = t_build.elapsed().as_secs_f64();
     let layout = machine.layout();
-    let scenario = Scenario::levitated(args.speed_rpm, args.duration_s);
+    if let Some(t) = args.drop_at_s {
+        if !(t >= 0.0 && t < args.duration_s) {
+            return Err(bad(format!(
+                "--drop-at-s: must be in [0, --duration-s), got {t}"
+            )));
+        }
+    }
+    let method = match args.method.as_str() {
+        "dopri5" => Method::Dopri5,
+        "rosenbrock" => Method::RosenbrockW,
+        _ => Method::Auto,
+    };
+    let scenario = Scenario {
+        amb_off_s: args.drop_at_s,
+        drive_off_s: args.drop_at_s,
+        method,
+        ..Scenario::levitated(args.speed_rpm, args.duration_s)
+    };
     let mut walls = Vec::with_capacity(args.repeat);
     let mut samples = 0u64;
     let mut stats = None;
@@ -639,6 +668,8 @@ fn bench(args: &BenchArgs) -> Result<(), Failure> {
             serde_json::to_string_pretty(&json!({
                 "speed_rpm": args.speed_rpm,
                 "duration_s": args.duration_s,
+                "drop_at_s": args.drop_at_s,
+                "method": args.method,
                 "samples": samples,
                 "modes": layout.modes,
                 "states": layout.dim(),
@@ -654,8 +685,12 @@ fn bench(args: &BenchArgs) -> Result<(), Failure> {
             }))?
         );
     } else {
+        let what = match args.drop_at_s {
+            Some(t) => format!("drop (AMBs and drive off at {t} s, method {})", args.method),
+            None => format!("levitated (method {})", args.method),
+        };
         println!(
-            "{} s levitated at {} rpm, {} samples at {} Hz; reduced rotor: {} modes, {} states (model built in {:.3} s)",
+            "{} s {what} at {} rpm, {} samples at {} Hz; reduced rotor: {} modes, {} states (model built in {:.3} s)",
             args.duration_s,
             args.speed_rpm,
             samples,

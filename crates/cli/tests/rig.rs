@@ -301,3 +301,40 @@ fn bench_runs_a_short_simulation() {
     assert_eq!(v["samples"], 501);
     assert!(v["real_time_factor_best"].as_f64().unwrap() > 0.0);
 }
+
+#[test]
+fn bench_runs_a_short_drop_and_refuses_a_drop_after_the_end() {
+    let rig = default_rig();
+    let rig = rig.to_str().unwrap();
+    let o = touchdown(&[
+        "rig",
+        "bench",
+        rig,
+        "--speed-rpm",
+        "5000",
+        "--duration-s",
+        "0.06",
+        "--drop-at-s",
+        "0.02",
+        "--repeat",
+        "2",
+        "--json",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let v: Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(v["samples"], 601);
+    assert_eq!(v["drop_at_s"], 0.02);
+    assert_eq!(v["method"], "auto");
+    assert!(v["wall_s_median"].as_f64().unwrap() > 0.0);
+    let o = touchdown(&[
+        "rig",
+        "bench",
+        rig,
+        "--duration-s",
+        "0.05",
+        "--drop-at-s",
+        "0.05",
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("--drop-at-s"));
+}

@@ -133,14 +133,21 @@ impl BackupContact {
         }
         let n = [d[0] / e, d[1] / e];
         let t = [-n[1], n[0]];
-        let theta = n[1].atan2(n[0]);
-        let theta_dot = (t[0] * dv[0] + t[1] * dv[1]) / e;
-        let psi = theta - k.rotor_angle;
-        let dr = self.contact_surface.deviation(psi);
+        // The contact point's angle in the rotor frame matters only for a
+        // surface that is not round (and atan2 is costly per evaluation).
+        let (dr, dr_slope, theta_dot) = if self.contact_surface.is_round() {
+            (0.0, 0.0, 0.0)
+        } else {
+            let theta = n[1].atan2(n[0]);
+            let psi = theta - k.rotor_angle;
+            (
+                self.contact_surface.deviation(psi),
+                self.contact_surface.slope(psi),
+                (t[0] * dv[0] + t[1] * dv[1]) / e,
+            )
+        };
         let delta = e - self.clearance + dr;
-        let delta_dot = n[0] * dv[0]
-            + n[1] * dv[1]
-            + self.contact_surface.slope(psi) * (theta_dot - k.rotor_speed);
+        let delta_dot = n[0] * dv[0] + n[1] * dv[1] + dr_slope * (theta_dot - k.rotor_speed);
         let r_rotor = self.rotor_radius + dr;
         let slip = t[0] * dv[0] + t[1] * dv[1] + k.rotor_speed * r_rotor
             - k.race_speed * self.race_radius();

@@ -69,6 +69,17 @@ impl ContactState {
     }
 }
 
+/// `delta^n`, with the Hertzian `n = 1.5` as `delta sqrt(delta)` (a
+/// fraction of the cost of `powf`, evaluated several times per step).
+#[inline]
+fn power(delta: f64, exponent: f64) -> f64 {
+    if exponent == 1.5 {
+        delta * delta.sqrt()
+    } else {
+        delta.powf(exponent)
+    }
+}
+
 impl NormalForceLaw {
     /// The normal force (N, >= 0) at penetration `delta` (m) and rate
     /// `delta_dot` (m/s), with the impact velocity of the current contact
@@ -90,7 +101,7 @@ impl NormalForceLaw {
                 restitution,
             } => {
                 stiffness
-                    * delta.powf(exponent)
+                    * power(delta, exponent)
                     * (1.0 + 1.5 * (1.0 - restitution) * delta_dot / v_i)
             }
             NormalForceLaw::LankaraniNikravesh {
@@ -99,7 +110,7 @@ impl NormalForceLaw {
                 restitution,
             } => {
                 stiffness
-                    * delta.powf(exponent)
+                    * power(delta, exponent)
                     * (1.0 + 0.75 * (1.0 - restitution * restitution) * delta_dot / v_i)
             }
         };

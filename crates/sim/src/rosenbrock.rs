@@ -251,6 +251,63 @@ enum Factor {
     Dense,
 }
 
+/// Inverts the `m x m` row-major matrix in `a` (destroyed) into `inv` by
+/// Gauss-Jordan elimination with partial pivoting; `false` if singular.
+fn invert(a: &mut [f64], inv: &mut Vec<f64>, m: usize) -> bool {
+    inv.clear();
+    inv.resize(m * m, 0.0);
+    for i in 0..m {
+        inv[i * m + i] = 1.0;
+    }
+    let a = &mut a[..m * m];
+    for k in 0..m {
+        let (mut p, mut best) = (k, a[k * m + k].abs());
+        for i in k + 1..m {
+            if a[i * m + k].abs() > best {
+                (p, best) = (i, a[i * m + k].abs());
+            }
+        }
+        if best == 0.0 || !best.is_finite() {
+            return false;
+        }
+        if p != k {
+            for j in 0..m {
+                a.swap(k * m + j, p * m + j);
+                inv.swap(k * m + j, p * m + j);
+            }
+        }
+        let d = 1.0 / a[k * m + k];
+        for j in 0..m {
+            a[k * m + j] *= d;
+            inv[k * m + j] *= d;
+        }
+        let (a_before, a_rest) = a.split_at_mut(k * m);
+        let (a_pivot, a_after) = a_rest.split_at_mut(m);
+        let (i_before, i_rest) = inv.split_at_mut(k * m);
+        let (i_pivot, i_after) = i_rest.split_at_mut(m);
+        let rows = a_before
+            .chunks_exact_mut(m)
+            .chain(a_after.chunks_exact_mut(m))
+            .zip(
+                i_before
+                    .chunks_exact_mut(m)
+                    .chain(i_after.chunks_exact_mut(m)),
+            );
+        for (ra, ri) in rows {
+            let f = ra[k];
+            if f != 0.0 {
+                for (x, y) in ra.iter_mut().zip(a_pivot.iter()) {
+                    *x -= f * y;
+                }
+                for (x, y) in ri.iter_mut().zip(i_pivot.iter()) {
+                    *x -= f * y;
+                }
+            }
+        }
+    }
+    true
+}
+
 /// LU decomposition with partial pivoting of a small dense matrix, in a
 /// reused buffer (no allocation per step).
 #[derive(Debug, Clone, Default)]
@@ -403,6 +460,8 @@ pub struct RosenbrockW {
     vtu: Vec<f64>,
     dense: Vec<f64>,
     lu: Lu,
+    /// `(s I_m - V^T U)^-1` of the current step (row-major).
+    inv: Vec<f64>,
     /// Accepted steps since the approximation was built.
     steps_since_jacobian: u32,
     /// The approximation is rebuilt after this many accepted steps (and
@@ -453,6 +512,7 @@ impl RosenbrockW {
             vtu: Vec::new(),
             dense: Vec::new(),
             lu: Lu::default(),
+            inv: Vec::new(),
             steps_since_jacobian: 0,
             jacobian_reuse_steps: DEFAULT_JACOBIAN_REUSE_STEPS,
             jac_fresh: false,
@@ -696,7 +756,9 @@ impl RosenbrockW {
             for i in 0..m {
                 self.lu.a[i * m + i] += s;
             }
-            self.lu.factor(m).then_some(Factor::LowRank)
+            // The inverse (Gauss-Jordan), so that each stage's small solve is
+            // a matrix-vector product rather than a substitution chain.
+            invert(&mut self.lu.a, &mut self.inv, m).then_some(Factor::LowRank)
         } else {
             self.lu.a.resize(n * n, 0.0);
             for i in 0..n {
@@ -721,9 +783,9 @@ impl RosenbrockW {
                 for k in 0..m {
                     self.vt[k] = lr.v_dot(k, r);
                 }
-                self.lu.solve(&mut self.vt);
                 for k in 0..m {
-                    let zk = self.vt[k];
+                    let row = &self.inv[k * m..(k + 1) * m];
+                    let zk: f64 = row.iter().zip(&self.vt).map(|(a, b)| a * b).sum();
                     for (x, u) in r.iter_mut().zip(lr.u_col(k)) {
                         *x += zk * u;
                     }

@@ -211,6 +211,9 @@ fn a_rotor_at_rest_settles_onto_its_bearings_in_static_balance_with(method: Meth
             amb_off_s: Some(0.0),
             drive_off_s: Some(0.0),
             start: Start::Centred,
+            // The balance is checked to 1e-3 of the housing's 4.5 um
+            // deflection, 4.5 nm: below the drop default's 30 nm.
+            drop_tolerances: SimTolerances::default(),
             ..Scenario::levitated(0.0, 0.8)
         };
         let mut sim = Simulation::new(machine, &scenario).unwrap();

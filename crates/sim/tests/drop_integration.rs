@@ -118,12 +118,12 @@ fn halving_the_tolerance_changes_vval_and_vvala_by_under_one_percent() {
 }
 
 /// The low-rank contact Jacobian of the Rosenbrock-W method holds the
-/// drop's stiff eigenvalues: along a 5000 rpm drop, wherever the full
-/// Jacobian (forward differences) has an eigenvalue beyond 5e4 1/s, the
-/// remainder `J - U V^T` has none beyond 3e4 1/s (the rotor's and housings'
-/// own modes, which the method's explicit part handles at the steps the
-/// accuracy asks for), and the race's self-coupling, the friction's
-/// `-mu' N R_ir^2 / J_race`, agrees.
+/// drop's stiff eigenvalues: every 25 ms of a 5000 rpm drop, wherever the
+/// full Jacobian (forward differences) has an eigenvalue beyond 5e4 1/s,
+/// the remainder `J - U V^T` has none beyond 3e4 1/s (the rotor's modes and
+/// the contact stiffness, which the method's explicit part handles at the
+/// steps the accuracy asks for), and the race's self-coupling, the
+/// friction's `-mu' N R_ir^2 / J_race`, agrees.
 #[test]
 fn contact_jacobian_holds_the_stiff_eigenvalues() {
     let rig = Rig::from_toml_str(&default_rig_text()).unwrap();
@@ -136,16 +136,18 @@ fn contact_jacobian_holds_the_stiff_eigenvalues() {
             .fold(0.0f64, |a, e| a.max(e.norm()))
     };
     let mut stiff_states = 0;
-    for t_end in [1.05, 1.2, 1.45, 1.7, 2.0] {
-        let scenario = Scenario {
-            amb_off_s: Some(1.0),
-            drive_off_s: Some(1.0),
-            ..Scenario::levitated(5000.0, t_end)
-        };
-        let mut sim = Simulation::new(machine.clone(), &scenario).unwrap();
-        sim.by_ref().for_each(|s| {
-            s.unwrap();
-        });
+    let scenario = Scenario {
+        amb_off_s: Some(1.0),
+        drive_off_s: Some(1.0),
+        ..Scenario::levitated(5000.0, 2.0)
+    };
+    let mut sim = Simulation::new(machine.clone(), &scenario).unwrap();
+    while let Some(s) = sim.next() {
+        let s = s.unwrap();
+        // Every 25 ms of the drop: the state at the end of the current step.
+        if s.t_s <= 1.0 || s.index % 250 != 0 {
+            continue;
+        }
         let y = sim.stepper().y().to_vec();
         let t = sim.stepper().t();
         let mut m = sim.machine().clone();
@@ -174,7 +176,7 @@ fn contact_jacobian_holds_the_stiff_eigenvalues() {
             }
         }
     }
-    assert!(stiff_states >= 3, "{stiff_states}");
+    assert!(stiff_states >= 10, "{stiff_states}");
 }
 
 /// Heavy races (ten times the inner-race inertia) and more friction (0.3):
@@ -226,8 +228,9 @@ fn heavy_races_whirl_with_physical_contact_forces() {
     );
     assert!(max_pen < 0.25 * c);
     // Hunt-Crossley damping adds force while approaching, so the deepest
-    // point carries at most the elastic force: penetration <= Hertz(F_max).
-    assert!(max_pen <= hertz * 1.001, "{max_pen} vs {hertz}");
+    // point carries at most the elastic force: penetration <= Hertz(F_max)
+    // (1 % for the 10 kHz sampling of both maxima).
+    assert!(max_pen <= hertz * 1.01, "{max_pen} vs {hertz}");
     assert!(max_e <= e0 + weight * 2.0 * c, "{max_e} vs {e0}");
     assert!(sev.iter().all(|(v, a)| v.is_finite() && a.is_finite()));
 }

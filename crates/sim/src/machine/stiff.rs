@@ -11,15 +11,21 @@
 //! is therefore `B D C` with `D = do/dz` (8 x 11, forward differences of
 //! the local rates, a few contact-law evaluations) and the fixed maps
 //! `C` (state to `z`) and `B` (`o` to state derivatives): the low-rank
-//! `U V^T` with `U = B D` and `V = C^T`, one column pair per local input.
+//! `U V^T` with `U = B D` and `V = C^T`, one column pair per local input
+//! that is stiff feedback: with a housing mass the relative velocity of
+//! rotor and housing (2 columns: the contact depends on the two motions
+//! through their difference) and the race speed, 3 per bearing in contact;
+//! with a massless housing the rotor velocity, the housing position and the
+//! race speed, 5.
 //!
 //! This holds the stiff eigenvalues of the drop: the regularised friction on
 //! the light inner race (`mu' N R_ir^2 / J_race`, about 1e5 1/s near zero
-//! slip on the default rig), the friction and the contact damping and
-//! stiffness on the housing and the rotor plane. The rest of the Jacobian
-//! (the rotor's modes, the AMB loops) is left out: the W-method's order
-//! does not depend on it and its roots (at most about 1.3e4 1/s with the
-//! AMBs off) do not limit the step.
+//! slip on the default rig) and the friction and the contact damping on the
+//! housing and the rotor plane (together up to about 3e5 1/s). The rest of
+//! the Jacobian (the rotor's modes, the contact stiffness, the AMB loops)
+//! is left out: the W-method's order does not depend on it and its roots
+//! (about 1e4 1/s with the AMBs off) do not limit the step (the test
+//! `contact_jacobian_holds_the_stiff_eigenvalues`).
 
 use super::Machine;
 use crate::bearing::ContactKinematics;
@@ -116,11 +122,22 @@ impl Machine {
             let rx = &self.rows[2 * p * r..(2 * p + 1) * r];
             let ry = &self.rows[(2 * p + 1) * r..(2 * p + 2) * r];
             for k in 0..INPUTS {
-                if (4..8).contains(&k) && !massless || (6..8).contains(&k) && massless || k >= 9 {
-                    // Relative coordinates (mass), unused states (massless),
-                    // and the rotor's speed and angle: they act on the
-                    // contact as slowly varying inputs (the rotor's spin
-                    // inertia is large), not as stiff feedback.
+                if k < 2
+                    || (4..8).contains(&k) && !massless
+                    || (6..8).contains(&k) && massless
+                    || k >= 9
+                {
+                    // Left out: the positions (the contact stiffness,
+                    // `k_c / m` below about 2e8 1/s^2 even at kilonewtons,
+                    // is an oscillation of about 1e4 rad/s like the rotor's
+                    // own top mode, which the method's explicit part takes
+                    // at the steps the accuracy asks for: leaving it out
+                    // costs 7 % more steps and saves a fifth of the work),
+                    // the relative coordinates' housing side (with a
+                    // housing mass), unused states (massless housing), and
+                    // the rotor's speed and angle: slowly varying inputs to
+                    // the contact (the rotor's spin inertia is large), not
+                    // stiff feedback.
                     continue;
                 }
                 let dz = f64::EPSILON.sqrt() * z0[k].abs().max(scales[k]);
