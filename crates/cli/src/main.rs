@@ -6,11 +6,13 @@
 
 mod analyze;
 mod bench;
+mod demo;
 mod logargs;
 mod monitor;
 mod plot;
 mod replay;
 mod rig;
+mod simulate;
 mod study;
 
 use clap::{Parser, Subcommand};
@@ -30,13 +32,18 @@ enum Command {
     /// Orbit and Vval plots of a drop log (PNG or SVG).
     #[command(subcommand)]
     Plot(plot::PlotCommand),
-    /// Parametric studies: merge shards, plot results.
+    /// Simulate a drop: its drop log, Vval and Vvala per backup bearing,
+    /// whirl regimes, orbit plot; `--ensemble N` for multistable drops.
+    Simulate(simulate::SimulateArgs),
+    /// Parametric studies: check and run study files (sharded, resumable), merge shards, plot results.
     #[command(subcommand)]
     Study(study::StudyCommand),
     /// The live monitor daemon (`--config FILE`), or a command to a running one.
     Monitor(monitor::MonitorArgs),
-    /// Play a recorded drop log into the sample feed as if it were live.
+    /// Play a recorded (--log) or simulated (--sim) drop into the sample feed as if it were live.
     Replay(replay::ReplayArgs),
+    /// The closed loop in one command: a monitor and a simulated 5000 rpm drop it catches.
+    Demo(demo::DemoArgs),
     /// Benchmarks of the live path on this machine.
     #[command(subcommand)]
     Bench(bench::BenchCommand),
@@ -82,15 +89,20 @@ fn default_sigpipe() {
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
-    if !matches!(cli.command, Command::Monitor(_) | Command::Replay(_)) {
+    if !matches!(
+        cli.command,
+        Command::Monitor(_) | Command::Replay(_) | Command::Demo(_)
+    ) {
         default_sigpipe();
     }
     let result = match cli.command {
         Command::Analyze(args) => analyze::run(&args),
         Command::Plot(cmd) => plot::run(&cmd),
+        Command::Simulate(args) => simulate::run(&args),
         Command::Study(cmd) => study::run(&cmd),
         Command::Monitor(args) => monitor::run(&args),
         Command::Replay(args) => replay::run(&args),
+        Command::Demo(args) => demo::run(&args),
         Command::Bench(cmd) => bench::run(&cmd),
         Command::Rig(cmd) => rig::run(&cmd),
     };

@@ -31,7 +31,9 @@
 //! And the pieces of the drop (issue 4), each a pure force law tested on its
 //! own: [`contact`] (normal force laws, restitution), [`friction`]
 //! (regularised Coulomb, Stribeck), [`surface`] (non-circular surfaces),
-//! [`bearing`] (inner race, contact kinematics, power balance).
+//! [`bearing`] (inner race, contact kinematics, power balance), [`brake`]
+//! (the active brake's torque profile) and [`sensor`] (what the sensors
+//! report: runout, held Gaussian noise, ADC quantisation).
 //!
 //! Conventions: SI units; `z` along the shaft axis; `x`, `y` lateral,
 //! right-handed; nodal DOF `[x, y, theta_x, theta_y]` with `theta_y = dx/dz`
@@ -42,9 +44,11 @@ pub mod amb;
 pub mod assembly;
 pub mod beam;
 pub mod bearing;
+pub mod brake;
 pub mod closed_loop;
 pub mod contact;
 pub mod disk;
+pub mod drop;
 pub mod friction;
 pub mod integrator;
 pub mod machine;
@@ -54,12 +58,14 @@ pub mod overrides;
 pub mod reduction;
 pub mod rig;
 pub mod rosenbrock;
+pub mod sensor;
 pub mod summary;
 pub mod surface;
 pub mod unbalance;
 
 pub use assembly::{Dof, LinearSystem, ModelError, RotorModel};
 pub use closed_loop::{ClosedLoop, ClosedLoopModes};
+pub use drop::{run_drop, BearingFigures, DropAnalyzer, DropError, DropSpec, DropSummary};
 pub use machine::{Machine, MachineOptions, Sample, Scenario, SimError, Simulation, Start};
 pub use modal::{
     damped_modes, undamped_modes, DampedMode, DampedModes, DampedOptions, ModalError,
