@@ -72,7 +72,8 @@ pub struct DropOptions {
     /// Standard deviation of a seeded shift of the delevitation instant, s.
     #[arg(long, value_name = "S", default_value_t = 0.0)]
     pub delevitation_jitter_s: f64,
-    /// Relative tolerance of the integrator (default: the simulator's).
+    /// Relative tolerance of the drop's integration, from delevitation on
+    /// (default: the simulator's drop tolerance, 3e-4).
     #[arg(long)]
     pub rtol: Option<f64>,
     /// Start levitated at the static equilibrium (`equilibrium`: the shaft

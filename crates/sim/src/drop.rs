@@ -51,8 +51,9 @@ pub struct DropSpec {
     /// Vval window, samples (default 1000).
     #[serde(default = "default_window")]
     pub window: u64,
-    /// Relative tolerance of the integration (default: the simulator's,
-    /// [`crate::machine::SimTolerances`]); a convergence check halves it.
+    /// Relative tolerance of the drop's integration, from the switch-off on
+    /// (default: the simulator's, [`crate::machine::SimTolerances::DROP`]);
+    /// a convergence check halves it.
     #[serde(default)]
     pub rtol: Option<f64>,
     /// Standard deviation of a seeded random shift of the delevitation
@@ -234,7 +235,9 @@ impl DropSpec {
         s.amb_off_s = Some(t_off);
         s.drive_off_s = Some(t_off);
         if let Some(r) = self.rtol {
-            s.tolerances.rtol = r;
+            // The drop's integration (from the switch-off on); the levitated
+            // second keeps its own tolerances.
+            s.drop_tolerances.rtol = r;
         }
         s.start = match self.start {
             DropStart::Equilibrium => crate::machine::Start::Equilibrium,

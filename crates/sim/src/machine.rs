@@ -1653,6 +1653,8 @@ pub struct Simulation<D = Stepper> {
     drive_off: f64,
     /// The integrator tolerances from the AMB switch-off on.
     drop_tolerances: Tolerances,
+    /// The integrator tolerances while the AMBs are on.
+    levitated_tolerances: Tolerances,
     /// An error met while samples before it were still queued.
     error: Option<SimError>,
     /// A scheduled re-levitation ([`Simulation::relevitate_at`]).
@@ -1685,6 +1687,7 @@ impl<D: Clone> Clone for Simulation<D> {
             done: self.done,
             drive_off: self.drive_off,
             drop_tolerances: self.drop_tolerances.clone(),
+            levitated_tolerances: self.levitated_tolerances.clone(),
             error: None,
             relevitation: self.relevitation.clone(),
         }
@@ -1835,7 +1838,8 @@ impl<D: DenseStepper> Simulation<D> {
                 y.clone()
             }
         };
-        let mut stepper = make(l.dim(), machine.tolerances(&tol, speed))?;
+        let levitated_tolerances = machine.tolerances(&tol, speed);
+        let mut stepper = make(l.dim(), levitated_tolerances.clone())?;
         // Switches at t = 0.
         let mut y0 = y0;
         machine.drive_on = scenario.drive_off_s.is_none_or(|t| t > 0.0);
@@ -1873,6 +1877,7 @@ impl<D: DenseStepper> Simulation<D> {
         let sim = Simulation {
             drive_off,
             drop_tolerances,
+            levitated_tolerances,
             buf: vec![0.0; l.dim()],
             machine,
             stepper,
@@ -2071,6 +2076,8 @@ impl<D: DenseStepper> Simulation<D> {
                 y[l.amb_filter(k, axis)] = sensor[axis] - amb.setpoint[axis];
             }
         }
+        // Levitated again: not stiff, the levitated tolerances.
+        self.stepper.change_phase(false, &self.levitated_tolerances);
         self.stepper.restart(&mut self.machine, t, &y);
     }
 

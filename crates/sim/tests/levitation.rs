@@ -660,6 +660,9 @@ fn switch_off_decays_the_coil_currents_and_the_drive_stops() {
         let mut scenario = Scenario::levitated(3000.0, 0.215);
         scenario.amb_off_s = Some(0.2);
         scenario.drive_off_s = Some(0.2);
+        // The decays are checked to 1e-6 and 1e-7: the levitated
+        // tolerances after the switch-off too (the drop's default is 3e-4).
+        scenario.drop_tolerances = scenario.tolerances;
         let samples = run(&rig, &scenario);
         let at = |t: f64| &samples[(t * 10_000.0).round() as usize];
         // The sample at the switch-off time shows the state after it.
