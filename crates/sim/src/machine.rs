@@ -1538,16 +1538,17 @@ pub struct SimTolerances {
 pub const LOCAL_TOLERANCE_FACTOR: f64 = 0.02;
 
 impl SimTolerances {
-    /// The default accuracy of a drop (from the AMB switch-off on): 20 nm
-    /// plus `2e-4` of the largest displacement (50 nm at the default rig's
-    /// 0.25 mm clearance). Halving it changes Vval(1000) and Vvala of a
-    /// settled drop by far less than 1 % (the convergence test in
-    /// `tests/drop_integration.rs`); the levitated default is a thousand
-    /// times tighter, which would make a drop's contact transients cost
-    /// about ten times the steps for no visible change in the severity.
+    /// The default accuracy of a drop (from the AMB switch-off on): 30 nm
+    /// plus `3e-4` of the largest displacement (about 0.1 um at the default
+    /// rig's 0.25 mm clearance, against contact penetrations of about 10 um).
+    /// Halving it changes Vval(1000) and Vvala of a settled drop by well
+    /// under 1 % (the convergence test in `tests/drop_integration.rs`); the
+    /// levitated default is thousands of times tighter, which would make a
+    /// drop's contact transients cost about ten times the steps for no
+    /// visible change in the severity.
     pub const DROP: SimTolerances = SimTolerances {
-        rtol: 2e-4,
-        displacement_atol_m: 2e-8,
+        rtol: 3e-4,
+        displacement_atol_m: 3e-8,
     };
 }
 
@@ -1653,6 +1654,8 @@ pub struct Simulation<D = Stepper> {
     drive_off: f64,
     /// The integrator tolerances from the AMB switch-off on.
     drop_tolerances: Tolerances,
+    /// The integrator tolerances while the AMBs are on.
+    levitated_tolerances: Tolerances,
     /// An error met while samples before it were still queued.
     error: Option<SimError>,
     /// A scheduled re-levitation ([`Simulation::relevitate_at`]).
@@ -1685,6 +1688,7 @@ impl<D: Clone> Clone for Simulation<D> {
             done: self.done,
             drive_off: self.drive_off,
             drop_tolerances: self.drop_tolerances.clone(),
+            levitated_tolerances: self.levitated_tolerances.clone(),
             error: None,
             relevitation: self.relevitation.clone(),
         }
@@ -1835,7 +1839,8 @@ impl<D: DenseStepper> Simulation<D> {
                 y.clone()
             }
         };
-        let mut stepper = make(l.dim(), machine.tolerances(&tol, speed))?;
+        let levitated_tolerances = machine.tolerances(&tol, speed);
+        let mut stepper = make(l.dim(), levitated_tolerances.clone())?;
         // Switches at t = 0.
         let mut y0 = y0;
         machine.drive_on = scenario.drive_off_s.is_none_or(|t| t > 0.0);
@@ -1873,6 +1878,7 @@ impl<D: DenseStepper> Simulation<D> {
         let sim = Simulation {
             drive_off,
             drop_tolerances,
+            levitated_tolerances,
             buf: vec![0.0; l.dim()],
             machine,
             stepper,
@@ -2083,6 +2089,8 @@ impl<D: DenseStepper> Simulation<D> {
                 y[l.amb_filter(k, axis)] = reported - amb.setpoint[axis];
             }
         }
+        // Levitated again: not stiff, the levitated tolerances.
+        self.stepper.change_phase(false, &self.levitated_tolerances);
         self.stepper.restart(&mut self.machine, t, &y);
     }
 
