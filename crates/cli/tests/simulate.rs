@@ -337,3 +337,51 @@ fn angle_offset_and_noise_flags_reach_the_drop() {
         &["sensor_noise_m"],
     );
 }
+
+/// The shipped monitor configuration is always armed: its alert setpoint
+/// must sit above what the default rig gives while healthy and levitated
+/// at its top speed (the unbalance orbit's own sliding Vval), or it alarms
+/// on a machine that is fine.
+#[test]
+fn shipped_monitor_setpoints_sit_above_levitated_running() {
+    let dir = tempfile::tempdir().unwrap();
+    let log = dir.path().join("levitated.csv");
+    let o = touchdown(&[
+        "simulate",
+        "--rig",
+        DEFAULT_RIG,
+        "--speed-rpm",
+        "6000",
+        "--delevitation-s",
+        "0.8",
+        "--duration",
+        "0.01",
+        "--out",
+        log.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", common::stderr(&o));
+    let ana = json_ok(&[
+        "analyze",
+        log.to_str().unwrap(),
+        "--rig",
+        DEFAULT_RIG,
+        "--start",
+        "0.2",
+        "--duration",
+        "0.55",
+        "--json",
+    ]);
+    let cfg: toml::Table = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../configs/monitor.toml"
+    ))
+    .unwrap()
+    .parse()
+    .unwrap();
+    let alert = cfg["setpoints"]["vval"]["alert_per_s"].as_float().unwrap();
+    for b in ana["bearings"].as_array().unwrap() {
+        let v = b["vval_sliding_max"].as_f64().unwrap();
+        // Levitated, the rotor does move: the unbalance orbit.
+        assert!(v > 10.0 && v < 0.8 * alert, "{}: {v} vs alert {alert}", b["name"]);
+    }
+}
