@@ -39,6 +39,7 @@ use std::sync::Arc;
 use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 use touchdown_feed::{Sample, MAX_PLANES};
+use touchdown_sim::integrator::DenseStepper;
 use touchdown_sim::{Rig, Simulation};
 
 /// How the simulator runs ahead.
@@ -562,10 +563,16 @@ impl Worker {
             return;
         }
         let next = self.sim.next_sample_index();
-        if self
-            .checkpoints
-            .back()
-            .is_none_or(|(k, _)| next >= k + self.opts.checkpoint_every)
+        // Only where the integrator has not passed the next sample (its
+        // step's samples all handed out): a copy whose integrator is ahead
+        // of sample k cannot be re-levitated at k (the drop's stiff method
+        // takes steps that span several samples).
+        let at_step_end = self.sim.stepper().t() <= self.sim.sample_time_s(next);
+        if at_step_end
+            && self
+                .checkpoints
+                .back()
+                .is_none_or(|(k, _)| next >= k + self.opts.checkpoint_every)
         {
             self.checkpoints.push_back((next, self.sim.clone()));
         }

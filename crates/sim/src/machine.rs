@@ -1537,17 +1537,17 @@ pub struct SimTolerances {
 pub const LOCAL_TOLERANCE_FACTOR: f64 = 0.02;
 
 impl SimTolerances {
-    /// The default accuracy of a drop (from the AMB switch-off on): 30 nm
-    /// plus `3e-4` of the largest displacement (about 0.1 um at the default
-    /// rig's 0.25 mm clearance, against contact penetrations of about 10 um).
+    /// The default accuracy of a drop (from the AMB switch-off on): 20 nm
+    /// plus `2e-4` of the largest displacement (70 nm at the default rig's
+    /// 0.25 mm clearance, against contact penetrations of about 10 um).
     /// Halving it changes Vval(1000) and Vvala of a settled drop by well
     /// under 1 % (the convergence test in `tests/drop_integration.rs`); the
     /// levitated default is thousands of times tighter, which would make a
     /// drop's contact transients cost about ten times the steps for no
     /// visible change in the severity.
     pub const DROP: SimTolerances = SimTolerances {
-        rtol: 3e-4,
-        displacement_atol_m: 3e-8,
+        rtol: 2e-4,
+        displacement_atol_m: 2e-8,
     };
 }
 

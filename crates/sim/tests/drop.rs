@@ -212,7 +212,7 @@ fn a_rotor_at_rest_settles_onto_its_bearings_in_static_balance_with(method: Meth
             drive_off_s: Some(0.0),
             start: Start::Centred,
             // The balance is checked to 1e-3 of the housing's 4.5 um
-            // deflection, 4.5 nm: below the drop default's 30 nm.
+            // deflection, 4.5 nm: below the drop default's 20 nm.
             drop_tolerances: SimTolerances::default(),
             ..Scenario::levitated(0.0, 0.8)
         };

@@ -661,7 +661,7 @@ fn switch_off_decays_the_coil_currents_and_the_drive_stops() {
         scenario.amb_off_s = Some(0.2);
         scenario.drive_off_s = Some(0.2);
         // The decays are checked to 1e-6 and 1e-7: the levitated
-        // tolerances after the switch-off too (the drop's default is 3e-4).
+        // tolerances after the switch-off too (the drop's default is 2e-4).
         scenario.drop_tolerances = scenario.tolerances;
         let samples = run(&rig, &scenario);
         let at = |t: f64| &samples[(t * 10_000.0).round() as usize];
