@@ -382,6 +382,10 @@ fn shipped_monitor_setpoints_sit_above_levitated_running() {
     for b in ana["bearings"].as_array().unwrap() {
         let v = b["vval_sliding_max"].as_f64().unwrap();
         // Levitated, the rotor does move: the unbalance orbit.
-        assert!(v > 10.0 && v < 0.8 * alert, "{}: {v} vs alert {alert}", b["name"]);
+        assert!(
+            v > 10.0 && v < 0.8 * alert,
+            "{}: {v} vs alert {alert}",
+            b["name"]
+        );
     }
 }

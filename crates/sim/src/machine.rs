@@ -1539,8 +1539,8 @@ pub const LOCAL_TOLERANCE_FACTOR: f64 = 0.02;
 
 impl SimTolerances {
     /// The default accuracy of a drop (from the AMB switch-off on): 30 nm
-    /// plus `3e-4` of the largest displacement (about 0.1 um at the default
-    /// rig's 0.25 mm clearance, against contact penetrations of about 10 um).
+    /// plus `3e-4` of the largest displacement (105 nm at the default rig's
+    /// 0.25 mm clearance, against contact penetrations of about 10 um).
     /// Halving it changes Vval(1000) and Vvala of a settled drop by well
     /// under 1 % (the convergence test in `tests/drop_integration.rs`); the
     /// levitated default is thousands of times tighter, which would make a
