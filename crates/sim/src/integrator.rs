@@ -126,6 +126,14 @@ impl Tolerances {
         }
     }
 
+    /// The error weight of state `i` between values `a` and `b`:
+    /// `atol_i + rtol * max(|a|, |b|)` (Hairer, Norsett & Wanner 1993,
+    /// eq. II.4.10).
+    #[inline]
+    pub fn weight(&self, i: usize, a: f64, b: f64) -> f64 {
+        self.atol(i) + self.rtol * a.abs().max(b.abs())
+    }
+
     /// Every tolerance halved (for convergence studies).
     pub fn scaled(&self, factor: f64) -> Self {
         Tolerances {
@@ -231,6 +239,74 @@ pub fn check_tolerances(tol: &Tolerances, dim: usize) -> Result<(), IntegratorEr
     Ok(())
 }
 
+/// Checks a step limit `h_max` (s): it must be > 0.
+pub fn check_step_limit(h_max: f64) -> Result<(), IntegratorError> {
+    if h_max.is_nan() || h_max <= 0.0 {
+        return Err(IntegratorError::BadTolerances(format!(
+            "h_max must be > 0, got {h_max}"
+        )));
+    }
+    Ok(())
+}
+
+/// What [`Start::step`] needs: the state `y` at `t`, its derivative `f0`,
+/// the tolerances, the method's order and the step limit.
+pub(crate) struct Start<'a> {
+    pub tol: &'a Tolerances,
+    pub t: f64,
+    pub y: &'a [f64],
+    pub f0: &'a [f64],
+    pub order: u32,
+    pub h_max: f64,
+}
+
+impl Start<'_> {
+    /// The starting step size of an embedded method of order `order`
+    /// (Hairer, Norsett & Wanner 1993, sec. II.4, the `HINIT` algorithm):
+    /// one explicit Euler trial step (into `stage`, its derivative into
+    /// `f1`, counted in `stats`) estimates the second derivative.
+    pub fn step<S: OdeSystem>(
+        &self,
+        system: &mut S,
+        stage: &mut [f64],
+        f1: &mut [f64],
+        stats: &mut StepStats,
+    ) -> f64 {
+        let (y, f0) = (self.y, self.f0);
+        let n = y.len();
+        let (mut d0, mut d1) = (0.0, 0.0);
+        for i in 0..n {
+            let sk = self.tol.weight(i, y[i], y[i]);
+            d0 += (y[i] / sk).powi(2);
+            d1 += (f0[i] / sk).powi(2);
+        }
+        let (d0, d1) = ((d0 / n as f64).sqrt(), (d1 / n as f64).sqrt());
+        let h0 = if d0 < 1e-10 || d1 < 1e-10 {
+            1e-6
+        } else {
+            0.01 * d0 / d1
+        }
+        .min(self.h_max);
+        for i in 0..n {
+            stage[i] = y[i] + h0 * f0[i];
+        }
+        system.rhs(self.t + h0, stage, f1);
+        stats.evaluations += 1;
+        let mut d2 = 0.0;
+        for i in 0..n {
+            let sk = self.tol.weight(i, y[i], y[i]);
+            d2 += ((f1[i] - f0[i]) / sk).powi(2);
+        }
+        let d2 = (d2 / n as f64).sqrt() / h0;
+        let h1 = if d1.max(d2) <= 1e-15 {
+            (h0 * 1e-3).max(1e-6)
+        } else {
+            (0.01 / d1.max(d2)).powf(1.0 / (self.order + 1) as f64)
+        };
+        (100.0 * h0).min(h1).min(self.h_max)
+    }
+}
+
 // Dormand-Prince 5(4) coefficients (Hairer, Norsett & Wanner 1993, table II.5.2).
 const C2: f64 = 1.0 / 5.0;
 const C3: f64 = 3.0 / 10.0;
@@ -298,11 +374,7 @@ impl Dopri5 {
     /// first step.
     pub fn new(dim: usize, tol: Tolerances, h_max: f64) -> Result<Self, IntegratorError> {
         check_tolerances(&tol, dim)?;
-        if h_max.is_nan() || h_max <= 0.0 {
-            return Err(IntegratorError::BadTolerances(format!(
-                "h_max must be > 0, got {h_max}"
-            )));
-        }
+        check_step_limit(h_max)?;
         let v = || vec![0.0; dim];
         Ok(Dopri5 {
             tol,
@@ -334,44 +406,18 @@ impl Dopri5 {
         Ok(())
     }
 
-    fn scale(&self, i: usize, a: f64, b: f64) -> f64 {
-        self.tol.atol(i) + self.tol.rtol * a.abs().max(b.abs())
-    }
-
-    /// Initial step size (Hairer, Norsett & Wanner 1993, sec. II.4, the
-    /// `HINIT` algorithm), using `k[0] = f(t, y)`.
+    /// Initial step size ([`Start::step`]), using `k[0] = f(t, y)`.
     fn initial_step<S: OdeSystem>(&mut self, system: &mut S) -> f64 {
-        let n = self.y.len();
-        let (mut d0, mut d1) = (0.0, 0.0);
-        for i in 0..n {
-            let sk = self.scale(i, self.y[i], self.y[i]);
-            d0 += (self.y[i] / sk).powi(2);
-            d1 += (self.k[0][i] / sk).powi(2);
-        }
-        let (d0, d1) = ((d0 / n as f64).sqrt(), (d1 / n as f64).sqrt());
-        let mut h0 = if d0 < 1e-10 || d1 < 1e-10 {
-            1e-6
-        } else {
-            0.01 * d0 / d1
+        let (f0, rest) = self.k.split_at_mut(1);
+        let start = Start {
+            tol: &self.tol,
+            t: self.t,
+            y: &self.y,
+            f0: &f0[0],
+            order: 4,
+            h_max: self.h_max,
         };
-        h0 = h0.min(self.h_max);
-        for i in 0..n {
-            self.y_stage[i] = self.y[i] + h0 * self.k[0][i];
-        }
-        system.rhs(self.t + h0, &self.y_stage, &mut self.k[1]);
-        self.stats.evaluations += 1;
-        let mut d2 = 0.0;
-        for i in 0..n {
-            let sk = self.scale(i, self.y[i], self.y[i]);
-            d2 += ((self.k[1][i] - self.k[0][i]) / sk).powi(2);
-        }
-        let d2 = (d2 / n as f64).sqrt() / h0;
-        let h1 = if d1.max(d2) <= 1e-15 {
-            (h0 * 1e-3).max(1e-6)
-        } else {
-            (0.01 / d1.max(d2)).powf(0.2)
-        };
-        (100.0 * h0).min(h1).min(self.h_max)
+        start.step(system, &mut self.y_stage, &mut rest[0], &mut self.stats)
     }
 }
 
@@ -500,7 +546,7 @@ impl DenseStepper for Dopri5 {
             for i in 0..n {
                 let e = h
                     * (E1 * k1[i] + E3 * k3[i] + E4 * k4[i] + E5 * k5[i] + E6 * k6[i] + E7 * k7[i]);
-                let sk = self.tol.atol(i) + self.tol.rtol * y[i].abs().max(yn[i].abs());
+                let sk = self.tol.weight(i, y[i], yn[i]);
                 err += (e / sk) * (e / sk);
                 finite &= yn[i].is_finite();
             }

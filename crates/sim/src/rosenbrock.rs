@@ -67,7 +67,8 @@
 //! stability depends on it).
 
 use crate::integrator::{
-    check_tolerances, DenseStepper, Dopri5, IntegratorError, OdeSystem, StepStats, Tolerances,
+    check_step_limit, check_tolerances, DenseStepper, Dopri5, IntegratorError, OdeSystem, Start,
+    StepStats, Tolerances,
 };
 
 /// ROS34PW2's `gamma` (Rang & Angermann 2005, table 4.1).
@@ -484,11 +485,7 @@ impl RosenbrockW {
     /// `h_max` (s). Call [`DenseStepper::restart`] before the first step.
     pub fn new(dim: usize, tol: Tolerances, h_max: f64) -> Result<Self, IntegratorError> {
         check_tolerances(&tol, dim)?;
-        if h_max.is_nan() || h_max <= 0.0 {
-            return Err(IntegratorError::BadTolerances(format!(
-                "h_max must be > 0, got {h_max}"
-            )));
-        }
+        check_step_limit(h_max)?;
         let v = || vec![0.0; dim];
         Ok(RosenbrockW {
             tol,
@@ -557,52 +554,21 @@ impl RosenbrockW {
     }
 
     fn scale(&self, i: usize, a: f64, b: f64) -> f64 {
-        self.tol_atol(i) + self.tol.rtol * a.abs().max(b.abs())
+        self.tol.weight(i, a, b)
     }
 
-    fn tol_atol(&self, i: usize) -> f64 {
-        if self.tol.atol.len() == 1 {
-            self.tol.atol[0]
-        } else {
-            self.tol.atol[i]
-        }
-    }
-
-    /// Initial step: `h0 = 0.01 |y|/|f|` in the error norm, refined by the
-    /// size of `f'` from one explicit Euler step (the `HINIT` idea of Hairer,
-    /// Norsett & Wanner, sec. II.4, for order 3).
+    /// Initial step size ([`Start::step`] of the embedded order-2 method),
+    /// using `f = f(t, y)`.
     fn initial_step<S: OdeSystem>(&mut self, system: &mut S) -> f64 {
-        let n = self.y.len();
-        let (mut d0, mut d1) = (0.0, 0.0);
-        for i in 0..n {
-            let sk = self.scale(i, self.y[i], self.y[i]);
-            d0 += (self.y[i] / sk).powi(2);
-            d1 += (self.f[i] / sk).powi(2);
-        }
-        let (d0, d1) = ((d0 / n as f64).sqrt(), (d1 / n as f64).sqrt());
-        let h0 = if d0 < 1e-10 || d1 < 1e-10 {
-            1e-6
-        } else {
-            0.01 * d0 / d1
-        }
-        .min(self.h_max);
-        for i in 0..n {
-            self.y_stage[i] = self.y[i] + h0 * self.f[i];
-        }
-        system.rhs(self.t + h0, &self.y_stage, &mut self.rhs);
-        self.stats.evaluations += 1;
-        let mut d2 = 0.0;
-        for i in 0..n {
-            let sk = self.scale(i, self.y[i], self.y[i]);
-            d2 += ((self.rhs[i] - self.f[i]) / sk).powi(2);
-        }
-        let d2 = (d2 / n as f64).sqrt() / h0;
-        let h1 = if d1.max(d2) <= 1e-15 {
-            (h0 * 1e-3).max(1e-6)
-        } else {
-            (0.01 / d1.max(d2)).powf(1.0 / 3.0)
+        let start = Start {
+            tol: &self.tol,
+            t: self.t,
+            y: &self.y,
+            f0: &self.f,
+            order: 2,
+            h_max: self.h_max,
         };
-        (100.0 * h0).min(h1).min(self.h_max)
+        start.step(system, &mut self.y_stage, &mut self.rhs, &mut self.stats)
     }
 
     /// Builds the Jacobian approximation at `(t, y)`.
