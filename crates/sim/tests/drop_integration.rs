@@ -4,22 +4,13 @@
 
 mod common;
 
-use common::default_rig_text;
+use common::{default_rig_text, default_rig_with as rig_with, run};
 use nalgebra::DMatrix;
 use touchdown_severity::EventSeverity;
 use touchdown_sim::integrator::{DenseStepper, OdeSystem};
 use touchdown_sim::machine::SimTolerances;
-use touchdown_sim::overrides::{parse_value, rig_with_overrides};
 use touchdown_sim::rosenbrock::{LowRank, Method};
 use touchdown_sim::{Machine, MachineOptions, Rig, Sample, Scenario, Simulation};
-
-fn rig_with(sets: &[(&str, &str)]) -> Rig {
-    let o: Vec<_> = sets
-        .iter()
-        .map(|(k, v)| (k.to_string(), parse_value(v)))
-        .collect();
-    rig_with_overrides(&default_rig_text(), &o).unwrap()
-}
 
 /// The drop of issue 4: levitated for 1 s at `speed_rpm`, AMBs and drive
 /// off at 1 s, 6 s of drop, at the rig's 10 kHz.
@@ -30,14 +21,6 @@ fn drop_scenario(speed_rpm: f64, drop_tolerances: SimTolerances) -> Scenario {
         drop_tolerances,
         ..Scenario::levitated(speed_rpm, 7.0)
     }
-}
-
-fn run(rig: &Rig, scenario: &Scenario) -> Vec<Sample> {
-    let machine = Machine::from_rig(rig, &MachineOptions::default()).unwrap();
-    Simulation::new(machine, scenario)
-        .unwrap()
-        .map(|s| s.unwrap())
-        .collect()
 }
 
 /// Vval(1000) and Vvala per bearing (DESIGN section 2) of the samples from

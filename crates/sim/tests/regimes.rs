@@ -5,20 +5,12 @@
 //! orbit itself must show it (where the centre sits, which way and how
 //! fast it goes round).
 
+mod common;
+
+use common::default_rig_with;
 use touchdown_severity::regime::Regime;
 use touchdown_sim::drop::{run_drop, DropSpec, DropSummary, Regimes};
-use touchdown_sim::overrides::{parse_set, rig_with_overrides};
 use touchdown_sim::Rig;
-
-fn default_rig(sets: &[&str]) -> Rig {
-    let text = std::fs::read_to_string(concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../../configs/rigs/default.toml"
-    ))
-    .unwrap();
-    let o: Vec<_> = sets.iter().map(|s| parse_set(s).unwrap()).collect();
-    rig_with_overrides(&text, &o).unwrap()
-}
 
 fn dominant(r: &Regimes) -> Regime {
     Regime::ALL
@@ -62,7 +54,7 @@ fn revolutions(orbit: &[[f64; 2]]) -> f64 {
 
 #[test]
 fn a_slow_drop_settles_into_rocking_at_the_bottom() {
-    let rig = default_rig(&[]);
+    let rig = default_rig_with(&[]);
     let mut spec = DropSpec::at_speed(1000.0);
     spec.delevitation_s = 0.3;
     spec.duration_s = 1.5;
@@ -100,9 +92,9 @@ fn a_fast_drop_with_low_friction_whirls_forward() {
     // four times the weight (91 N), so the rotor is thrown round the
     // clearance with the spin instead of sitting at the bottom. (At three
     // times the default it still bounces about half of the time.)
-    let rig = default_rig(&[
-        "backup_bearings[*].friction_coefficient=0.05",
-        "unbalance[0].magnitude_kg_m=5e-4",
+    let rig = default_rig_with(&[
+        ("backup_bearings[*].friction_coefficient", "0.05"),
+        ("unbalance[0].magnitude_kg_m", "5e-4"),
     ]);
     let mut spec = DropSpec::at_speed(8000.0);
     spec.delevitation_s = 0.3;

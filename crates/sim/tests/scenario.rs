@@ -4,25 +4,8 @@
 
 mod common;
 
-use common::default_rig_text;
-use touchdown_sim::overrides::{parse_value, rig_with_overrides};
+use common::{default_rig_text, default_rig_with as rig_with, run};
 use touchdown_sim::{Machine, MachineOptions, Rig, Sample, Scenario, Simulation};
-
-fn rig_with(sets: &[(&str, &str)]) -> Rig {
-    let o: Vec<_> = sets
-        .iter()
-        .map(|(k, v)| (k.to_string(), parse_value(v)))
-        .collect();
-    rig_with_overrides(&default_rig_text(), &o).unwrap()
-}
-
-fn run(rig: &Rig, scenario: &Scenario) -> Vec<Sample> {
-    let machine = Machine::from_rig(rig, &MachineOptions::default()).unwrap();
-    Simulation::new(machine, scenario)
-        .unwrap()
-        .map(|s| s.unwrap())
-        .collect()
-}
 
 fn std_dev(v: &[f64]) -> f64 {
     let m = v.iter().sum::<f64>() / v.len() as f64;

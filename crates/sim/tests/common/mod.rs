@@ -1,7 +1,8 @@
 //! Shared helpers for the physics tests.
 #![allow(dead_code)]
 
-use touchdown_sim::Rig;
+use touchdown_sim::overrides::{parse_value, rig_with_overrides};
+use touchdown_sim::{Machine, MachineOptions, Rig, Sample, Scenario, Simulation};
 
 pub const STEEL_RHO: f64 = 7810.0;
 pub const STEEL_E: f64 = 211e9;
@@ -41,4 +42,22 @@ pub fn default_rig_text() -> String {
         "/../../configs/rigs/default.toml"
     ))
     .expect("configs/rigs/default.toml")
+}
+
+/// The default rig with `--set`-style overrides `(key path, TOML value)`.
+pub fn default_rig_with(sets: &[(&str, &str)]) -> Rig {
+    let o: Vec<_> = sets
+        .iter()
+        .map(|(k, v)| (k.to_string(), parse_value(v)))
+        .collect();
+    rig_with_overrides(&default_rig_text(), &o).unwrap()
+}
+
+/// Every sample of `scenario` on `rig` with the default method.
+pub fn run(rig: &Rig, scenario: &Scenario) -> Vec<Sample> {
+    let machine = Machine::from_rig(rig, &MachineOptions::default()).unwrap();
+    Simulation::new(machine, scenario)
+        .unwrap()
+        .map(|s| s.unwrap())
+        .collect()
 }
