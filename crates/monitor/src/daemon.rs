@@ -679,3 +679,54 @@ fn capture_thread(rx: Receiver<Sample>, triggers: Receiver<Trigger>, cfg: &Monit
     }
     written
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A capture whose trigger's own sample never reached the capture
+    /// queue (dropped while the queue was full) still starts, at the next
+    /// sample that arrives, and holds the pre-trigger span before it.
+    #[test]
+    fn a_trigger_survives_its_sample_being_dropped() {
+        let dir = tempfile::tempdir().unwrap();
+        let text = format!(
+            "fs_hz = 1000\n[[bearing]]\nname = \"de\"\nplane = 0\nclearance_m = 1e-3\n\
+             [setpoints.vval]\ndanger_per_s = 10\n[capture]\ndir = {:?}\non = \"danger\"\n\
+             pre_trigger_s = 0.005\npost_trigger_s = 0.003\n",
+            dir.path().join("cap")
+        );
+        let cfg = MonitorConfig::from_toml(&text, std::path::Path::new("m.toml")).unwrap();
+        let (tx, rx) = bounded::<Sample>(64);
+        let (ttx, trx) = bounded::<Trigger>(4);
+        let sample = |seq: u64| {
+            let mut s = Sample::new(seq, seq as f64 * 1e-3, 0.0, false, 1);
+            s.xy_m[0] = [seq as f64 * 1e-6, 0.0];
+            s
+        };
+        for seq in 0..10 {
+            tx.send(sample(seq)).unwrap();
+        }
+        // Samples 10 and 11 were dropped (queue full); the trigger is on 10.
+        ttx.send(Trigger {
+            seq: 10,
+            bearing: 0,
+            level: level::DANGER,
+        })
+        .unwrap();
+        for seq in 12..20 {
+            tx.send(sample(seq)).unwrap();
+        }
+        drop((tx, ttx));
+        assert_eq!(capture_thread(rx, trx, &cfg), 1);
+        let path = dir.path().join("cap").join("drop-seq10-de-danger.csv");
+        let text = std::fs::read_to_string(&path).unwrap();
+        let seqs: Vec<u64> = text
+            .lines()
+            .skip(1)
+            .map(|l| l.split(',').nth(4).unwrap().parse::<f64>().unwrap() as u64)
+            .collect();
+        // 5 samples before (5..=9), then 3 after, from the first to arrive.
+        assert_eq!(seqs, vec![5, 6, 7, 8, 9, 12, 13, 14]);
+    }
+}
