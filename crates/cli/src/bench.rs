@@ -204,24 +204,28 @@ fn circle(i: u64) -> Sample {
     s
 }
 
-/// CPU time (user + system) of process `pid`, s.
+/// CPU time of process `pid`, all its threads, s: the scheduler's own
+/// account (`/proc/PID/task/*/schedstat`, ns of time on a CPU), exact
+/// rather than the 10 ms ticks of `/proc/PID/stat`, which sample whichever
+/// task a timer tick happens to interrupt.
 fn cpu_s(pid: u32) -> anyhow::Result<f64> {
-    let stat = std::fs::read_to_string(format!("/proc/{pid}/stat"))?;
-    let rest = stat
-        .rsplit_once(')')
-        .map(|(_, r)| r)
-        .ok_or_else(|| anyhow::anyhow!("odd /proc/{pid}/stat"))?;
-    let f: Vec<&str> = rest.split_whitespace().collect();
-    // After the command: state is field 3, utime 14, stime 15.
-    let field = |i: usize| -> anyhow::Result<f64> {
-        Ok(f.get(i)
-            .ok_or_else(|| anyhow::anyhow!("odd /proc/{pid}/stat"))?
-            .parse::<f64>()?)
-    };
-    let ticks = field(11)? + field(12)?;
-    // SAFETY: sysconf has no preconditions.
-    let hz = unsafe { libc::sysconf(libc::_SC_CLK_TCK) } as f64;
-    Ok(ticks / hz)
+    let mut ns = 0u64;
+    for task in std::fs::read_dir(format!("/proc/{pid}/task"))? {
+        let path = task?.path().join("schedstat");
+        // A thread that ended between the listing and the read is gone
+        // with its time; the monitor's threads live as long as it does.
+        let Ok(text) = std::fs::read_to_string(&path) else {
+            continue;
+        };
+        let on_cpu = text
+            .split_whitespace()
+            .next()
+            .ok_or_else(|| anyhow::anyhow!("empty {}", path.display()))?;
+        ns += on_cpu
+            .parse::<u64>()
+            .map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
+    }
+    Ok(ns as f64 * 1e-9)
 }
 
 #[derive(Debug, Clone, Copy, Default)]
@@ -282,44 +286,143 @@ fn feed_10khz(b: &mut Bench, seconds: f64, busy: bool) -> anyhow::Result<FeedRun
     })
 }
 
+/// Where the relevitate listener of phase 2 waits.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Waiter {
+    /// In the publishing loop itself: between samples the loop waits on the
+    /// relevitate event with the next sample's deadline as timeout (an AMB
+    /// controller whose idle wait between control cycles is the relevitate
+    /// wait). The monitor is woken by the thread that is about to sleep, so
+    /// the kernel runs it on the same core, and that core is awake when the
+    /// relevitate arrives.
+    ControlLoop,
+    /// A thread of its own, blocked on the relevitate event only.
+    Thread,
+}
+
+/// The feed of phase 2: at rest for 30 samples, then half a clearance off
+/// centre for 30 (window 10: Vval 500 /s for 10 samples, danger 250 /s).
+fn step_sample(i: u64) -> Sample {
+    let mut s = Sample::new(i, i as f64 * 1e-4, 5000.0, false, 2);
+    let x = if (i / 30) % 2 == 0 { 0.0 } else { 125e-6 };
+    s.xy_m[0] = [x, 0.0];
+    s.xy_m[1] = [0.0, 0.0];
+    s
+}
+
+/// Opens a relevitate listener and an alerts subscriber on `node`.
+fn relevitate_ports(
+    node: &iceoryx2::node::Node<Ipc>,
+    names: &ServiceNames,
+) -> anyhow::Result<(
+    iceoryx2::port::listener::Listener<Ipc>,
+    iceoryx2::port::subscriber::Subscriber<Ipc, touchdown_feed::Alert, ()>,
+)> {
+    let relev = touchdown_feed::open_relevitate(node, &names.relevitate)?;
+    let alerts = touchdown_feed::open_alerts(node, &names.alerts)?;
+    let l = relev
+        .listener_builder()
+        .create()
+        .map_err(|e| anyhow::anyhow!("listener: {e:?}"))?;
+    let sub = alerts
+        .subscriber_builder()
+        .create()
+        .map_err(|e| anyhow::anyhow!("alerts: {e:?}"))?;
+    let _ = sub.has_samples();
+    Ok((l, sub))
+}
+
+/// Latencies of the relevitate trips: the whole path and its two legs.
+#[derive(Default)]
+struct Trips {
+    /// Crossing sample sent -> relevitate wake-up.
+    total: Histogram,
+    /// Sent -> the monitor's decision (its wake-up, receive, alarm logic).
+    monitor: Histogram,
+    /// Decision -> wake-up (alert publish, notify, the listener's wake-up).
+    notify: Histogram,
+}
+
+impl Trips {
+    fn quantiles(&self) -> [Quantiles; 3] {
+        [q_of(&self.total), q_of(&self.monitor), q_of(&self.notify)]
+    }
+}
+
+/// Takes the alerts after a wake-up at `t` and records, for each relevitate
+/// alert, `t` minus the send time of the sample that crossed.
+fn record_trips(
+    sub: &iceoryx2::port::subscriber::Subscriber<Ipc, touchdown_feed::Alert, ()>,
+    t: u64,
+    trips: &mut Trips,
+) {
+    while let Ok(Some(a)) = sub.receive() {
+        if a.kind == alert_kind::RELEVITATE && a.sample_sent_ns > 0 {
+            trips.total.add(t.saturating_sub(a.sample_sent_ns));
+            trips
+                .monitor
+                .add(a.decided_ns.saturating_sub(a.sample_sent_ns));
+            trips.notify.add(t.saturating_sub(a.decided_ns));
+        }
+    }
+}
+
 /// Phase 2: crossing sample sent -> relevitate wake-up in this process.
-fn relevitate_wakeup(b: &mut Bench, trips: u64, busy: bool) -> anyhow::Result<Quantiles> {
-    // Window 10: a step of 0.5 clearance is Vval 500 /s for 10 samples.
+fn relevitate_wakeup(
+    b: &mut Bench,
+    trips: u64,
+    busy: bool,
+    waiter: Waiter,
+) -> anyhow::Result<[Quantiles; 3]> {
     let (_mon, names) = b.monitor(10, "danger_per_s = 250", "latching = false", busy)?;
+    let limit = Instant::now() + Duration::from_secs(5 + trips * 30 / 10_000 * 2);
+    if waiter == Waiter::ControlLoop {
+        let (l, sub) = relevitate_ports(&b.node, &names)?;
+        std::thread::sleep(Duration::from_millis(50));
+        let p = publisher(&b.node, &names, Backpressure::Discard)?;
+        let t0 = monotonic_ns() + 1_000_000;
+        let mut h = Trips::default();
+        let mut i = 0u64;
+        while h.total.count() < trips && Instant::now() < limit {
+            let deadline = t0 + i * 100_000;
+            // Wait for the relevitate event until this sample is due.
+            loop {
+                let now = monotonic_ns();
+                if now >= deadline {
+                    break;
+                }
+                let mut woke = 0;
+                touchdown_feed::wait_for_events(&l, Duration::from_nanos(deadline - now), |_| {
+                    woke += 1
+                })?;
+                if woke > 0 {
+                    record_trips(&sub, monotonic_ns(), &mut h);
+                }
+            }
+            p.send(step_sample(i))?;
+            i += 1;
+        }
+        return Ok(h.quantiles());
+    }
     let done = Arc::new(AtomicBool::new(false));
     let (ready_tx, ready_rx) = crossbeam_channel::bounded(1);
     let listener = {
         let names = names.clone();
         let done = done.clone();
         let fifo = b.fifo;
-        std::thread::spawn(move || -> anyhow::Result<Histogram> {
+        std::thread::spawn(move || -> anyhow::Result<Trips> {
             set_fifo(0, fifo)?;
             let node =
                 touchdown_feed::node(&format!("touchdown-bench-l-{}", std::process::id()), false)?;
-            let relev = touchdown_feed::open_relevitate(&node, &names.relevitate)?;
-            let alerts = touchdown_feed::open_alerts(&node, &names.alerts)?;
-            let l = relev
-                .listener_builder()
-                .create()
-                .map_err(|e| anyhow::anyhow!("listener: {e:?}"))?;
-            let sub = alerts
-                .subscriber_builder()
-                .create()
-                .map_err(|e| anyhow::anyhow!("alerts: {e:?}"))?;
-            let _ = sub.has_samples();
+            let (l, sub) = relevitate_ports(&node, &names)?;
             let _ = ready_tx.send(());
-            let mut h = Histogram::new();
-            while h.count() < trips && !done.load(Ordering::Relaxed) {
+            let mut h = Trips::default();
+            while h.total.count() < trips && !done.load(Ordering::Relaxed) {
                 let mut woke = 0;
-                let _ = l.timed_wait(|_| woke += 1, Duration::from_millis(100));
-                if woke == 0 {
-                    continue;
-                }
-                let t = monotonic_ns();
-                while let Ok(Some(a)) = sub.receive() {
-                    if a.kind == alert_kind::RELEVITATE && a.sample_sent_ns > 0 {
-                        h.add(t.saturating_sub(a.sample_sent_ns));
-                    }
+                let _ =
+                    touchdown_feed::wait_for_events(&l, Duration::from_millis(100), |_| woke += 1);
+                if woke > 0 {
+                    record_trips(&sub, monotonic_ns(), &mut h);
                 }
             }
             Ok(h)
@@ -329,23 +432,17 @@ fn relevitate_wakeup(b: &mut Bench, trips: u64, busy: bool) -> anyhow::Result<Qu
     std::thread::sleep(Duration::from_millis(50));
     let p = publisher(&b.node, &names, Backpressure::Discard)?;
     let t0 = monotonic_ns() + 1_000_000;
-    let limit = Instant::now() + Duration::from_secs(5 + trips * 30 / 10_000 * 2);
     let mut i = 0u64;
     while !listener.is_finished() && Instant::now() < limit {
-        let deadline = t0 + i * 100_000;
-        touchdown_replay::sleep_until(deadline);
-        let mut s = Sample::new(i, i as f64 * 1e-4, 5000.0, false, 2);
-        let x = if (i / 30) % 2 == 0 { 0.0 } else { 125e-6 };
-        s.xy_m[0] = [x, 0.0];
-        s.xy_m[1] = [0.0, 0.0];
-        p.send(s)?;
+        touchdown_replay::sleep_until(t0 + i * 100_000);
+        p.send(step_sample(i))?;
         i += 1;
     }
     done.store(true, Ordering::Relaxed);
     let h = listener
         .join()
         .map_err(|_| anyhow::anyhow!("listener thread panicked"))??;
-    Ok(q_of(&h))
+    Ok(h.quantiles())
 }
 
 /// Phase 3: as fast as the monitor takes.
@@ -388,16 +485,24 @@ fn live(args: &LiveArgs) -> anyhow::Result<()> {
         eprintln!("bench: 10 kHz feed, monitor {mode}, {} s ...", args.seconds);
         let f = feed_10khz(&mut b, args.seconds, busy)?;
         eprintln!(
-            "bench: relevitate wake-up, monitor {mode}, {} trips ...",
+            "bench: relevitate wake-up, listener in the control loop, monitor {mode}, {} trips ...",
             args.trips
         );
-        let r = relevitate_wakeup(&mut b, args.trips, busy)?;
+        let r = relevitate_wakeup(&mut b, args.trips, busy, Waiter::ControlLoop)?;
+        eprintln!(
+            "bench: relevitate wake-up, listener on its own thread, monitor {mode}, {} trips ...",
+            args.trips
+        );
+        let rt = relevitate_wakeup(&mut b, args.trips, busy, Waiter::Thread)?;
         let qj = |q: &Quantiles| serde_json::json!({"n": q.n, "p50_us": q.p50_us, "p99_us": q.p99_us, "p99_9_us": q.p999_us, "max_us": q.max_us});
         out.insert(
             mode.into(),
             serde_json::json!({
                 "decision_latency": qj(&f.decision),
-                "relevitate_wakeup": qj(&r),
+                "relevitate_wakeup": qj(&r[0]),
+                "relevitate_sent_to_decision": qj(&r[1]),
+                "relevitate_decision_to_wakeup": qj(&r[2]),
+                "relevitate_wakeup_listener_thread": qj(&rt[0]),
                 "monitor_cpu_percent_at_10khz": f.cpu_percent,
                 "missing_at_10khz": f.missing,
                 "publisher_lateness_p99_us": f.lateness_p99_us,
@@ -412,7 +517,10 @@ fn live(args: &LiveArgs) -> anyhow::Result<()> {
                 )
             };
             row("send -> decision at 10 kHz", &f.decision);
-            row("crossing send -> relevitate wake-up", &r);
+            row("crossing send -> relevitate wake-up", &r[0]);
+            row("  of which send -> monitor's decision", &r[1]);
+            row("  of which decision -> wake-up", &r[2]);
+            row("  the same, listener on its own thread", &rt[0]);
             println!(
                 "  monitor CPU at 10 kHz: {:.1} % of one core; missing samples: {}",
                 f.cpu_percent, f.missing

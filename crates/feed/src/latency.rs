@@ -66,6 +66,40 @@ impl Histogram {
         self.max_ns
     }
 
+    /// The quantiles `qs` (ascending) in one pass over the buckets, as
+    /// [`Histogram::quantile_ns`] gives them one at a time; the pass stops at
+    /// the bucket of the largest.
+    pub fn quantiles_ns<const N: usize>(&self, qs: [f64; N]) -> [u64; N] {
+        let mut out = [0; N];
+        if self.n == 0 {
+            return out;
+        }
+        let mut k = 0;
+        let mut acc = 0;
+        for (i, c) in self.buckets.iter().enumerate() {
+            acc += c;
+            while k < N {
+                let want = ((self.n as f64 * qs[k]).ceil() as u64).clamp(1, self.n);
+                if acc < want {
+                    break;
+                }
+                out[k] = if i == BUCKETS - 1 {
+                    self.max_ns
+                } else {
+                    ((i as u64 + 1) * BUCKET_NS).min(self.max_ns)
+                };
+                k += 1;
+            }
+            if k == N {
+                return out;
+            }
+        }
+        for o in out.iter_mut().skip(k) {
+            *o = self.max_ns;
+        }
+        out
+    }
+
     pub fn clear(&mut self) {
         self.buckets.iter_mut().for_each(|b| *b = 0);
         self.max_ns = 0;
@@ -88,8 +122,14 @@ mod tests {
         assert_eq!(h.quantile_ns(0.5), 500_250);
         assert_eq!(h.quantile_ns(0.99), 990_250);
         assert_eq!(h.quantile_ns(1.0), 1_000_000);
+        let one_pass = h.quantiles_ns([0.5, 0.99, 1.0]);
+        assert_eq!(one_pass, [500_250, 990_250, 1_000_000]);
         h.add(60_000_000_000);
         assert_eq!(h.max_ns(), 60_000_000_000);
         assert_eq!(h.quantile_ns(1.0), 60_000_000_000);
+        for qs in [[0.1, 0.5, 0.999], [0.5, 0.99, 1.0], [0.0, 0.001, 0.9995]] {
+            let each = qs.map(|q| h.quantile_ns(q));
+            assert_eq!(h.quantiles_ns(qs), each, "{qs:?}");
+        }
     }
 }

@@ -69,6 +69,7 @@ pub use msg::{
 };
 
 use iceoryx2::node::CleanupState;
+use iceoryx2::port::listener::Listener;
 use iceoryx2::port::publisher::Publisher;
 use iceoryx2::port::update_connections::UpdateConnections;
 use iceoryx2::prelude::*;
@@ -93,12 +94,15 @@ pub mod event_id {
     pub const RELEVITATE: usize = 1;
     /// Any event service: a notifier was dropped (its process exited cleanly
     /// or closed the port).
-    pub const PEER_DROPPED: usize = 254;
+    pub const PEER_DROPPED: usize = 3;
     /// Any event service: a notifier's process died (seen after dead-node
     /// clean-up).
-    pub const PEER_DEAD: usize = 255;
-    /// Largest id in use.
-    pub const MAX: usize = 255;
+    pub const PEER_DEAD: usize = 4;
+    /// Largest id in use. Kept small on purpose: a listener collects its
+    /// events by sweeping one atomic counter per possible id on *every*
+    /// wake-up (256 of them at iceoryx2's default, a quarter of the
+    /// monitor's CPU at 10 kHz).
+    pub const MAX: usize = 4;
 }
 
 /// Subscriber buffer of the sample service: 0.1 s at 10 kHz.
@@ -519,6 +523,59 @@ pub fn send_command(
         .notify()
         .map_err(|e| io("wake notification", format!("{e:?}")))?;
     Ok(delivered)
+}
+
+/// Blocks until `listener` has a notification or `timeout` passes, then
+/// collects what arrived (`on_event` once per event id, as iceoryx2's own
+/// waits do) and returns how many ids fired (0: timed out or interrupted by
+/// a signal, which the caller sees through its own flags).
+///
+/// The same as [`Listener::timed_wait`], at two syscalls per wake-up instead
+/// of seven: iceoryx2's timed wait switches its socket to blocking mode and
+/// sets a receive timeout on every call, then back to non-blocking to
+/// empty it (`fcntl` x4, `setsockopt`, `recvfrom` x2). Here the socket stays
+/// non-blocking: one `ppoll` on its descriptor waits, and
+/// [`Listener::try_wait`] takes the notification (one `recvfrom`). At
+/// 10 kHz that is the monitor's largest cost after the context switch
+/// itself.
+pub fn wait_for_events(
+    listener: &Listener<Ipc>,
+    timeout: Duration,
+    on_event: impl FnMut(EventActivation),
+) -> Result<u64, FeedError> {
+    // SAFETY: the descriptor is only polled, never closed or kept: the
+    // listener owns it and outlives this call.
+    let fd = unsafe { listener.file_descriptor().native_handle() };
+    let mut pfd = libc::pollfd {
+        fd,
+        events: libc::POLLIN,
+        revents: 0,
+    };
+    let ts = libc::timespec {
+        tv_sec: timeout.as_secs() as libc::time_t,
+        tv_nsec: timeout.subsec_nanos() as libc::c_long,
+    };
+    // SAFETY: one valid pollfd, a valid timespec, no signal mask change.
+    let r = unsafe { libc::ppoll(&mut pfd, 1, &ts, std::ptr::null()) };
+    if r < 0 {
+        let e = std::io::Error::last_os_error();
+        if e.kind() == std::io::ErrorKind::Interrupted {
+            return Ok(0);
+        }
+        return Err(FeedError::Io {
+            service: "event listener".into(),
+            what: "poll",
+            detail: e.to_string(),
+        });
+    }
+    if r == 0 {
+        return Ok(0);
+    }
+    listener.try_wait(on_event).map_err(|e| FeedError::Io {
+        service: "event listener".into(),
+        what: "wait",
+        detail: format!("{e:?}"),
+    })
 }
 
 /// CLOCK_MONOTONIC in nanoseconds: one clock for every process on the

@@ -16,7 +16,7 @@ pub const MAX_PLANES: usize = 4;
 pub const NAME_LEN: usize = 16;
 
 pub(crate) const SAMPLE_TYPE: &str = "touchdown::Sample/v1";
-pub(crate) const ALERT_TYPE: &str = "touchdown::Alert/v1";
+pub(crate) const ALERT_TYPE: &str = "touchdown::Alert/v2";
 pub(crate) const STATUS_TYPE: &str = "touchdown::Status/v1";
 pub(crate) const COMMAND_TYPE: &str = "touchdown::Command/v1";
 
@@ -164,7 +164,7 @@ pub mod alert_kind {
 /// An alarm transition.
 #[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
 #[repr(C)]
-#[type_name("touchdown::Alert/v1")]
+#[type_name("touchdown::Alert/v2")]
 pub struct Alert {
     /// Sequence number of the sample that caused it (for feed-lost: the last
     /// sample received).
@@ -173,6 +173,11 @@ pub struct Alert {
     pub t_s: f64,
     /// That sample's `sent_ns` (latency measurement).
     pub sample_sent_ns: u64,
+    /// CLOCK_MONOTONIC when the monitor decided, just before publishing this
+    /// alert (and, for a trip, notifying `relevitate`), ns; 0 for alerts
+    /// raised by a command. `decided_ns - sample_sent_ns` is the monitor's
+    /// share of a relevitate's latency, the rest is the notification.
+    pub decided_ns: u64,
     /// The figure's value, 1/s (channel faults: the offending coordinate, m).
     pub value: f64,
     /// The setpoint it was compared with, 1/s.

@@ -213,7 +213,8 @@ pub fn run(cfg: &MonitorConfig, stop: Option<Arc<AtomicBool>>) -> Result<RunSumm
         .map_err(|e| DaemonError::Thread("event log", e))?;
 
     // Room for 0.2 s of samples, and at least for what an unpaced feed
-    // (several M samples/s) brings while the capture thread sleeps 10 ms.
+    // (some 1.3 M samples/s) brings while the capture thread sleeps (at most
+    // 10 ms while flooded, 25 ms otherwise).
     let capture_cap = ((cfg.fs_hz * 0.2) as usize).clamp(1 << 16, 1 << 20);
     let (cap_tx, cap_rx) = bounded::<Sample>(capture_cap);
     // Triggers have their own queue: a flood of samples that fills the
@@ -221,10 +222,17 @@ pub fn run(cfg: &MonitorConfig, stop: Option<Arc<AtomicBool>>) -> Result<RunSumm
     let (trig_tx, trig_rx) = bounded::<Trigger>(256);
     let capture_enabled = cfg.capture.on != CaptureOn::Never;
     let cap_cfg = cfg.clone();
-    let capture = std::thread::Builder::new()
-        .name("monitor-capture".into())
-        .spawn(move || capture_thread(cap_rx, trig_rx, &cap_cfg))
-        .map_err(|e| DaemonError::Thread("capture", e))?;
+    // No capture thread (and no wake-ups of one) when captures are off.
+    let capture = if capture_enabled {
+        Some(
+            std::thread::Builder::new()
+                .name("monitor-capture".into())
+                .spawn(move || capture_thread(cap_rx, trig_rx, &cap_cfg))
+                .map_err(|e| DaemonError::Thread("capture", e))?,
+        )
+    } else {
+        None
+    };
 
     let status_period_ns = (1e9 / cfg.status_rate_hz) as u64;
     let tick_ns = status_period_ns
@@ -277,8 +285,8 @@ pub fn run(cfg: &MonitorConfig, stop: Option<Arc<AtomicBool>>) -> Result<RunSumm
             let now = monotonic_ns();
             let timeout = Duration::from_nanos(next_tick.saturating_sub(now).max(1000));
             // Blocks until a publisher notifies `wake` (or the tick is due);
-            // collects the notifications, allocation-free.
-            let waited = state.ports.listener.timed_wait(|_| {}, timeout);
+            // collects the notifications, allocation-free, two syscalls.
+            let waited = touchdown_feed::wait_for_events(&state.ports.listener, timeout, |_| {});
             state.drain();
             let now = monotonic_ns();
             if now >= next_tick {
@@ -344,7 +352,7 @@ pub fn run(cfg: &MonitorConfig, stop: Option<Arc<AtomicBool>>) -> Result<RunSumm
     drop(cap_tx);
     drop(trig_tx);
     drop(log_tx);
-    let captures = capture.join().unwrap_or(0);
+    let captures = capture.map_or(0, |c| c.join().unwrap_or(0));
     let _ = logger.join();
     tracing::info!(
         received = summary.received,
@@ -447,7 +455,7 @@ impl LoopState<'_> {
             0
         };
         if let Some(trip) = out.trip() {
-            let a = self.alert(trip, seq, t_s, sent_ns);
+            let a = self.alert(trip, seq, t_s, sent_ns, monotonic_ns());
             let _ = self.ports.alerts.send_copy(a);
             if out.relevitate {
                 let _ = self.ports.relevitate.notify();
@@ -463,7 +471,7 @@ impl LoopState<'_> {
         for i in 0..n {
             let e = self.logic.outcome().events()[i];
             if Some(i) != trip_index {
-                let a = self.alert(&e, seq, t_s, sent_ns);
+                let a = self.alert(&e, seq, t_s, sent_ns, monotonic_ns());
                 let _ = self.ports.alerts.send_copy(a);
             }
             if self.capture_enabled
@@ -494,12 +502,13 @@ impl LoopState<'_> {
         }
     }
 
-    fn alert(&self, e: &AlarmEvent, seq: u64, t_s: f64, sent_ns: u64) -> Alert {
+    fn alert(&self, e: &AlarmEvent, seq: u64, t_s: f64, sent_ns: u64, decided_ns: u64) -> Alert {
         let (fb, ff, fl) = self.logic.first_out().unwrap_or((NO_BEARING, 0, 0));
         Alert {
             seq,
             t_s,
             sample_sent_ns: sent_ns,
+            decided_ns,
             value: e.value,
             setpoint: e.setpoint,
             window: e.window,
@@ -531,9 +540,8 @@ impl LoopState<'_> {
             st.sent_ns = now;
             st.uptime_s = (now - self.start_ns) as f64 * 1e-9;
             st.dropped_log_events = self.dropped;
-            st.decision_p50_ns = self.latency.quantile_ns(0.5);
-            st.decision_p99_ns = self.latency.quantile_ns(0.99);
-            st.decision_p999_ns = self.latency.quantile_ns(0.999);
+            [st.decision_p50_ns, st.decision_p99_ns, st.decision_p999_ns] =
+                self.latency.quantiles_ns([0.5, 0.99, 0.999]);
             st.decision_max_ns = self.latency.max_ns();
             st.decision_count = self.latency.count();
             st.pid = std::process::id();
@@ -593,11 +601,23 @@ fn capture_thread(rx: Receiver<Sample>, triggers: Receiver<Trigger>, cfg: &Monit
     };
     let mut pending: VecDeque<Trigger> = VecDeque::new();
     let mut disconnected = false;
+    // 10 ms at most while an unpaced feed floods the queue; 25 ms at most
+    // otherwise, so that a sudden flood after a quiet spell (some 1.3 M
+    // samples/s here) still fits in the 65536-sample queue.
+    let mut period = crate::poll::PollPeriod::new(
+        Duration::from_millis(10),
+        Duration::from_millis(25),
+        rx.capacity(),
+    );
     while !disconnected {
-        std::thread::sleep(Duration::from_millis(10));
+        period.sleep();
+        let mut taken = 0;
         loop {
             let s = match rx.try_recv() {
-                Ok(s) => s,
+                Ok(s) => {
+                    taken += 1;
+                    s
+                }
                 Err(crossbeam_channel::TryRecvError::Empty) => break,
                 Err(crossbeam_channel::TryRecvError::Disconnected) => {
                     disconnected = true;
@@ -673,6 +693,7 @@ fn capture_thread(rx: Receiver<Sample>, triggers: Receiver<Trigger>, cfg: &Monit
                 ring.push_back(s);
             }
         }
+        period.taken(taken);
     }
     if let Some(a) = active.take() {
         finish(a, &mut written);

@@ -129,22 +129,32 @@ fn emit(cfg: &MonitorConfig, e: &AlarmEvent, seq: u64, t_s: f64, latency_ns: u64
 }
 
 /// The event-log thread: until the sending side closes. It polls its
-/// queue every 10 ms instead of blocking on it: a blocked receiver would be
-/// woken (a futex call) by the sample loop's send right after a relevitate
+/// queue (every 10 ms while events come, backing off to 100 ms while none
+/// do) instead of blocking on it: a blocked receiver would be woken (a
+/// futex call) by the sample loop's send right after a relevitate
 /// notification, and would then compete for a core with the controller that
 /// is waking up.
 pub(crate) fn log_thread(rx: Receiver<LogMsg>, cfg: &MonitorConfig) {
+    use std::time::Duration;
+    let mut period = crate::poll::PollPeriod::new(
+        Duration::from_millis(10),
+        Duration::from_millis(100),
+        rx.capacity(),
+    );
     loop {
-        std::thread::sleep(std::time::Duration::from_millis(10));
-        let m = match rx.try_recv() {
-            Ok(m) => m,
-            Err(crossbeam_channel::TryRecvError::Empty) => continue,
-            Err(crossbeam_channel::TryRecvError::Disconnected) => return,
-        };
-        log_one(cfg, m);
-        while let Ok(m) = rx.try_recv() {
-            log_one(cfg, m);
+        period.sleep();
+        let mut n = 0;
+        loop {
+            match rx.try_recv() {
+                Ok(m) => {
+                    log_one(cfg, m);
+                    n += 1;
+                }
+                Err(crossbeam_channel::TryRecvError::Empty) => break,
+                Err(crossbeam_channel::TryRecvError::Disconnected) => return,
+            }
         }
+        period.taken(n);
     }
 }
 

@@ -11,5 +11,6 @@ pub use alarm::{AlarmEvent, AlarmLogic, Outcome};
 pub use config::{ConfigError, MonitorConfig};
 pub mod daemon;
 pub mod eventlog;
+mod poll;
 
 pub use daemon::{run, DaemonError, RunSummary};

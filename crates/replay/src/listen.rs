@@ -64,7 +64,9 @@ impl RelevitateListener {
                     }
                 };
                 while !s.load(Ordering::Relaxed) {
-                    let _ = listener.timed_wait(
+                    let _ = touchdown_feed::wait_for_events(
+                        &listener,
+                        Duration::from_millis(50),
                         |id| {
                             if id.id.as_value() == event_id::RELEVITATE {
                                 let _ = first.compare_exchange(
@@ -77,7 +79,6 @@ impl RelevitateListener {
                                 f.store(true, Ordering::Release);
                             }
                         },
-                        Duration::from_millis(50),
                     );
                 }
             })
