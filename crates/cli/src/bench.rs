@@ -254,6 +254,29 @@ struct FeedRun {
     lateness_p99_us: f64,
 }
 
+/// Phase 0, the machine's own floor: a thread that only sleeps to absolute
+/// deadlines 100 us apart (timer slack 1 ns) and records how late it wakes,
+/// as `cyclictest -i 100` does. Every wake-up of the live path costs at
+/// least one such wake-up of a sleeping thread, so no latency of it can
+/// have a tail below this one's.
+fn timer_floor(seconds: f64) -> anyhow::Result<Quantiles> {
+    std::thread::spawn(move || {
+        // SAFETY: prctl(PR_SET_TIMERSLACK) on the calling thread only.
+        unsafe { libc::prctl(libc::PR_SET_TIMERSLACK, 1u64, 0u64, 0u64, 0u64) };
+        let n = (seconds * 10_000.0) as u64;
+        let mut late = Histogram::new();
+        let t0 = monotonic_ns() + 1_000_000;
+        for i in 0..n {
+            let deadline = t0 + i * 100_000;
+            touchdown_replay::sleep_until(deadline);
+            late.add(monotonic_ns().saturating_sub(deadline));
+        }
+        q_of(&late)
+    })
+    .join()
+    .map_err(|_| anyhow::anyhow!("timer floor thread panicked"))
+}
+
 /// Phase 1: the 10 kHz feed.
 fn feed_10khz(b: &mut Bench, seconds: f64, busy: bool) -> anyhow::Result<FeedRun> {
     let (mon, names) = b.monitor(1000, "danger_per_s = 1e6", "", busy)?;
@@ -480,6 +503,23 @@ fn live(args: &LiveArgs) -> anyhow::Result<()> {
         modes.push(true);
     }
     let mut out = serde_json::Map::new();
+    let qj = |q: &Quantiles| serde_json::json!({"n": q.n, "p50_us": q.p50_us, "p99_us": q.p99_us, "p99_9_us": q.p999_us, "max_us": q.max_us});
+    let row = |what: &str, q: &Quantiles| {
+        println!(
+            "  {what:<38} median {:>7.1} us  p99 {:>7.1} us  p99.9 {:>7.1} us  max {:>8.1} us  (n = {})",
+            q.p50_us, q.p99_us, q.p999_us, q.max_us, q.n
+        )
+    };
+    eprintln!(
+        "bench: timer wake-up floor, {} s ...",
+        args.seconds.min(3.0)
+    );
+    let floor = timer_floor(args.seconds.min(3.0))?;
+    out.insert("timer_wakeup_lateness_at_10khz".into(), qj(&floor));
+    if !args.json {
+        println!("this machine:");
+        row("timer wake-up lateness at 10 kHz", &floor);
+    }
     for &busy in &modes {
         let mode = if busy { "busy-poll" } else { "blocking" };
         eprintln!("bench: 10 kHz feed, monitor {mode}, {} s ...", args.seconds);
@@ -494,7 +534,6 @@ fn live(args: &LiveArgs) -> anyhow::Result<()> {
             args.trips
         );
         let rt = relevitate_wakeup(&mut b, args.trips, busy, Waiter::Thread)?;
-        let qj = |q: &Quantiles| serde_json::json!({"n": q.n, "p50_us": q.p50_us, "p99_us": q.p99_us, "p99_9_us": q.p999_us, "max_us": q.max_us});
         out.insert(
             mode.into(),
             serde_json::json!({
@@ -510,12 +549,6 @@ fn live(args: &LiveArgs) -> anyhow::Result<()> {
         );
         if !args.json {
             println!("monitor {mode}:");
-            let row = |what: &str, q: &Quantiles| {
-                println!(
-                    "  {what:<38} median {:>7.1} us  p99 {:>7.1} us  p99.9 {:>7.1} us  max {:>8.1} us  (n = {})",
-                    q.p50_us, q.p99_us, q.p999_us, q.max_us, q.n
-                )
-            };
             row("send -> decision at 10 kHz", &f.decision);
             row("crossing send -> relevitate wake-up", &r[0]);
             row("  of which send -> monitor's decision", &r[1]);
