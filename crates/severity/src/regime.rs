@@ -246,9 +246,22 @@ impl RegimeClassifier {
         }
     }
 
+    /// Time of the open window: one sampling interval per segment ending in
+    /// it, so the first window, whose first sample starts the event, holds
+    /// one segment less, and the times of an event of N samples sum to its
+    /// duration (N - 1) / fs, as Vval counts it.
+    fn window_time(&self) -> f64 {
+        let segments = if self.windows == 0 {
+            self.samples.saturating_sub(1)
+        } else {
+            self.samples
+        };
+        segments as f64 / self.fs_hz
+    }
+
     fn close_window(&mut self) {
         let r = self.classify();
-        self.times.add(r, self.samples as f64 / self.fs_hz);
+        self.times.add(r, self.window_time());
         if self.changes.last().is_none_or(|&(_, last)| last != r) {
             self.changes.push((self.windows, r));
         }
@@ -266,7 +279,7 @@ impl RegimeClassifier {
         if self.samples > 0 {
             match self.changes.last() {
                 Some(&(_, last)) if 2 * self.samples < self.params.window => {
-                    self.times.add(last, self.samples as f64 / self.fs_hz);
+                    self.times.add(last, self.window_time());
                 }
                 _ => self.close_window(),
             }
@@ -324,7 +337,8 @@ mod tests {
 
     fn run(mut f: impl FnMut(f64) -> (f64, f64), seconds: f64) -> RegimeSummary {
         let mut c = RegimeClassifier::new(R, FS, RegimeParams::at_rate(FS));
-        for i in 0..(seconds * FS) as u64 {
+        // `seconds` of segments: one sample more.
+        for i in 0..=(seconds * FS) as u64 {
             let (x, y) = f(i as f64 / FS);
             c.push(x, y);
         }
@@ -389,8 +403,12 @@ mod tests {
             },
             1.0,
         );
-        assert!((s.times.bouncing_s - 0.5).abs() < 1e-9, "{:?}", s.times);
-        assert!((s.times.free_s - 0.5).abs() < 1e-9, "{:?}", s.times);
+        // The first window holds one segment less (the event's first sample
+        // ends none), the last sample's lone window joins the free one; the
+        // times sum to the event's 1 s.
+        assert!((s.times.bouncing_s - 0.4999).abs() < 1e-9, "{:?}", s.times);
+        assert!((s.times.free_s - 0.5001).abs() < 1e-9, "{:?}", s.times);
+        assert!((s.times.bouncing_s + s.times.free_s - 1.0).abs() < 1e-12);
         assert_eq!(
             s.changes,
             vec![(0.0, Regime::Bouncing), (0.5, Regime::Free)]
@@ -426,15 +444,31 @@ mod tests {
             c.push(R * a.cos(), R * a.sin());
         }
         let s = c.finish();
-        assert!((s.times.free_s - 0.1).abs() < 1e-12, "{:?}", s.times);
+        // 1500 slots, 1499 segments: the event's first sample starts it.
+        assert!((s.times.free_s - 0.0999).abs() < 1e-12, "{:?}", s.times);
         assert!(
             (s.times.get(Regime::Free)
                 + s.times.get(Regime::Rocking)
                 + s.times.get(Regime::ForwardWhirl)
-                - 0.15)
+                - 0.1499)
                 .abs()
                 < 1e-12
         );
+    }
+
+    #[test]
+    fn times_sum_to_the_event_duration() {
+        // N samples span N - 1 segments, whatever N is against the window.
+        for n in [1u64, 2, 3, 249, 250, 251, 499, 500, 501, 777, 1000, 10_001] {
+            let mut c = RegimeClassifier::new(R, FS, RegimeParams::at_rate(FS));
+            for i in 0..n {
+                let a = TAU * 30.0 * i as f64 / FS;
+                c.push(R * a.cos(), R * a.sin());
+            }
+            let t = c.finish().times;
+            let sum: f64 = Regime::ALL.iter().map(|&r| t.get(r)).sum();
+            assert!((sum - (n - 1) as f64 / FS).abs() < 1e-12, "{n}: {t:?}");
+        }
     }
 
     #[test]
