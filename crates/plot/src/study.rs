@@ -5,6 +5,7 @@ use std::path::Path;
 
 use plotters::coord::Shift;
 use plotters::prelude::*;
+use plotters::style::text_anchor::{HPos, Pos, VPos};
 
 use crate::draw::{
     fmt_sig, render, text, title_band, viridis, DrawResult, Figure, FONT, INK, TITLE_H,
@@ -72,7 +73,7 @@ fn fmt_num(v: f64) -> String {
 
 const PANEL_W: u32 = 620;
 const PANEL_H: u32 = 520;
-const BAR_W: u32 = 110;
+const BAR_W: u32 = 130;
 const MISSING: RGBColor = RGBColor(200, 200, 200);
 
 fn bad(path: &Path, message: String) -> PlotError {
@@ -252,9 +253,11 @@ impl HeatmapFigure<'_> {
     }
 
     fn colour_bar<DB: DrawingBackend>(&self, area: &DrawingArea<DB, Shift>) -> DrawResult {
-        let (w, h) = area.dim_in_pixel();
+        let (_, h) = area.dim_in_pixel();
         let (top, bottom) = (60i32, h as i32 - 80);
-        let (left, right) = (14i32, 40i32);
+        // The metric's name runs up the bar's left side (a long name such as
+        // `bb_left.backward_whirl_s` would not fit across the bar's width).
+        let (left, right) = (30i32, 56i32);
         let steps = 100;
         for k in 0..steps {
             let u0 = k as f64 / steps as f64;
@@ -271,13 +274,15 @@ impl HeatmapFigure<'_> {
         let label = fmt_num;
         area.draw_text(&label(self.hi), &text(13.0, INK), (right + 4, top - 6))?;
         area.draw_text(&label(self.lo), &text(13.0, INK), (right + 4, bottom - 6))?;
-        area.draw_text(&self.axes.z_label, &text(13.0, INK), (4, top - 40))?;
+        let z_style = text(14.0, INK)
+            .transform(FontTransform::Rotate270)
+            .pos(Pos::new(HPos::Center, VPos::Center));
+        area.draw_text(&self.axes.z_label, &z_style, (12, (top + bottom) / 2))?;
         area.draw(&Rectangle::new(
             [(left, bottom + 20), (right, bottom + 34)],
             MISSING.filled(),
         ))?;
-        area.draw_text("failed", &text(12.0, INK), (right + 4, bottom + 20))?;
-        let _ = w;
+        area.draw_text("failed", &text(12.0, INK), (right + 4, bottom + 27))?;
         Ok(())
     }
 }
@@ -474,6 +479,46 @@ mod tests {
         assert_eq!(fmt_num(4500.0), "4500");
         assert_eq!(fmt_num(0.25), "0.25");
         assert_eq!(fmt_num(2e-4), "2e-4");
+    }
+
+    /// A long metric name runs up the colour bar, inside the figure,
+    /// instead of across the bar's width (where it was cut).
+    #[test]
+    fn a_long_metric_name_fits_along_the_colour_bar() {
+        let dir = tempfile::tempdir().unwrap();
+        let label = "bb_left.backward_whirl_s";
+        let axes = HeatmapAxes {
+            x_label: "x".into(),
+            x_values: vec![1.0, 2.0, 3.0],
+            x_log: false,
+            y_label: "y".into(),
+            y_values: vec![1.0, 2.0],
+            y_log: false,
+            z_label: label.into(),
+        };
+        let panel = HeatmapPanel {
+            title: "p".into(),
+            z: vec![vec![0.0, 1.0, 2.0], vec![3.0, 4.0, 5.0]],
+        };
+        let path = dir.path().join("h.svg");
+        heatmap_plot(&path, "t", &axes, &[panel]).unwrap();
+        let svg = std::fs::read_to_string(&path).unwrap();
+        let attr = |tag: &str, name: &str| -> f64 {
+            let k = tag.find(&format!(" {name}=\"")).unwrap() + name.len() + 3;
+            tag[k..k + tag[k..].find('"').unwrap()].parse().unwrap()
+        };
+        let width = attr(&svg[..svg.find('>').unwrap()], "width");
+        let height = attr(&svg[..svg.find('>').unwrap()], "height");
+        let end = svg
+            .find(&format!(">\n{label}\n</text>"))
+            .expect("label drawn");
+        let tag = &svg[svg[..end].rfind("<text").unwrap()..end];
+        assert!(tag.contains("transform=\"rotate(270"), "{tag}");
+        let (x, y, size) = (attr(tag, "x"), attr(tag, "y"), attr(tag, "font-size"));
+        assert!(x > width - BAR_W as f64 && x < width, "{tag}");
+        // Generous glyph width (0.65 em): the label's run stays on the figure.
+        let half = 0.65 * size * label.len() as f64 / 2.0;
+        assert!(y - half > 0.0 && y + half < height, "{tag}: {half}");
     }
 
     #[test]
