@@ -2,7 +2,7 @@
 //! a live feed.
 
 use crate::logargs::LogMapping;
-use crate::simulate::{DropOptions, StartArg};
+use crate::simulate::{DropOptions, ScenarioOptions, StartArg};
 use crate::Failure;
 use clap::Args;
 use std::path::{Path, PathBuf};
@@ -29,10 +29,6 @@ pub struct ReplayArgs {
     /// backup bearings).
     #[arg(long, value_name = "RIG.toml")]
     pub sim: Option<PathBuf>,
-    #[command(flatten)]
-    pub drop: SimFlags,
-    #[command(flatten)]
-    pub mapping: LogMapping,
     /// Service-name prefix (services <PREFIX>/samples and <PREFIX>/wake).
     #[arg(long, value_name = "PREFIX", default_value = touchdown_feed::DEFAULT_PREFIX)]
     pub prefix: String,
@@ -62,6 +58,16 @@ pub struct ReplayArgs {
     /// Print the report as one JSON object.
     #[arg(long)]
     pub json: bool,
+    #[command(
+        flatten,
+        next_help_heading = "Simulated drop (with --sim; as in `touchdown simulate`)"
+    )]
+    pub drop: SimFlags,
+    #[command(
+        flatten,
+        next_help_heading = "Log columns and times (as in `touchdown analyze`)"
+    )]
+    pub mapping: LogMapping,
 }
 
 fn failure(e: ReplayError) -> Failure {
@@ -79,44 +85,9 @@ pub struct SimFlags {
     /// Rotor speed, rpm (with --sim; the drive holds it until the drop).
     #[arg(long, value_name = "RPM")]
     pub speed_rpm: Option<f64>,
-    /// Delevitation time (AMBs and drive off), s (with --sim).
-    #[arg(long, value_name = "S", default_value_t = touchdown_sim::drop::DEFAULT_DELEVITATION_S)]
-    pub delevitation_s: f64,
-    /// Override a rig value by its key path, e.g.
-    /// `backup_bearings[*].friction_coefficient=0.1` (repeatable; with --sim).
-    #[arg(long = "set", value_name = "KEY=VALUE")]
-    pub set: Vec<String>,
-    /// With --sim: delevitation angle, deg (the AMB set-points hold the
-    /// rotor centre there before the drop; 0 deg on +x, counter-clockwise).
-    #[arg(
-        long,
-        value_name = "DEG",
-        default_value_t = 0.0,
-        allow_hyphen_values = true
-    )]
-    pub angle_deg: f64,
-    /// With --sim: delevitation offset, a fraction of the clearance in
-    /// [0, 1) (0: the rig's own set-points).
-    #[arg(long, value_name = "FRACTION", default_value_t = 0.0)]
-    pub offset: f64,
-    /// With --sim: Gaussian sensor noise per axis (standard deviation), m;
-    /// the AMB loop and the published positions see it.
-    #[arg(long, value_name = "M", default_value_t = 0.0)]
-    pub noise_m: f64,
-    /// With --sim: ADC resolution (LSB size) of the sensor signals, m.
-    #[arg(long, value_name = "M")]
-    pub adc_resolution_m: Option<f64>,
-    /// Seed of the run's random inputs (with --sim).
-    #[arg(long, default_value_t = 0)]
-    pub seed: u64,
-    /// Standard deviation of a seeded shift of the delevitation instant, s
-    /// (with --sim).
-    #[arg(long, value_name = "S", default_value_t = 0.0)]
-    pub delevitation_jitter_s: f64,
-    /// Relative tolerance of the integrator (with --sim; default: the
-    /// simulator's).
-    #[arg(long)]
-    pub rtol: Option<f64>,
+    /// The rest of `touchdown simulate`'s drop flags (with --sim).
+    #[command(flatten)]
+    pub scenario: ScenarioOptions,
     /// With --sim: listen on the monitor's relevitate event and switch the
     /// simulated AMBs back on at that instant (the closed loop of a safe
     /// drop test).
@@ -139,27 +110,17 @@ fn bad(msg: impl std::fmt::Display) -> Failure {
     }
 }
 
-/// The rig and the simulation of `--sim` and the drop flags, through the
-/// shared drop options of `touchdown simulate` ([`DropOptions`]: the same
-/// checks, `--set` handling and scenario). Replay cannot flatten
-/// `DropOptions` itself: its `--duration` and `--start` are also the log
-/// options' (`--duration` is the drop's duration here too; the start is
-/// the levitated equilibrium).
+/// The rig and the simulation of `--sim` and the drop flags, through
+/// `touchdown simulate`'s [`DropOptions`] (the same checks, `--set` handling
+/// and scenario). `--duration` is the log options' and the drop's here; the
+/// start is the levitated equilibrium.
 fn simulation(path: &Path, f: &SimFlags, duration: f64) -> Result<(Rig, Simulation), Failure> {
     let speed_rpm = f.speed_rpm.ok_or_else(|| bad("--sim needs --speed-rpm"))?;
     let opts = DropOptions {
         speed_rpm,
+        scenario: f.scenario.clone(),
         duration,
-        delevitation_s: f.delevitation_s,
-        set: f.set.clone(),
-        seed: f.seed,
-        delevitation_jitter_s: f.delevitation_jitter_s,
-        rtol: f.rtol,
         start: StartArg::Equilibrium,
-        angle_deg: f.angle_deg,
-        offset: f.offset,
-        noise_m: f.noise_m,
-        adc_resolution_m: f.adc_resolution_m,
     };
     let (rig, spec) = opts.rig_and_spec(path)?;
     let scenario = spec.scenario().map_err(|e| bad(format!("{e}")))?;
@@ -229,7 +190,7 @@ fn run_sim(args: &ReplayArgs, path: &Path, ropts: ReplayOptions) -> Result<(), F
             "replay: simulating {} at {} rpm, drop at {} s, {} s after it; {} samples ({:.2} s) prefilled at {:.1}x real time{}",
             path.display(),
             f.speed_rpm.unwrap_or(f64::NAN),
-            f.delevitation_s,
+            f.scenario.delevitation_s,
             duration,
             queued,
             queued as f64 / fs,

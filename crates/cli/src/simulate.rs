@@ -26,12 +26,29 @@ use touchdown_sim::drop::{
 use touchdown_sim::overrides::{parse_set, rig_with_overrides};
 use touchdown_sim::{run_drop, DropError, DropSpec, DropSummary, Rig, RigError, Sample};
 
-/// The drop scenario as flags: shared by `simulate` and `replay --sim`.
+/// The drop scenario as flags: `simulate`'s whole set.
 #[derive(Args, Debug, Clone)]
 pub struct DropOptions {
     /// Rotor speed at delevitation, rpm.
     #[arg(long, value_name = "RPM")]
     pub speed_rpm: f64,
+    #[command(flatten)]
+    pub scenario: ScenarioOptions,
+    /// Drop duration after delevitation, s.
+    #[arg(long, visible_alias = "duration-s", value_name = "S", default_value_t = DEFAULT_DROP_DURATION_S)]
+    pub duration: f64,
+    /// Start levitated at the static equilibrium (`equilibrium`: the shaft
+    /// sags between the AMBs), or straight, centred and at rest
+    /// (`centred`; with `--delevitation-s 0`, the textbook free fall).
+    #[arg(long, value_enum, default_value_t = StartArg::Equilibrium)]
+    pub start: StartArg,
+}
+
+/// The drop scenario's flags that `simulate` and `replay --sim` share
+/// (replay's `--duration` and `--start` are its log options', and its
+/// `--speed-rpm` is needed only with `--sim`, so those three stay apart).
+#[derive(Args, Debug, Clone)]
+pub struct ScenarioOptions {
     /// Delevitation angle, deg: before the drop the AMB set-points hold the
     /// rotor centre at this angle at the backup-bearing planes (0 deg on +x,
     /// counter-clockwise; the rotor spins counter-clockwise).
@@ -48,15 +65,12 @@ pub struct DropOptions {
     #[arg(long, value_name = "FRACTION", default_value_t = 0.0)]
     pub offset: f64,
     /// Gaussian sensor noise per axis (standard deviation), m: the AMB loop
-    /// and the logged positions see it.
+    /// and the logged (or published) positions see it.
     #[arg(long, value_name = "M", default_value_t = 0.0)]
     pub noise_m: f64,
     /// ADC resolution (LSB size) of the sensor signals, m.
     #[arg(long, value_name = "M")]
     pub adc_resolution_m: Option<f64>,
-    /// Drop duration after delevitation, s.
-    #[arg(long, visible_alias = "duration-s", value_name = "S", default_value_t = DEFAULT_DROP_DURATION_S)]
-    pub duration: f64,
     /// Delevitation time (AMBs and drive off), s; the levitated run before
     /// it lets the AMB transients settle.
     #[arg(long, value_name = "S", default_value_t = DEFAULT_DELEVITATION_S)]
@@ -76,11 +90,6 @@ pub struct DropOptions {
     /// (default: the simulator's drop tolerance, 2e-4).
     #[arg(long)]
     pub rtol: Option<f64>,
-    /// Start levitated at the static equilibrium (`equilibrium`: the shaft
-    /// sags between the AMBs), or straight, centred and at rest
-    /// (`centred`; with `--delevitation-s 0`, the textbook free fall).
-    #[arg(long, value_enum, default_value_t = StartArg::Equilibrium)]
-    pub start: StartArg,
 }
 
 /// `--start`.
@@ -100,22 +109,23 @@ fn bad(msg: impl std::fmt::Display) -> Failure {
 impl DropOptions {
     /// The drop spec of these flags, checked.
     pub fn spec(&self) -> Result<DropSpec, Failure> {
+        let o = &self.scenario;
         let spec = DropSpec {
             speed_rpm: self.speed_rpm,
-            delevitation_s: self.delevitation_s,
+            delevitation_s: o.delevitation_s,
             duration_s: self.duration,
-            seed: self.seed,
+            seed: o.seed,
             window: DEFAULT_WINDOW,
-            rtol: self.rtol,
-            delevitation_jitter_s: self.delevitation_jitter_s,
+            rtol: o.rtol,
+            delevitation_jitter_s: o.delevitation_jitter_s,
             start: match self.start {
                 StartArg::Equilibrium => DropStart::Equilibrium,
                 StartArg::Centred => DropStart::Centred,
             },
-            angle_deg: self.angle_deg,
-            offset: self.offset,
-            sensor_noise_m: self.noise_m,
-            adc_resolution_m: self.adc_resolution_m,
+            angle_deg: o.angle_deg,
+            offset: o.offset,
+            sensor_noise_m: o.noise_m,
+            adc_resolution_m: o.adc_resolution_m,
         };
         spec.check().map_err(bad)?;
         Ok(spec)
@@ -124,7 +134,7 @@ impl DropOptions {
     /// Reads the rig at `path`, applies the `--set` overrides, validates it,
     /// and returns it with the drop spec.
     pub fn rig_and_spec(&self, path: &Path) -> Result<(Rig, DropSpec), Failure> {
-        let rig = load_rig(path, &self.set)?;
+        let rig = load_rig(path, &self.scenario.set)?;
         Ok((rig, self.spec()?))
     }
 }

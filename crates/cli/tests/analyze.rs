@@ -541,8 +541,9 @@ fn shipped_log_table_and_plots() {
     .iter()
     .map(|k| reg[k].as_f64().unwrap())
     .sum();
+    // The event from t = 1 s to the log's end at 3 s: 2 s of segments.
     assert!(
-        (total - 2.0001).abs() < 1e-9,
+        (total - 2.0).abs() < 1e-9,
         "regimes cover the event: {total}"
     );
     let j = json_of(&touchdown(&[
