@@ -8,13 +8,19 @@
 //!   runs the alarm logic per sample and, when a sample completes the danger
 //!   vote, publishes the alert and notifies `relevitate` *on that sample,
 //!   before anything else*: other alerts, capture and logging come after.
-//!   The loop allocates nothing (messages are fixed-size `Copy` values, the
-//!   channels are preallocated bounded arrays) and does no I/O: capture and
+//!   Per sample the loop allocates nothing (messages are fixed-size `Copy`
+//!   values, the channels are preallocated bounded arrays; tested with a
+//!   counting allocator in `tests/no_alloc_daemon.rs`). What it publishes
+//!   (alerts on alarm transitions, status ticks) costs one small allocation
+//!   per message inside iceoryx2 0.10's `loan` (its sample's shared state,
+//!   48 bytes from the thread's malloc cache): a trip costs one, before the
+//!   notification. It does no I/O: capture and
 //!   logging are `try_send`s to other threads, which never block; a full
 //!   queue drops the item and counts it (status `dropped_log_events`).
-//!   Blocking on the listener instead of busy polling costs a wake-up (some 10 us
-//!   on a 2-core machine) and keeps the monitor near 0 % CPU between
-//!   samples; busy polling would take a core from the AMB controller.
+//!   Blocking on the listener instead of busy polling costs a wake-up per
+//!   sample (about 5 us of CPU on the 2-core development VM, 4.7 % of a
+//!   core at 10 kHz) and nothing between samples; busy polling would take a
+//!   core from the AMB controller.
 //! * **Capture thread**: keeps the pre-trigger ring of samples and writes a
 //!   drop log (DESIGN section 3, via [`touchdown_droplog::LogWriter`]) of the
 //!   pre- and post-trigger spans. It polls its queue every 10 ms rather than
