@@ -1,13 +1,17 @@
 //! `touchdown bench live`: latency, throughput and CPU of the live path on
 //! this machine, with a real monitor process and real iceoryx2 services.
 //!
+//! 0. **The machine's floor**: how late a thread sleeping to 100 us
+//!    deadlines wakes up (as `cyclictest -i 100`).
 //! 1. **10 kHz feed**: this process publishes a two-bearing feed at 10 kHz
 //!    (absolute deadlines); the monitor's status gives the send -> decision
-//!    latency of every sample, `/proc` its CPU time.
+//!    latency of every sample, `/proc/PID/task/*/schedstat` its CPU time
+//!    (blocking: also with captures armed).
 //! 2. **Relevitate wake-up**: a feed that crosses the danger setpoint every
-//!    30 samples (window 10, non-latching); a listener thread of this
-//!    process, blocked on `relevitate`, takes its wake-up time minus the
-//!    send time of the crossing sample (carried in the alert).
+//!    30 samples (window 10, non-latching); this process's listener, in its
+//!    publishing loop and then on a thread of its own, takes its wake-up
+//!    time minus the send time of the crossing sample (carried in the
+//!    alert, with the monitor's decision time).
 //! 3. **Lossless rate**: as fast as the monitor takes (publisher waits for
 //!    room, one wake-up per 32 samples); no sample may be missing.
 //!
@@ -123,18 +127,29 @@ impl Bench {
         setpoints: &str,
         alarm: &str,
         busy: bool,
+        capture: bool,
     ) -> anyhow::Result<(Monitor, ServiceNames)> {
         self.run += 1;
         let names = self.names();
         let prefix = names.samples.trim_end_matches("/samples").to_string();
+        // Captures armed (on alert, as configs/monitor.toml has them): every
+        // sample also goes to the capture thread's pre-trigger ring.
+        let capture = if capture {
+            format!(
+                "on = \"alert\"\ndir = {:?}",
+                self.dir.path().join(format!("captures-{}", self.run))
+            )
+        } else {
+            "on = \"never\"".to_string()
+        };
         let cfg = format!(
-            "fs_hz = 10000\nwindow_samples = {window}\nstatus_rate_hz = 20\n\
+            "fs_hz = 10000\nwindow_samples = {window}\nstatus_rate_hz = 10\n\
              [services]\nprefix = \"{prefix}\"\n\
              [[bearing]]\nname = \"de\"\nplane = 0\nclearance_m = 250e-6\n\
              [[bearing]]\nname = \"nde\"\nplane = 1\nclearance_m = 250e-6\n\
              [setpoints.vval]\n{setpoints}\n[alarm]\n{alarm}\n\
              [channel]\nflatline_samples = 0\nwatchdog_ms = 1000\n\
-             [capture]\non = \"never\"\n[runtime]\nwait = \"{}\"\n",
+             [capture]\n{capture}\n[runtime]\nwait = \"{}\"\n",
             if busy { "busy-poll" } else { "blocking" }
         );
         let path = self.dir.path().join(format!("monitor-{}.toml", self.run));
@@ -278,8 +293,8 @@ fn timer_floor(seconds: f64) -> anyhow::Result<Quantiles> {
 }
 
 /// Phase 1: the 10 kHz feed.
-fn feed_10khz(b: &mut Bench, seconds: f64, busy: bool) -> anyhow::Result<FeedRun> {
-    let (mon, names) = b.monitor(1000, "danger_per_s = 1e6", "", busy)?;
+fn feed_10khz(b: &mut Bench, seconds: f64, busy: bool, capture: bool) -> anyhow::Result<FeedRun> {
+    let (mon, names) = b.monitor(1000, "danger_per_s = 1e6", "", busy, capture)?;
     let p = publisher(&b.node, &names, Backpressure::Discard)?;
     let n = (seconds * 10_000.0) as u64;
     let cpu0 = cpu_s(mon.child.id())?;
@@ -397,7 +412,7 @@ fn relevitate_wakeup(
     busy: bool,
     waiter: Waiter,
 ) -> anyhow::Result<[Quantiles; 3]> {
-    let (_mon, names) = b.monitor(10, "danger_per_s = 250", "latching = false", busy)?;
+    let (_mon, names) = b.monitor(10, "danger_per_s = 250", "latching = false", busy, false)?;
     let limit = Instant::now() + Duration::from_secs(5 + trips * 30 / 10_000 * 2);
     if waiter == Waiter::ControlLoop {
         let (l, sub) = relevitate_ports(&b.node, &names)?;
@@ -470,7 +485,7 @@ fn relevitate_wakeup(
 
 /// Phase 3: as fast as the monitor takes.
 fn lossless(b: &mut Bench, samples: u64) -> anyhow::Result<(f64, u64, u64)> {
-    let (_mon, names) = b.monitor(1000, "danger_per_s = 1e6", "", false)?;
+    let (_mon, names) = b.monitor(1000, "danger_per_s = 1e6", "", false, false)?;
     let p = publisher(&b.node, &names, Backpressure::Block)?;
     let t0 = monotonic_ns();
     for i in 0..samples {
@@ -523,7 +538,16 @@ fn live(args: &LiveArgs) -> anyhow::Result<()> {
     for &busy in &modes {
         let mode = if busy { "busy-poll" } else { "blocking" };
         eprintln!("bench: 10 kHz feed, monitor {mode}, {} s ...", args.seconds);
-        let f = feed_10khz(&mut b, args.seconds, busy)?;
+        let f = feed_10khz(&mut b, args.seconds, busy, false)?;
+        let fc = if busy {
+            None
+        } else {
+            eprintln!(
+                "bench: 10 kHz feed, monitor {mode}, captures armed, {} s ...",
+                args.seconds
+            );
+            Some(feed_10khz(&mut b, args.seconds, busy, true)?)
+        };
         eprintln!(
             "bench: relevitate wake-up, listener in the control loop, monitor {mode}, {} trips ...",
             args.trips
@@ -543,6 +567,7 @@ fn live(args: &LiveArgs) -> anyhow::Result<()> {
                 "relevitate_decision_to_wakeup": qj(&r[2]),
                 "relevitate_wakeup_listener_thread": qj(&rt[0]),
                 "monitor_cpu_percent_at_10khz": f.cpu_percent,
+                "monitor_cpu_percent_at_10khz_captures_armed": fc.as_ref().map(|f| f.cpu_percent),
                 "missing_at_10khz": f.missing,
                 "publisher_lateness_p99_us": f.lateness_p99_us,
             }),
@@ -558,6 +583,12 @@ fn live(args: &LiveArgs) -> anyhow::Result<()> {
                 "  monitor CPU at 10 kHz: {:.1} % of one core; missing samples: {}",
                 f.cpu_percent, f.missing
             );
+            if let Some(fc) = &fc {
+                println!(
+                    "  the same with captures armed (pre-trigger ring fed): {:.1} %; missing samples: {}",
+                    fc.cpu_percent, fc.missing
+                );
+            }
         }
     }
     eprintln!("bench: lossless rate, {} samples ...", args.samples);
