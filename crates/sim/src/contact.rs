@@ -117,6 +117,36 @@ impl NormalForceLaw {
         f.max(0.0)
     }
 
+    /// `dN / d delta'` (N*s/m) at penetration `delta` (m) and rate
+    /// `delta_dot` (m/s): every law is affine in the rate,
+    /// `N = max(0, N_e(delta) + c(delta) delta')`, and this is `c` (`c` for
+    /// the linear law, 0 for Hertz, `1.5 (1 - e) k delta^n / v_i` for
+    /// Hunt-Crossley, `0.75 (1 - e^2) k delta^n / v_i` for
+    /// Lankarani-Nikravesh), or 0 where the force is clipped to zero or out
+    /// of contact. For the Newton solve of a massless housing's velocity.
+    pub fn rate_slope(&self, delta: f64, delta_dot: f64, impact_velocity: f64) -> f64 {
+        if self.force(delta, delta_dot, impact_velocity) <= 0.0 {
+            return 0.0;
+        }
+        let v_i = impact_velocity.max(MIN_IMPACT_VELOCITY);
+        match *self {
+            NormalForceLaw::Linear { damping, .. } => damping,
+            NormalForceLaw::Hertz { .. } => 0.0,
+            NormalForceLaw::HuntCrossley {
+                stiffness,
+                exponent,
+                restitution,
+            } => stiffness * power(delta, exponent) * 1.5 * (1.0 - restitution) / v_i,
+            NormalForceLaw::LankaraniNikravesh {
+                stiffness,
+                exponent,
+                restitution,
+            } => {
+                stiffness * power(delta, exponent) * 0.75 * (1.0 - restitution * restitution) / v_i
+            }
+        }
+    }
+
     /// Energy stored in the law's elastic part at penetration `delta` (m),
     /// J: `k delta^2 / 2` (linear), `2 k delta^2.5 / 5` (Hertz),
     /// `k delta^(n+1) / (n+1)` (the hysteretic laws); 0 out of contact.
@@ -223,6 +253,50 @@ pub fn linear_restitution_unclamped(mass: f64, stiffness: f64, damping: f64) -> 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// `rate_slope` is the law's `dN / d delta'`: the central difference
+    /// of the force in the rate, for each law, approaching and separating;
+    /// 0 where the force is clipped to zero and out of contact.
+    #[test]
+    fn rate_slope_is_the_force_derivative_in_the_rate() {
+        let laws = [
+            NormalForceLaw::Linear {
+                stiffness: 1e8,
+                damping: 300.0,
+            },
+            NormalForceLaw::Hertz { stiffness: 1.3e10 },
+            NormalForceLaw::HuntCrossley {
+                stiffness: 1.3e10,
+                exponent: 1.5,
+                restitution: 0.5,
+            },
+            NormalForceLaw::LankaraniNikravesh {
+                stiffness: 1.3e10,
+                exponent: 1.5,
+                restitution: 0.5,
+            },
+        ];
+        let (delta, v_i) = (5e-6, 0.02);
+        for law in laws {
+            for rate in [-2e-3, 0.0, 3e-3] {
+                let h = 1e-6;
+                let fd =
+                    (law.force(delta, rate + h, v_i) - law.force(delta, rate - h, v_i)) / (2.0 * h);
+                let s = law.rate_slope(delta, rate, v_i);
+                assert!(
+                    (s - fd).abs() <= 1e-6 * fd.abs() + 1e-9,
+                    "{law:?} at {rate}: {s} vs {fd}"
+                );
+            }
+            // Separating fast enough that the damping would pull: clipped
+            // (Hertz has no damping: its slope is 0 everywhere).
+            if !matches!(law, NormalForceLaw::Hertz { .. }) {
+                assert_eq!(law.force(delta, -10.0, v_i), 0.0);
+            }
+            assert_eq!(law.rate_slope(delta, -10.0, v_i), 0.0);
+            assert_eq!(law.rate_slope(-1e-6, 0.0, v_i), 0.0);
+        }
+    }
 
     /// One impact of a point mass at `v0` onto the law, integrated with
     /// classical RK4 at `steps` per contact time scale; returns the rebound

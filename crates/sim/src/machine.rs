@@ -76,7 +76,12 @@
 //! memory ([`ContactState`]) updated after each accepted step, so the
 //! right-hand side stays a pure function of `(t, y)` within a step.
 
+use std::cell::Cell;
 use std::collections::VecDeque;
+
+/// Iteration limit of the massless housing's velocity solve
+/// ([`Machine::massless_housing_velocity`]; it converges in a few).
+const MASSLESS_HOUSING_ITERATIONS: usize = 50;
 
 mod stiff;
 
@@ -268,6 +273,9 @@ struct BackupRt {
     housing_mass: f64,
     support_stiffness: [f64; 2],
     support_damping: [f64; 2],
+    /// A massless housing's velocity from its last solve in contact, the
+    /// next solve's first iterate (see [`Machine::massless_housing_velocity`]).
+    housing_velocity_guess: Cell<Option<[f64; 2]>>,
 }
 
 /// The levitated machine as an [`OdeSystem`] (see the module docs).
@@ -440,6 +448,7 @@ impl Machine {
                 housing_mass: b.housing_mass_kg,
                 support_stiffness: b.support_stiffness(),
                 support_damping: b.support_damping(),
+                housing_velocity_guess: Cell::new(None),
             });
         }
 
@@ -1081,55 +1090,151 @@ impl Machine {
     }
 
     /// A massless housing moves so that its support carries the contact
-    /// force at every instant: `c_s v + k_s x = F_stator(v)` per axis, with
-    /// the force depending on `v` through the contact damping and the
-    /// friction's slip. Solved for `v` by Newton's method (2 x 2, Jacobian
-    /// by central differences); `c_s + dF/dv` is positive definite (contact
-    /// damping and friction oppose the relative motion), so it converges
-    /// from the out-of-contact start `v = -k_s x / c_s`.
+    /// force at every instant: per axis `c_s v + k_s x = F_stator(v)`, the
+    /// force depending on the housing velocity `v` through the contact
+    /// damping (`delta' = n . (v_rotor - v)`) and the friction's slip
+    /// (`t . (v_rotor - v) + w R_r - w_race R_ir`). The residual
+    /// `r(v) = c_s v + k_s x - F_stator(v)` has the Jacobian
+    /// `dr/dv = C_s - dF_stator/dv`, positive definite: `C_s` is, and
+    /// `-dF_stator/dv` is, in the contact frame `(n, t)`, lower triangular
+    /// with the non-negative diagonal `dN/d delta'` (contact damping) and
+    /// `mu'(slip) N` (friction), so the root is unique.
+    ///
+    /// Solved by Newton's method with a backtracking line search on
+    /// `|r|^2` (Dennis & Schnabel, *Numerical Methods for Unconstrained
+    /// Optimization and Nonlinear Equations*, 1983, sec. 6.3, Armijo
+    /// condition `|r(v + l dv)|^2 <= (1 - 2e-4 l) |r(v)|^2`), the Jacobian by
+    /// forward differences. Plain Newton cycles on the regularised friction
+    /// (`tanh(slip / v_stick)`, whose slope `mu N / v_stick` is tens of
+    /// times `c_s`: a full step from outside the stick zone overshoots to
+    /// the other side) and then returns an unconverged, discontinuous
+    /// velocity that collapses the integrator's step; the line search
+    /// makes every iteration reduce the residual. Starts from the
+    /// out-of-contact velocity `v = -k_s x / c_s`; converged to
+    /// `1e-12 (k_s |x| + N)`.
     fn massless_housing_velocity(&self, b: usize, k: &mut ContactKinematics) {
         let bb = &self.backups[b];
         let (ks, cs) = (bb.support_stiffness, bb.support_damping);
         k.stator_velocity = [-ks[0] * k.stator[0] / cs[0], -ks[1] * k.stator[1] / cs[1]];
-        let residual = |k: &ContactKinematics| -> [f64; 2] {
+        let residual = |k: &ContactKinematics| -> ([f64; 2], ContactForces) {
             let f = self.backup_forces_of(b, k);
-            [
-                cs[0] * k.stator_velocity[0] + ks[0] * k.stator[0] - f.on_stator[0],
-                cs[1] * k.stator_velocity[1] + ks[1] * k.stator[1] - f.on_stator[1],
-            ]
+            (
+                [
+                    cs[0] * k.stator_velocity[0] + ks[0] * k.stator[0] - f.on_stator[0],
+                    cs[1] * k.stator_velocity[1] + ks[1] * k.stator[1] - f.on_stator[1],
+                ],
+                f,
+            )
         };
-        let f0 = self.backup_forces_of(b, k);
-        if f0.penetration <= 0.0 && f0.normal == 0.0 {
+        let (mut r, mut f) = residual(k);
+        if f.penetration <= 0.0 && f.normal == 0.0 {
             return;
         }
-        let scale = ks[0] * k.stator[0].abs() + ks[1] * k.stator[1].abs() + f0.normal + 1e-9;
-        for _ in 0..30 {
-            let r = residual(k);
+        let norm2 = |r: &[f64; 2]| r[0] * r[0] + r[1] * r[1];
+        let analytic = bb.contact.contact_surface.is_round();
+        if let Some(g) = bb.housing_velocity_guess.get() {
+            let mut kg = *k;
+            kg.stator_velocity = g;
+            let (rg, fg) = residual(&kg);
+            if norm2(&rg) < norm2(&r) {
+                *k = kg;
+                r = rg;
+                f = fg;
+            }
+        }
+        let mut scale = ks[0] * k.stator[0].abs() + ks[1] * k.stator[1].abs() + f.normal + 1e-9;
+        for _ in 0..MASSLESS_HOUSING_ITERATIONS {
             if r[0].abs().max(r[1].abs()) <= 1e-12 * scale {
                 break;
             }
             let v = k.stator_velocity;
-            let mut jac = [[0.0; 2]; 2];
-            for col in 0..2 {
-                let h = 1e-7 * (v[col].abs() + 1e-3);
-                let mut kp = *k;
-                kp.stator_velocity[col] += h;
-                let rp = residual(&kp);
-                kp.stator_velocity[col] -= 2.0 * h;
-                let rm = residual(&kp);
-                for row in 0..2 {
-                    jac[row][col] = (rp[row] - rm[row]) / (2.0 * h);
+            let jac = if analytic {
+                self.massless_housing_jacobian(b, k, &f)
+            } else {
+                let mut jac = [[0.0; 2]; 2];
+                for col in 0..2 {
+                    let h = 1e-7 * (v[col].abs() + 1e-3);
+                    let mut kp = *k;
+                    kp.stator_velocity[col] += h;
+                    let h = kp.stator_velocity[col] - v[col];
+                    let (rp, _) = residual(&kp);
+                    for row in 0..2 {
+                        jac[row][col] = (rp[row] - r[row]) / h;
+                    }
                 }
-            }
+                jac
+            };
             let det = jac[0][0] * jac[1][1] - jac[0][1] * jac[1][0];
             if det == 0.0 || !det.is_finite() {
                 break;
             }
-            k.stator_velocity = [
-                v[0] - (jac[1][1] * r[0] - jac[0][1] * r[1]) / det,
-                v[1] - (jac[0][0] * r[1] - jac[1][0] * r[0]) / det,
+            let dv = [
+                -(jac[1][1] * r[0] - jac[0][1] * r[1]) / det,
+                -(jac[0][0] * r[1] - jac[1][0] * r[0]) / det,
             ];
+            let r2 = norm2(&r);
+            let mut lambda = 1.0;
+            loop {
+                let mut kt = *k;
+                kt.stator_velocity = [v[0] + lambda * dv[0], v[1] + lambda * dv[1]];
+                let (rt, ft) = residual(&kt);
+                if norm2(&rt) <= (1.0 - 2e-4 * lambda) * r2 || lambda < 1e-10 {
+                    *k = kt;
+                    r = rt;
+                    f = ft;
+                    scale = ks[0] * k.stator[0].abs() + ks[1] * k.stator[1].abs() + f.normal + 1e-9;
+                    break;
+                }
+                lambda *= 0.5;
+            }
         }
+        bb.housing_velocity_guess.set(Some(k.stator_velocity));
+    }
+
+    /// `dr/dv` of the massless housing's residual (see
+    /// [`Machine::massless_housing_velocity`]) at the motion `k` with the
+    /// forces `f`, for a round contact surface: with the line of centres
+    /// `n`, the tangent `t`, the law's rate slope `c_n = dN/d delta'`
+    /// ([`crate::contact::NormalForceLaw::rate_slope`]) and the friction's
+    /// `mu(slip)`, `mu'(slip)`,
+    /// `dr/dv = C_s + c_n (n + mu t) n^T + mu' N t t^T`
+    /// (`F_stator = N n + mu N t`, `delta' = n . (v_rotor - v)`,
+    /// `slip = t . (v_rotor - v) + ...`). The impact velocity's own
+    /// dependence on `v` in the step where a contact begins is left out
+    /// (the line search keeps the iteration safe).
+    fn massless_housing_jacobian(
+        &self,
+        b: usize,
+        k: &ContactKinematics,
+        f: &ContactForces,
+    ) -> [[f64; 2]; 2] {
+        let bb = &self.backups[b];
+        let cs = bb.support_damping;
+        let mut jac = [[cs[0], 0.0], [0.0, cs[1]]];
+        if f.normal <= 0.0 {
+            return jac;
+        }
+        let d = [k.rotor[0] - k.stator[0], k.rotor[1] - k.stator[1]];
+        let e = (d[0] * d[0] + d[1] * d[1]).sqrt();
+        if e == 0.0 {
+            return jac;
+        }
+        let n = [d[0] / e, d[1] / e];
+        let t = [-n[1], n[0]];
+        let c = &bb.contact;
+        let c_n = c.law.rate_slope(
+            f.penetration,
+            f.penetration_rate,
+            self.impact_velocity_of(b, k),
+        );
+        let mu = c.friction.coefficient(f.slip);
+        let mu_n = c.friction.slope(f.slip) * f.normal;
+        for i in 0..2 {
+            for j in 0..2 {
+                jac[i][j] += c_n * (n[i] + mu * t[i]) * n[j] + mu_n * t[i] * t[j];
+            }
+        }
+        jac
     }
 
     /// The contact forces at backup bearing `b` for the motion `k`: the
@@ -1138,8 +1243,17 @@ impl Machine {
     /// the step in which it begins) the current approach velocity stands in
     /// for it, which is what the state will record at the step's end.
     fn backup_forces_of(&self, b: usize, k: &ContactKinematics) -> ContactForces {
+        self.backups[b]
+            .contact
+            .forces(k, self.impact_velocity_of(b, k))
+    }
+
+    /// The impact velocity the hysteretic laws use at backup bearing `b`
+    /// for the motion `k` (see [`Machine::backup_forces_of`]), m/s.
+    #[inline]
+    fn impact_velocity_of(&self, b: usize, k: &ContactKinematics) -> f64 {
         let st = self.contact_states[b];
-        let v_i = if st.in_contact {
+        if st.in_contact {
             st.impact_velocity
         } else {
             let d = [k.rotor[0] - k.stator[0], k.rotor[1] - k.stator[1]];
@@ -1153,8 +1267,7 @@ impl Machine {
             } else {
                 MIN_IMPACT_VELOCITY
             }
-        };
-        self.backups[b].contact.forces(k, v_i)
+        }
     }
 
     /// Whether the rotor at `rotor` is certainly clear of backup bearing

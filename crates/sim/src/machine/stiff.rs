@@ -16,7 +16,15 @@
 //! rotor and housing (2 columns: the contact depends on the two motions
 //! through their difference) and the race speed, 3 per bearing in contact;
 //! with a massless housing the rotor velocity, the housing position and the
-//! race speed, 5.
+//! race speed, 5. A massless housing's velocity is the root of
+//! `c_s v + k_s x_h = F_stator(v)` ([`Machine::massless_housing_velocity`]),
+//! so its rows are `dv/dz = (dr/dv)^-1 (dF_stator/dz - K_s dx_h/dz)` by the
+//! implicit-function theorem, which the differences of the converged root
+//! give; they hold its stiff eigenvalue `-(k_s + k_c) / (c_s + c_c)` (about
+//! 1e4 1/s on the default rig: the measured spectrum of the full Jacobian
+//! during a 5000 rpm drop has nothing beyond it that `U V^T` misses, and
+//! adding the rotor-position columns changes neither the steps nor the
+//! rejections).
 //!
 //! This holds the stiff eigenvalues of the drop: the regularised friction on
 //! the light inner race (`mu' N R_ir^2 / J_race`, about 1e5 1/s near zero
