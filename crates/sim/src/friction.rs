@@ -56,10 +56,22 @@ impl Friction {
         magnitude * (v / self.stick_velocity).tanh()
     }
 
-    /// `d mu / d v` (1/(m/s)), for implicit integrators.
+    /// `d mu / d v` (1/(m/s)), for implicit integrators: with
+    /// `mu = m(v) tanh(v / v_s)`,
+    /// `mu' = m'(v) tanh(v / v_s) + m(v) (1 - tanh^2(v / v_s)) / v_s`, where
+    /// `m' = 0` (Coulomb) or `-2 (mu_s - mu_k) (v / v_St^2) exp(-(v / v_St)^2)`
+    /// (Stribeck).
     pub fn slope(&self, v: f64) -> f64 {
-        let h = 1e-6 * self.stick_velocity.max(v.abs());
-        (self.coefficient(v + h) - self.coefficient(v - h)) / (2.0 * h)
+        let th = (v / self.stick_velocity).tanh();
+        let (m, dm) = match self.stribeck {
+            None => (self.mu_kinetic, 0.0),
+            Some(s) => {
+                let r = v / s.velocity;
+                let g = (s.mu_static - self.mu_kinetic) * (-r * r).exp();
+                (self.mu_kinetic + g, -2.0 * r / s.velocity * g)
+            }
+        };
+        dm * th + m * (1.0 - th * th) / self.stick_velocity
     }
 
     /// Checks the parameters; returns what is wrong.
@@ -110,6 +122,32 @@ mod tests {
         }
         // In the stick zone: viscous, slope mu / v_reg.
         assert!((f.slope(0.0) - 0.2 / 1e-3).abs() < 1e-3 * 200.0);
+    }
+
+    /// The analytic slope is the derivative of the coefficient: central
+    /// differences (step 1e-6 of the velocity scale) in the stick zone, at
+    /// the Stribeck velocity and in gross slip, both signs.
+    #[test]
+    fn slope_is_the_derivative_of_the_coefficient() {
+        let stribeck = Friction {
+            mu_kinetic: 0.1,
+            stick_velocity: 1e-4,
+            stribeck: Some(Stribeck {
+                mu_static: 0.3,
+                velocity: 0.05,
+            }),
+        };
+        for f in [Friction::coulomb(0.2), stribeck] {
+            for v in [0.0f64, 3e-5, 2e-4, 1e-3, 0.03, 0.05, 0.2, 2.0] {
+                for v in [v, -v] {
+                    let h = 1e-6 * f.stick_velocity.max(v.abs());
+                    let fd = (f.coefficient(v + h) - f.coefficient(v - h)) / (2.0 * h);
+                    let s = f.slope(v);
+                    let tol = 1e-6 * (f.mu_kinetic / f.stick_velocity);
+                    assert!((s - fd).abs() < tol, "{f:?} at {v}: {s} vs {fd}");
+                }
+            }
+        }
     }
 
     #[test]

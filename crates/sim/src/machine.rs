@@ -1095,27 +1095,35 @@ impl Machine {
     /// damping (`delta' = n . (v_rotor - v)`) and the friction's slip
     /// (`t . (v_rotor - v) + w R_r - w_race R_ir`). The residual
     /// `r(v) = c_s v + k_s x - F_stator(v)` has the Jacobian
-    /// `dr/dv = C_s - dF_stator/dv`, positive definite: `C_s` is, and
-    /// `-dF_stator/dv` is, in the contact frame `(n, t)`, lower triangular
-    /// with the non-negative diagonal `dN/d delta'` (contact damping) and
-    /// `mu'(slip) N` (friction), so the root is unique.
+    /// `dr/dv = C_s - dF_stator/dv`, where `-dF_stator/dv` is, in the
+    /// contact frame `(n, t)`, lower triangular with the non-negative
+    /// diagonal `dN/d delta'` (contact damping) and `mu'(slip) N`
+    /// (friction): with an isotropic support the normal equation involves
+    /// `v_n` only and increases with it, the tangential one, given `v_n`,
+    /// increases with `v_t`, so the root is unique.
     ///
     /// Solved by Newton's method with a backtracking line search on
     /// `|r|^2` (Dennis & Schnabel, *Numerical Methods for Unconstrained
     /// Optimization and Nonlinear Equations*, 1983, sec. 6.3, Armijo
-    /// condition `|r(v + l dv)|^2 <= (1 - 2e-4 l) |r(v)|^2`), the Jacobian by
-    /// forward differences. Plain Newton cycles on the regularised friction
+    /// condition `|r(v + l dv)|^2 <= (1 - 2e-4 l) |r(v)|^2`), the Jacobian
+    /// analytic for a round contact surface
+    /// ([`Machine::massless_housing_jacobian`]), by forward differences
+    /// otherwise. Plain Newton cycles on the regularised friction
     /// (`tanh(slip / v_stick)`, whose slope `mu N / v_stick` is tens of
     /// times `c_s`: a full step from outside the stick zone overshoots to
-    /// the other side) and then returns an unconverged, discontinuous
-    /// velocity that collapses the integrator's step; the line search
-    /// makes every iteration reduce the residual. Starts from the
-    /// out-of-contact velocity `v = -k_s x / c_s`; converged to
-    /// `1e-12 (k_s |x| + N)`.
+    /// the other side): in a 5000 rpm drop on the default rig about 11 % of
+    /// the solves ended unconverged, residuals up to tens of newtons, a
+    /// discontinuous right-hand side that held the Rosenbrock-W step near
+    /// 1 us with half the attempts rejected. The line search makes every
+    /// iteration reduce the residual. Starts from the last solve's root
+    /// (the nearby state of the previous stage or difference; the
+    /// out-of-contact velocity `v = -k_s x / c_s` before the first);
+    /// converged to `1e-12 (k_s |x| + N)`, so the right-hand side is a
+    /// function of the state to that accuracy whatever the start.
     fn massless_housing_velocity(&self, b: usize, k: &mut ContactKinematics) {
         let bb = &self.backups[b];
         let (ks, cs) = (bb.support_stiffness, bb.support_damping);
-        k.stator_velocity = [-ks[0] * k.stator[0] / cs[0], -ks[1] * k.stator[1] / cs[1]];
+        let free = [-ks[0] * k.stator[0] / cs[0], -ks[1] * k.stator[1] / cs[1]];
         let residual = |k: &ContactKinematics| -> ([f64; 2], ContactForces) {
             let f = self.backup_forces_of(b, k);
             (
@@ -1126,22 +1134,16 @@ impl Machine {
                 f,
             )
         };
+        k.stator_velocity = bb.housing_velocity_guess.get().unwrap_or(free);
         let (mut r, mut f) = residual(k);
-        if f.penetration <= 0.0 && f.normal == 0.0 {
+        // The penetration depends on the positions only: out of contact the
+        // housing relaxes freely.
+        if f.penetration <= 0.0 {
+            k.stator_velocity = free;
             return;
         }
         let norm2 = |r: &[f64; 2]| r[0] * r[0] + r[1] * r[1];
         let analytic = bb.contact.contact_surface.is_round();
-        if let Some(g) = bb.housing_velocity_guess.get() {
-            let mut kg = *k;
-            kg.stator_velocity = g;
-            let (rg, fg) = residual(&kg);
-            if norm2(&rg) < norm2(&r) {
-                *k = kg;
-                r = rg;
-                f = fg;
-            }
-        }
         let mut scale = ks[0] * k.stator[0].abs() + ks[1] * k.stator[1].abs() + f.normal + 1e-9;
         for _ in 0..MASSLESS_HOUSING_ITERATIONS {
             if r[0].abs().max(r[1].abs()) <= 1e-12 * scale {
