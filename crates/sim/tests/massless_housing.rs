@@ -79,11 +79,23 @@ fn massless_housing_drop_converges_with_the_tolerance() {
 /// whirling and bouncing, the friction in and out of its stick zone): the
 /// housing velocity of the right-hand side satisfies
 /// `c_s x_h' + k_s x_h = F_stator` per axis to 1e-9 of the force scale
-/// `k_s |x_h| + N`.
+/// `k_s |x_h| + N`. On the round contact surfaces (the solve's analytic
+/// Jacobian) and on a three-lobed one (2 um lobes: its differenced
+/// Jacobian, the normal force depending on the tangential velocity too).
 #[test]
 fn massless_housing_velocity_satisfies_its_support_law() {
-    let rig = rig_with(&[("backup_bearings[*].housing_mass_kg", "0.0")]);
-    let machine = Machine::from_rig(&rig, &MachineOptions::default()).unwrap();
+    for surface in [None, Some("[{ order = 3, amplitude_m = 2.0e-6 }]")] {
+        let mut sets = vec![("backup_bearings[*].housing_mass_kg", "0.0")];
+        if let Some(s) = surface {
+            sets.push(("backup_bearings[*].surface", s));
+        }
+        println!("surface {surface:?}:");
+        support_law_holds_during_a_drop(&rig_with(&sets));
+    }
+}
+
+fn support_law_holds_during_a_drop(rig: &Rig) {
+    let machine = Machine::from_rig(rig, &MachineOptions::default()).unwrap();
     let l = machine.layout();
     let scenario = Scenario {
         amb_off_s: Some(0.2),
