@@ -87,7 +87,7 @@ pub struct ScenarioOptions {
     #[arg(long, value_name = "S", default_value_t = 0.0)]
     pub delevitation_jitter_s: f64,
     /// Relative tolerance of the drop's integration, from delevitation on
-    /// (default: the simulator's drop tolerance, 2e-4).
+    /// (default: the simulator's drop tolerance, 3e-4).
     #[arg(long)]
     pub rtol: Option<f64>,
 }
