@@ -282,11 +282,10 @@ impl BearingState {
 
 /// An invalid engine parameter from the config.
 #[derive(Debug, thiserror::Error)]
-#[error("bearing {bearing}: {source}")]
+#[error("bearing {bearing}: {error}")]
 pub struct EngineError {
     pub bearing: String,
-    #[source]
-    pub source: touchdown_severity::ConfigError,
+    pub error: touchdown_severity::ConfigError,
 }
 
 /// The monitor's decision logic over all bearings.
@@ -335,7 +334,7 @@ impl AlarmLogic {
             let engine = LiveSeverity::new(b.clearance_m, cfg.window, cfg.fs_hz).map_err(|e| {
                 EngineError {
                     bearing: b.name.clone(),
-                    source: e,
+                    error: e,
                 }
             })?;
             let vval = FigureAlarms::new(&cfg.vval, |sp| engine.vval_threshold(sp.max(0.0)));

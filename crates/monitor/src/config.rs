@@ -11,10 +11,12 @@ use touchdown_feed::{ServiceNames, MAX_PLANES};
 /// An invalid configuration.
 #[derive(Debug, thiserror::Error)]
 pub enum ConfigError {
-    #[error("cannot read monitor config {path}: {source}")]
+    // The cause is part of the message (not a `source`), so a report that
+    // prints the chain says it once.
+    #[error("cannot read monitor config {path}: {error}")]
     Read {
         path: PathBuf,
-        source: std::io::Error,
+        error: std::io::Error,
     },
     #[error("monitor config {path}: {message}")]
     Parse { path: PathBuf, message: String },
@@ -342,9 +344,9 @@ pub struct MonitorConfig {
 impl MonitorConfig {
     /// Reads and checks the file at `path`.
     pub fn load(path: &Path) -> Result<Self, ConfigError> {
-        let text = std::fs::read_to_string(path).map_err(|source| ConfigError::Read {
+        let text = std::fs::read_to_string(path).map_err(|error| ConfigError::Read {
             path: path.to_path_buf(),
-            source,
+            error,
         })?;
         Self::from_toml(&text, path)
     }

@@ -111,9 +111,10 @@ pub enum SimError {
     /// The modal reduction failed.
     #[error(transparent)]
     Reduction(#[from] ReductionError),
-    /// The integrator gave up.
+    /// The integrator gave up (the cause is in the message, not repeated
+    /// as a source).
     #[error("integration failed: {0}")]
-    Integrator(#[from] IntegratorError),
+    Integrator(IntegratorError),
     /// A scenario value is impossible; `key` names it.
     #[error("{key}: {reason}")]
     Scenario {
@@ -139,6 +140,12 @@ pub enum SimError {
         /// The air gap, m.
         air_gap_m: f64,
     },
+}
+
+impl From<IntegratorError> for SimError {
+    fn from(e: IntegratorError) -> Self {
+        SimError::Integrator(e)
+    }
 }
 
 /// Options of the model (not of a particular run).

@@ -34,9 +34,10 @@ pub enum RigError {
         /// The underlying error (in the message, not repeated as a cause).
         error: std::io::Error,
     },
-    /// The text is not TOML.
+    /// The text is not TOML (the parser's message, not repeated as a
+    /// source).
     #[error("rig file is not valid TOML: {0}")]
-    Toml(#[from] toml::de::Error),
+    Toml(toml::de::Error),
     /// The TOML does not have the shape of a rig: a missing key, an unknown
     /// key, a wrong type. `key` is the path where it went wrong.
     #[error("{key}: {reason}")]
@@ -55,6 +56,12 @@ pub enum RigError {
         /// What is wrong with it.
         reason: String,
     },
+}
+
+impl From<toml::de::Error> for RigError {
+    fn from(e: toml::de::Error) -> Self {
+        RigError::Toml(e)
+    }
 }
 
 impl RigError {
