@@ -220,14 +220,7 @@ fn a_rotor_at_rest_settles_onto_its_bearings_in_static_balance_with(method: Meth
         let last = sim.by_ref().map(|s| s.unwrap()).last().unwrap();
         let weight = touchdown_sim::RigSummary::of(&rig).unwrap().total_mass_kg * 9.81;
         let total: f64 = last.normal_force_n.iter().sum();
-        let (k, n) = match rig.backup_bearings[0].contact {
-            touchdown_sim::rig::ContactLawSpec::HuntCrossley {
-                stiffness_n_m_n,
-                exponent,
-                ..
-            } => (stiffness_n_m_n, exponent),
-            other => panic!("{other:?}"),
-        };
+        let (k, n) = common::hunt_crossley_of(&rig);
         println!(
             "housing mass {mass} kg: normal forces {:?} N, sum {total:.4} N vs weight {weight:.4} N; {:?}",
             last.normal_force_n,

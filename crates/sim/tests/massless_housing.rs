@@ -170,14 +170,7 @@ fn massless_housing_settles_at_minus_n_over_k_s() {
         last.normal_force_n
     );
     assert!((total - weight).abs() < 1e-3 * weight);
-    let (k, n) = match rig.backup_bearings[0].contact {
-        touchdown_sim::rig::ContactLawSpec::HuntCrossley {
-            stiffness_n_m_n,
-            exponent,
-            ..
-        } => (stiffness_n_m_n, exponent),
-        other => panic!("{other:?}"),
-    };
+    let (k, n) = common::hunt_crossley_of(&rig);
     for (b, bb) in rig.backup_bearings.iter().enumerate() {
         let nf = last.normal_force_n[b];
         let ks = bb.support_stiffness_n_m;

@@ -61,3 +61,16 @@ pub fn run(rig: &Rig, scenario: &Scenario) -> Vec<Sample> {
         .map(|s| s.unwrap())
         .collect()
 }
+
+/// The Hunt-Crossley stiffness (N/m^n) and exponent n of the rig's first
+/// backup bearing (the default rig's law).
+pub fn hunt_crossley_of(rig: &Rig) -> (f64, f64) {
+    match rig.backup_bearings[0].contact {
+        touchdown_sim::rig::ContactLawSpec::HuntCrossley {
+            stiffness_n_m_n,
+            exponent,
+            ..
+        } => (stiffness_n_m_n, exponent),
+        ref other => panic!("not Hunt-Crossley: {other:?}"),
+    }
+}
