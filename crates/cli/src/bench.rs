@@ -53,6 +53,12 @@ pub struct LiveArgs {
     /// root or CAP_SYS_NICE). 0: normal scheduling.
     #[arg(long, value_name = "PRIO", default_value_t = 0)]
     pub fifo: i32,
+    /// Have the monitor hold a PM QoS request that no core takes longer
+    /// than this to wake from idle, us (its `runtime.cpu_dma_latency_us`;
+    /// needs write access to /dev/cpu_dma_latency). 0 keeps idle cores
+    /// polling.
+    #[arg(long, value_name = "US")]
+    pub cpu_dma_latency_us: Option<u32>,
     /// One JSON object instead of the table.
     #[arg(long)]
     pub json: bool,
@@ -110,6 +116,7 @@ struct Bench {
     node: iceoryx2::node::Node<Ipc>,
     run: u32,
     fifo: i32,
+    cpu_dma_latency_us: Option<u32>,
 }
 
 impl Bench {
@@ -149,8 +156,10 @@ impl Bench {
              [[bearing]]\nname = \"nde\"\nplane = 1\nclearance_m = 250e-6\n\
              [setpoints.vval]\n{setpoints}\n[alarm]\n{alarm}\n\
              [channel]\nflatline_samples = 0\nwatchdog_ms = 1000\n\
-             [capture]\n{capture}\n[runtime]\nwait = \"{}\"\n",
-            if busy { "busy-poll" } else { "blocking" }
+             [capture]\n{capture}\n[runtime]\nwait = \"{}\"\n{}",
+            if busy { "busy-poll" } else { "blocking" },
+            self.cpu_dma_latency_us
+                .map_or(String::new(), |us| format!("cpu_dma_latency_us = {us}\n"))
         );
         let path = self.dir.path().join(format!("monitor-{}.toml", self.run));
         std::fs::write(&path, cfg)?;
@@ -511,6 +520,7 @@ fn live(args: &LiveArgs) -> anyhow::Result<()> {
         node: touchdown_feed::node(&format!("touchdown-bench-{}", std::process::id()), false)?,
         run: 0,
         fifo: args.fifo,
+        cpu_dma_latency_us: args.cpu_dma_latency_us,
     };
     set_fifo(0, args.fifo)?;
     let mut modes = vec![false];

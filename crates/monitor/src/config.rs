@@ -74,6 +74,15 @@ pub struct RuntimeFile {
     /// stalls the loop; needs CAP_IPC_LOCK or LimitMEMLOCK=infinity.
     #[serde(default)]
     pub lock_memory: bool,
+    /// While the monitor runs, hold a PM QoS request that no core takes
+    /// longer than this to wake from an idle state, us
+    /// (`/dev/cpu_dma_latency`, what `cyclictest` and `tuned`'s
+    /// latency-performance profile do; 0 keeps idle cores polling). A core
+    /// in a deep idle state takes tens of us to wake, on every hop of the
+    /// relevitate path. Needs write access to `/dev/cpu_dma_latency` (root,
+    /// or a udev rule for the service's group). None: leave it to the system.
+    #[serde(default)]
+    pub cpu_dma_latency_us: Option<u32>,
 }
 
 fn default_window() -> u64 {

@@ -73,6 +73,11 @@ pub enum DaemonError {
     LockMemory(std::io::Error),
     #[error("cannot start the {0} thread: {1}")]
     Thread(&'static str, std::io::Error),
+    #[error(
+        "cannot hold a CPU wake-up latency of {us} us (runtime.cpu_dma_latency_us; needs write \
+         access to /dev/cpu_dma_latency): {error}"
+    )]
+    CpuLatency { us: u32, error: std::io::Error },
 }
 
 /// What happened while the daemon ran.
@@ -156,6 +161,20 @@ fn lock_memory() -> std::io::Result<()> {
     }
 }
 
+/// Requests that no core takes longer than `us` to wake from idle (PM QoS,
+/// `/dev/cpu_dma_latency`): held while the returned file is open, released
+/// when it closes (also when the process dies).
+fn hold_cpu_latency(us: u32) -> std::io::Result<std::fs::File> {
+    use std::io::Write;
+    let mut f = std::fs::OpenOptions::new()
+        .write(true)
+        .open("/dev/cpu_dma_latency")?;
+    // The device takes a native-endian s32 (or its value as hex text).
+    let value = i32::try_from(us).unwrap_or(i32::MAX);
+    f.write_all(&value.to_ne_bytes())?;
+    Ok(f)
+}
+
 /// Runs the monitor until SIGINT/SIGTERM or until `stop` is set.
 pub fn run(cfg: &MonitorConfig, stop: Option<Arc<AtomicBool>>) -> Result<RunSummary, DaemonError> {
     touchdown_feed::quiet_iceoryx2_logs();
@@ -210,6 +229,18 @@ pub fn run(cfg: &MonitorConfig, stop: Option<Arc<AtomicBool>>) -> Result<RunSumm
     if cfg.runtime.lock_memory {
         lock_memory().map_err(DaemonError::LockMemory)?;
     }
+    // Held until this function returns.
+    let _cpu_latency = match cfg.runtime.cpu_dma_latency_us {
+        Some(us) => {
+            let f = hold_cpu_latency(us).map_err(|error| DaemonError::CpuLatency { us, error })?;
+            tracing::info!(
+                cpu_dma_latency_us = us,
+                "holding a CPU wake-up latency request"
+            );
+            Some(f)
+        }
+        None => None,
+    };
 
     let (log_tx, log_rx) = bounded::<LogMsg>(4096);
     let log_cfg = cfg.clone();
