@@ -27,6 +27,14 @@
 //!   carry a generation number, and the consumer drops every queued sample
 //!   of the older generation.
 //!
+//! # Looping
+//!
+//! With `--loop` ([`Source::prepare_rewind`]) the next pass's simulation
+//! starts on its own thread as soon as this pass's simulator has queued its
+//! end (and no re-levitation is pending), and fills its own lookahead while
+//! the paced thread drains this pass: [`Source::rewind`] then finds it
+//! ready, so the seam costs no dry samples.
+//!
 //! The re-run costs at most `checkpoint_every` samples of simulation before
 //! sample `k` is ready: with the default 10 (1 ms at 10 kHz) that is well
 //! under one sample period while the simulator runs faster than real time.
@@ -162,6 +170,12 @@ pub struct SimSource {
     last: Option<(Sample, [f64; MAX_PLANES])>,
     /// The last [`TAIL_S`] of published samples.
     tail: VecDeque<(Sample, [f64; MAX_PLANES])>,
+    /// `--loop`: start the next pass as soon as this one's simulator is
+    /// done ([`Source::prepare_rewind`]).
+    looping: bool,
+    /// The next pass, running ahead while this one's queue drains, with its
+    /// own end flag.
+    next: Option<(Spawned, Arc<AtomicBool>)>,
 }
 
 impl SimSource {
@@ -228,7 +242,41 @@ impl SimSource {
             },
             last: None,
             tail: VecDeque::new(),
+            looping: false,
+            next: None,
         })
+    }
+
+    /// Samples queued and ready for the paced thread.
+    pub fn queued(&self) -> usize {
+        self.rx.len()
+    }
+
+    /// With looping: samples the next pass has queued ahead (`None`: it has
+    /// not started, i.e. this pass's simulator is still running).
+    pub fn next_pass_queued(&self) -> Option<usize> {
+        self.next.as_ref().map(|((rx, ..), _)| rx.len())
+    }
+
+    /// With looping on, starts the next pass once this pass's simulator has
+    /// queued its last item and no re-levitation is pending: its queue then
+    /// fills while the paced thread drains this one, so the loop's seam
+    /// costs no dry samples.
+    fn start_next_pass(&mut self) {
+        if self.looping
+            && self.next.is_none()
+            && !self.awaiting_relevitation
+            && self.ended.load(Ordering::Acquire)
+        {
+            let ended = Arc::new(AtomicBool::new(false));
+            let spawned = spawn(
+                self.template.clone(),
+                self.opts,
+                self.produced.clone(),
+                ended.clone(),
+            );
+            self.next = Some((spawned, ended));
+        }
     }
 
     /// Waits until the queue is full (or the simulation has ended, or
@@ -335,6 +383,12 @@ impl SimSource {
 impl Drop for SimSource {
     fn drop(&mut self) {
         self.stop_worker();
+        // A next pass running ahead ends when its queue and request sender
+        // go (its sends and its wait for requests fail).
+        if let Some(((rx, requests, worker, _), _)) = self.next.take() {
+            drop((rx, requests));
+            let _ = worker.join();
+        }
     }
 }
 
@@ -348,6 +402,7 @@ impl Source for SimSource {
     }
 
     fn next_sample(&mut self) -> Result<Option<Sample>, ReplayError> {
+        self.start_next_pass();
         if self
             .trigger
             .as_ref()
@@ -407,15 +462,26 @@ impl Source for SimSource {
         }
     }
 
+    fn prepare_rewind(&mut self) {
+        self.looping = true;
+    }
+
     fn rewind(&mut self) -> Result<(), ReplayError> {
         self.stop_worker();
-        self.ended.store(false, Ordering::Release);
-        let (rx, requests, worker, consumed) = spawn(
-            self.template.clone(),
-            self.opts,
-            self.produced.clone(),
-            self.ended.clone(),
-        );
+        let ((rx, requests, worker, consumed), ended) = match self.next.take() {
+            Some(next) => next,
+            None => {
+                let ended = Arc::new(AtomicBool::new(false));
+                let spawned = spawn(
+                    self.template.clone(),
+                    self.opts,
+                    self.produced.clone(),
+                    ended.clone(),
+                );
+                (spawned, ended)
+            }
+        };
+        self.ended = ended;
         self.rx = rx;
         self.requests = Some(requests);
         self.worker = Some(worker);

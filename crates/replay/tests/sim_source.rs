@@ -116,3 +116,72 @@ fn a_second_request_is_counted_and_ignored_and_rigs_without_planes_are_refused()
     rig.backup_bearings.clear();
     assert!(SimSource::start(sim, &rig, SimSourceOptions::default()).is_err());
 }
+
+/// `--loop`: the next pass starts once this pass's simulator is done and
+/// fills its queue while this one drains, so the seam has samples ready;
+/// every pass is the same simulation.
+#[test]
+fn a_looping_source_runs_the_next_pass_ahead_while_the_last_one_drains() {
+    let (rig, sim) = drop_sim();
+    let reference: Vec<_> = drop_sim().1.map(|s| s.unwrap()).collect();
+    let lookahead = 1000;
+    let mut src = SimSource::start(
+        sim,
+        &rig,
+        SimSourceOptions {
+            lookahead,
+            relevitate: false,
+            checkpoint_every: 10,
+        },
+    )
+    .unwrap();
+    src.prepare_rewind();
+    src.prefill(Duration::from_secs(60));
+    let mut dry_at_seam = None;
+    for pass in 0..2 {
+        let mut got = vec![];
+        let mut waited_for_next = false;
+        while let Some(s) = src.next_sample().unwrap() {
+            got.push(s);
+            if got.len() == lookahead / 2 {
+                if let Some(dry) = dry_at_seam {
+                    // The first samples after the seam were all waiting.
+                    assert_eq!(src.report().ran_dry, dry, "pass {pass}");
+                }
+            }
+            if !waited_for_next && got.len() + lookahead / 2 >= reference.len() {
+                // Once this pass's simulator is done (the rest of the pass
+                // and its end are queued), the next sample taken starts the
+                // next pass, which fills its whole queue meanwhile.
+                let start = std::time::Instant::now();
+                while src.queued() + got.len() <= reference.len() {
+                    assert!(start.elapsed() < Duration::from_secs(60), "pass {pass}");
+                    std::thread::sleep(Duration::from_millis(2));
+                }
+                assert_eq!(src.next_pass_queued(), None, "not before a sample is taken");
+                got.push(src.next_sample().unwrap().unwrap());
+                while src.next_pass_queued() != Some(lookahead) {
+                    assert!(
+                        start.elapsed() < Duration::from_secs(60),
+                        "pass {pass}: next pass {:?}",
+                        src.next_pass_queued()
+                    );
+                    std::thread::sleep(Duration::from_millis(2));
+                }
+                waited_for_next = true;
+            }
+        }
+        assert!(waited_for_next);
+        assert_eq!(got.len(), reference.len(), "pass {pass}");
+        for (g, r) in got.iter().zip(&reference) {
+            assert_eq!(g.seq, r.index);
+            for b in 0..2 {
+                assert_eq!(g.xy_m[b], r.measured_backup_bearings[b], "pass {pass}");
+            }
+        }
+        src.rewind().unwrap();
+        // The seam: the next pass's samples are there at once.
+        assert_eq!(src.queued(), lookahead, "pass {pass}");
+        dry_at_seam = Some(src.report().ran_dry);
+    }
+}
