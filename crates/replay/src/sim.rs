@@ -27,6 +27,10 @@
 //!   carry a generation number, and the consumer drops every queued sample
 //!   of the older generation.
 //!
+//! The re-run costs at most `checkpoint_every` samples of simulation before
+//! sample `k` is ready: with the default 10 (1 ms at 10 kHz) that is well
+//! under one sample period while the simulator runs faster than real time.
+//!
 //! # Looping
 //!
 //! With `--loop` ([`Source::prepare_rewind`]) the next pass's simulation
@@ -34,10 +38,6 @@
 //! end (and no re-levitation is pending), and fills its own lookahead while
 //! the paced thread drains this pass: [`Source::rewind`] then finds it
 //! ready, so the seam costs no dry samples.
-//!
-//! The re-run costs at most `checkpoint_every` samples of simulation before
-//! sample `k` is ready: with the default 10 (1 ms at 10 kHz) that is well
-//! under one sample period while the simulator runs faster than real time.
 
 use crate::{ReplayError, Source};
 use crossbeam_channel::{bounded, select, Receiver, Sender, TryRecvError};
