@@ -13,7 +13,10 @@
 //!    time minus the send time of the crossing sample (carried in the
 //!    alert, with the monitor's decision time).
 //! 3. **Lossless rate**: as fast as the monitor takes (publisher waits for
-//!    room, one wake-up per 32 samples); no sample may be missing.
+//!    room, one wake-up per 32 samples); no sample may be missing. Then
+//!    paced feeds that never wait (a DAQ's: a sample finding the buffer
+//!    full is dropped), 0.25 to 2 M samples/s in bursts every 100 us: the
+//!    highest rate with none lost.
 //!
 //! Each of 1 and 2 runs with the monitor blocking and busy-polling.
 
@@ -505,12 +508,43 @@ fn lossless(b: &mut Bench, samples: u64) -> anyhow::Result<(f64, u64, u64)> {
         }
     }
     p.wake()?;
-    let st = b.status(&names, |s| s.received >= samples, Duration::from_secs(30))?;
-    // The monitor's clock of its last sample is not shared; the last send
-    // returned with at most one buffer (1024 samples) still in flight.
+    // The last send returned with at most one buffer (1024 samples) not yet
+    // taken: the rate is the monitor's to within that.
     let t1 = monotonic_ns();
+    let st = b.status(&names, |s| s.received >= samples, Duration::from_secs(30))?;
     let rate = samples as f64 / ((t1 - t0) as f64 * 1e-9);
     Ok((rate, st.received, st.missing))
+}
+
+/// Phase 3b: a paced feed that never waits (as a DAQ would publish: a
+/// sample that finds the buffer full is dropped), in bursts of `rate / 10
+/// kHz` samples every 100 us, one wake-up per burst, for `seconds`. Returns
+/// (sent, received, missing) as the monitor counted them.
+fn paced_lossless(b: &mut Bench, rate_hz: f64, seconds: f64) -> anyhow::Result<(u64, u64, u64)> {
+    let (_mon, names) = b.monitor(1000, "danger_per_s = 1e6", "", false, false)?;
+    let p = publisher(&b.node, &names, Backpressure::Discard)?;
+    let burst = (rate_hz / 10_000.0).round().max(1.0) as u64;
+    let ticks = (seconds * 10_000.0) as u64;
+    let t0 = monotonic_ns() + 1_000_000;
+    let mut i = 0u64;
+    for tick in 0..ticks {
+        touchdown_replay::sleep_until(t0 + tick * 100_000);
+        for _ in 0..burst {
+            p.send_quiet(circle(i))?;
+            i += 1;
+        }
+        p.wake()?;
+    }
+    // A last sample after a pause: any loss before it shows as a gap.
+    std::thread::sleep(Duration::from_millis(20));
+    p.send(circle(i))?;
+    i += 1;
+    let st = b.status(
+        &names,
+        |s| s.received + s.missing >= i,
+        Duration::from_secs(10),
+    )?;
+    Ok((i, st.received, st.missing))
 }
 
 fn live(args: &LiveArgs) -> anyhow::Result<()> {
@@ -603,6 +637,23 @@ fn live(args: &LiveArgs) -> anyhow::Result<()> {
     }
     eprintln!("bench: lossless rate, {} samples ...", args.samples);
     let (rate, received, missing) = lossless(&mut b, args.samples)?;
+    eprintln!("bench: paced feed without back-pressure, 1 s per rate ...");
+    let mut paced = vec![];
+    let mut highest_ok = 0.0;
+    for rate_hz in [250e3, 500e3, 1e6, 1.5e6, 2e6] {
+        let (sent, got, lost) = paced_lossless(&mut b, rate_hz, 1.0)?;
+        paced.push(
+            serde_json::json!({"rate_hz": rate_hz, "sent": sent, "received": got, "missing": lost}),
+        );
+        if lost > 0 || got < sent {
+            break;
+        }
+        highest_ok = rate_hz;
+    }
+    out.insert(
+        "paced_without_backpressure".into(),
+        serde_json::json!({"runs": paced, "highest_lossless_rate_hz": highest_ok}),
+    );
     out.insert(
         "lossless".into(),
         serde_json::json!({"samples_per_s": rate, "received": received, "missing": missing}),
@@ -616,6 +667,17 @@ fn live(args: &LiveArgs) -> anyhow::Result<()> {
         println!(
             "lossless: {:.0} samples/s sustained ({received} received, {missing} missing; publisher waits for room, one wake-up per 32 samples)",
             rate
+        );
+        println!(
+            "paced, dropping when full (bursts every 100 us, one wake-up each, 1 s per rate): highest rate with none lost {:.2} M samples/s{}",
+            highest_ok * 1e-6,
+            paced
+                .last()
+                .filter(|r| r["missing"].as_u64().unwrap_or(0) > 0)
+                .map_or(String::new(), |r| format!(
+                    " ({} lost of {} at {:.2} M/s)",
+                    r["missing"], r["sent"], r["rate_hz"].as_f64().unwrap_or(0.0) * 1e-6
+                ))
         );
     }
     Ok(())

@@ -40,8 +40,8 @@
 //! two sides must ask for the same. Each service here has exactly one
 //! `open_*` function that both sides call, with the QoS in one place.
 //!
-//! Samples: safe overflow *off*, a 1024-sample subscriber buffer (0.1 s at
-//! 10 kHz). The publisher picks its back-pressure: a paced source
+//! Samples: safe overflow *off*, an 8192-sample subscriber buffer (0.8 s at
+//! 10 kHz, 8 ms at 1 M samples/s). The publisher picks its back-pressure: a paced source
 //! ([`Backpressure::Discard`]) never blocks its clock: a sample that finds a
 //! full buffer is dropped, which the monitor sees as a sequence gap and
 //! counts (DESIGN section 2); an unpaced source
@@ -105,8 +105,12 @@ pub mod event_id {
     pub const MAX: usize = 4;
 }
 
-/// Subscriber buffer of the sample service: 0.1 s at 10 kHz.
-pub const SAMPLE_BUFFER: usize = 1024;
+/// Subscriber buffer of the sample service: 0.8 s at 10 kHz, 8 ms at
+/// 1 M samples/s: what a paced publisher that never waits
+/// ([`Backpressure::Discard`]) needs to lose nothing across the few-ms
+/// stalls a virtual machine's host inflicts on the monitor (`touchdown
+/// bench live` measures it: 0.25 M samples/s without loss with 1024).
+pub const SAMPLE_BUFFER: usize = 8192;
 /// Alerts kept for late-joining subscribers.
 pub const ALERT_HISTORY: usize = 16;
 
