@@ -2,7 +2,8 @@
 //! this machine, with a real monitor process and real iceoryx2 services.
 //!
 //! 0. **The machine's floor**: how late a thread sleeping to 100 us
-//!    deadlines wakes up (as `cyclictest -i 100`).
+//!    deadlines wakes up (as `cyclictest -i 100`), and the CPU a process
+//!    costs that only wakes on a socket at 10 kHz.
 //! 1. **10 kHz feed**: this process publishes a two-bearing feed at 10 kHz
 //!    (absolute deadlines); the monitor's status gives the send -> decision
 //!    latency of every sample, `/proc/PID/task/*/schedstat` its CPU time
@@ -304,6 +305,63 @@ fn timer_floor(seconds: f64) -> anyhow::Result<Quantiles> {
     .map_err(|_| anyhow::anyhow!("timer floor thread panicked"))
 }
 
+/// Phase 0b, the floor of CPU: a child process that does nothing but block
+/// on a socket, woken by one byte this process sends at 10 kHz on absolute
+/// deadlines (the least a wake-up per sample in another process can cost:
+/// one receive and the switches into and out of its address space).
+/// Returns its CPU use, % of one core, from its schedstat.
+fn wakeup_cpu_floor(seconds: f64) -> anyhow::Result<f64> {
+    use std::os::fd::AsRawFd;
+    use std::os::unix::net::UnixDatagram;
+    let (tx, rx) = UnixDatagram::pair()?;
+    // SAFETY: the child only calls recv(2) and _exit(2), both
+    // async-signal-safe, so forking a process with other threads is sound.
+    let pid = unsafe { libc::fork() };
+    if pid < 0 {
+        anyhow::bail!("fork: {}", std::io::Error::last_os_error());
+    }
+    if pid == 0 {
+        let fd = rx.as_raw_fd();
+        let mut buf = [0u8; 1];
+        loop {
+            // SAFETY: a valid socket and a one-byte buffer.
+            let n = unsafe { libc::recv(fd, buf.as_mut_ptr().cast(), 1, 0) };
+            if n <= 0 || buf[0] == 0 {
+                // SAFETY: ends the child without running the parent's
+                // destructors.
+                unsafe { libc::_exit(0) };
+            }
+        }
+    }
+    drop(rx);
+    let on_cpu_ns = || -> anyhow::Result<u64> {
+        let text = std::fs::read_to_string(format!("/proc/{pid}/schedstat"))?;
+        Ok(text
+            .split_whitespace()
+            .next()
+            .ok_or_else(|| anyhow::anyhow!("empty schedstat"))?
+            .parse()?)
+    };
+    let n = (seconds * 10_000.0) as u64;
+    let t0 = monotonic_ns() + 1_000_000;
+    let measured = (|| -> anyhow::Result<f64> {
+        touchdown_replay::sleep_until(t0);
+        let cpu0 = on_cpu_ns()?;
+        let wall0 = monotonic_ns();
+        for i in 0..n {
+            touchdown_replay::sleep_until(t0 + i * 100_000);
+            tx.send(&[1])?;
+        }
+        let cpu = on_cpu_ns()? - cpu0;
+        Ok(100.0 * cpu as f64 / (monotonic_ns() - wall0) as f64)
+    })();
+    let _ = tx.send(&[0]);
+    drop(tx);
+    // SAFETY: reaping our own child.
+    unsafe { libc::waitpid(pid, std::ptr::null_mut(), 0) };
+    measured
+}
+
 /// Phase 1: the 10 kHz feed.
 fn feed_10khz(b: &mut Bench, seconds: f64, busy: bool, capture: bool) -> anyhow::Result<FeedRun> {
     let (mon, names) = b.monitor(1000, "danger_per_s = 1e6", "", busy, capture)?;
@@ -575,9 +633,15 @@ fn live(args: &LiveArgs) -> anyhow::Result<()> {
     );
     let floor = timer_floor(args.seconds.min(3.0))?;
     out.insert("timer_wakeup_lateness_at_10khz".into(), qj(&floor));
+    let cpu_floor = wakeup_cpu_floor(args.seconds.min(3.0))?;
+    out.insert(
+        "socket_wakeup_cpu_percent_at_10khz".into(),
+        cpu_floor.into(),
+    );
     if !args.json {
         println!("this machine:");
         row("timer wake-up lateness at 10 kHz", &floor);
+        println!("  a process that only wakes on a socket at 10 kHz: {cpu_floor:.1} % of one core");
     }
     for &busy in &modes {
         let mode = if busy { "busy-poll" } else { "blocking" };
