@@ -268,15 +268,21 @@ impl SimSource {
             && !self.awaiting_relevitation
             && self.ended.load(Ordering::Acquire)
         {
-            let ended = Arc::new(AtomicBool::new(false));
-            let spawned = spawn(
-                self.template.clone(),
-                self.opts,
-                self.produced.clone(),
-                ended.clone(),
-            );
-            self.next = Some((spawned, ended));
+            self.next = Some(self.spawn_pass());
         }
+    }
+
+    /// A new pass of the template simulation on its own thread, with its
+    /// own end flag.
+    fn spawn_pass(&self) -> (Spawned, Arc<AtomicBool>) {
+        let ended = Arc::new(AtomicBool::new(false));
+        let spawned = spawn(
+            self.template.clone(),
+            self.opts,
+            self.produced.clone(),
+            ended.clone(),
+        );
+        (spawned, ended)
     }
 
     /// Waits until the queue is full (or the simulation has ended, or
@@ -470,16 +476,7 @@ impl Source for SimSource {
         self.stop_worker();
         let ((rx, requests, worker, consumed), ended) = match self.next.take() {
             Some(next) => next,
-            None => {
-                let ended = Arc::new(AtomicBool::new(false));
-                let spawned = spawn(
-                    self.template.clone(),
-                    self.opts,
-                    self.produced.clone(),
-                    ended.clone(),
-                );
-                (spawned, ended)
-            }
+            None => self.spawn_pass(),
         };
         self.ended = ended;
         self.rx = rx;
