@@ -233,13 +233,7 @@ fn sim_json(
     notifications: u64,
     fs: f64,
 ) -> serde_json::Value {
-    let num = |v: f64| {
-        if v.is_finite() {
-            serde_json::json!(v)
-        } else {
-            serde_json::Value::Null
-        }
-    };
+    let num = json_num;
     serde_json::json!({
         "ran_dry": r.ran_dry,
         "ran_dry_relevitation": r.ran_dry_relevitation,
@@ -360,14 +354,18 @@ fn run_log(args: &ReplayArgs, log: &Path, ropts: ReplayOptions) -> Result<(), Fa
     Ok(())
 }
 
+/// A figure as JSON: a number, or null where it is not finite (no rate
+/// without samples, no jitter without pacing).
+fn json_num(v: f64) -> serde_json::Value {
+    if v.is_finite() {
+        serde_json::json!(v)
+    } else {
+        serde_json::Value::Null
+    }
+}
+
 fn to_json(r: &ReplayReport, fs: f64) -> serde_json::Value {
-    let num = |v: f64| {
-        if v.is_finite() {
-            serde_json::json!(v)
-        } else {
-            serde_json::Value::Null
-        }
-    };
+    let num = json_num;
     serde_json::json!({
         "fs_hz": fs,
         "sent": r.sent,
