@@ -49,26 +49,12 @@ impl Histogram {
     /// The `q` quantile (upper edge of its bucket, at most the maximum), ns;
     /// 0 when empty.
     pub fn quantile_ns(&self, q: f64) -> u64 {
-        if self.n == 0 {
-            return 0;
-        }
-        let want = ((self.n as f64 * q).ceil() as u64).clamp(1, self.n);
-        let mut acc = 0;
-        for (i, c) in self.buckets.iter().enumerate() {
-            acc += c;
-            if acc >= want {
-                if i == BUCKETS - 1 {
-                    break;
-                }
-                return ((i as u64 + 1) * BUCKET_NS).min(self.max_ns);
-            }
-        }
-        self.max_ns
+        self.quantiles_ns([q])[0]
     }
 
-    /// The quantiles `qs` (ascending) in one pass over the buckets, as
-    /// [`Histogram::quantile_ns`] gives them one at a time; the pass stops at
-    /// the bucket of the largest.
+    /// The quantiles `qs` (ascending), each the upper edge of its bucket (at
+    /// most the maximum), ns, in one pass over the buckets that stops at the
+    /// bucket of the largest; all 0 when empty.
     pub fn quantiles_ns<const N: usize>(&self, qs: [f64; N]) -> [u64; N] {
         let mut out = [0; N];
         if self.n == 0 {

@@ -100,8 +100,8 @@ pub mod event_id {
     pub const PEER_DEAD: usize = 4;
     /// Largest id in use. Kept small on purpose: a listener collects its
     /// events by sweeping one atomic counter per possible id on *every*
-    /// wake-up (256 of them at iceoryx2's default, a quarter of the
-    /// monitor's CPU at 10 kHz).
+    /// wake-up (256 of them at iceoryx2's default: 11 % of the monitor's
+    /// CPU at 10 kHz, measured with `perf record`).
     pub const MAX: usize = 4;
 }
 
