@@ -198,6 +198,8 @@ pub fn status_json(st: &Status) -> serde_json::Value {
                 "noise_floor": if b.noise_floor_per_s.is_finite() { json!(b.noise_floor_per_s) } else { json!(null) },
                 "channel_ok": b.flags & bf::CHANNEL_OK != 0,
                 "fault": b.flags & bf::FAULT_MASK,
+                "refusing": b.flags & bf::GLITCH_MASK,
+                "danger_held": b.flags & bf::DANGER_HELD != 0,
                 "vval_alert": b.flags & bf::VVAL_ALERT != 0,
                 "vval_danger": b.flags & bf::VVAL_DANGER != 0,
                 "vvala_alert": b.flags & bf::VVALA_ALERT != 0,
@@ -229,7 +231,10 @@ pub fn status_json(st: &Status) -> serde_json::Value {
         "resets": st.resets,
         "feed_losses": st.feed_losses,
         "timebase_errors": st.timebase_errors,
+        "measured_rate_hz": if st.measured_rate_hz.is_finite() { json!(st.measured_rate_hz) } else { json!(null) },
+        "sequence_restarts": st.sequence_restarts,
         "dropped_log_events": st.dropped_log_events,
+        "suppressed_log_events": st.suppressed_log_events,
         "decision_latency_us": {
             "count": st.decision_count,
             "p50": st.decision_p50_ns as f64 * 1e-3,
@@ -267,13 +272,18 @@ fn status_table(st: &Status) -> String {
         "samples {}  last seq {}  missing {}  faulty {}  alerts {}  dangers {}  trips {}  resets {}  feed losses {}",
         st.received, st.last_seq, st.missing, st.faults, st.alerts, st.dangers, st.trips, st.resets, st.feed_losses
     );
-    if st.timebase_errors > 0 {
-        let _ = writeln!(
-            s,
-            "WARNING: {} samples' acquisition times disagree with the configured fs_hz",
-            st.timebase_errors
-        );
-    }
+    let _ = writeln!(
+        s,
+        "measured rate {} Hz  rate checks failed {}  sequence restarts {}  log lines suppressed {}",
+        if st.measured_rate_hz.is_finite() {
+            format!("{:.1}", st.measured_rate_hz)
+        } else {
+            "-".into()
+        },
+        st.timebase_errors,
+        st.sequence_restarts,
+        st.suppressed_log_events
+    );
     if st.decision_count > 0 {
         let _ = writeln!(
             s,
@@ -302,10 +312,12 @@ fn status_table(st: &Status) -> String {
         } else {
             "-"
         };
-        let ch = if b.flags & bf::CHANNEL_OK != 0 {
-            "ok"
-        } else {
+        let ch = if b.flags & bf::CHANNEL_OK == 0 {
             "NOT OK"
+        } else if b.flags & bf::GLITCH_MASK != 0 {
+            "refusing"
+        } else {
+            "ok"
         };
         let _ = writeln!(
             s,

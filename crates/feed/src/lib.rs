@@ -147,6 +147,17 @@ pub enum FeedError {
         port: &'static str,
         detail: String,
     },
+    #[error(
+        "service {service:?} already has its {role}{holder}: one source per feed (a second \
+         {role} would interleave with the first); stop the other one first"
+    )]
+    InUse {
+        service: String,
+        /// "publisher", "notifier".
+        role: &'static str,
+        /// ", pid N" of the process holding it, when it can be told.
+        holder: String,
+    },
     #[error("{what} on service {service:?} failed: {detail}")]
     Io {
         service: String,
@@ -270,41 +281,46 @@ macro_rules! open_pubsub {
 
 /// The `samples` service (both sides): safe overflow off (the publisher
 /// chooses [`Backpressure`]), [`SAMPLE_BUFFER`] samples per subscriber, no
-/// history (a sample is only worth something in time), up to 4 publishers
-/// (a replay dies and its successor starts before the dead one is cleaned up)
-/// and 8 subscribers (the monitor and viewers).
+/// history (a sample is only worth something in time), **one publisher**
+/// (a second source, a stray replay beside the DAQ, is refused instead of
+/// interleaving its sequence with the first; [`SamplePublisher::new`]
+/// removes a dead predecessor first) and 8 subscribers (the monitor and
+/// viewers).
 pub fn open_samples(node: &Node<Ipc>, name: &str) -> Result<PubSub<Sample>, FeedError> {
     open_pubsub!(node, name, Sample, msg::SAMPLE_TYPE, |b| b
         .enable_safe_overflow(false)
         .subscriber_max_buffer_size(SAMPLE_BUFFER)
         .subscriber_max_borrowed_samples(4)
         .history_size(0)
-        .max_publishers(4)
+        .max_publishers(1)
         .max_subscribers(8)
         .max_nodes(16))
 }
 
 /// The `alerts` service (both sides): safe overflow on (a slow logger never
 /// holds up the monitor; it loses the oldest alerts instead), history of
-/// [`ALERT_HISTORY`] alerts for a late-joining logger.
+/// [`ALERT_HISTORY`] alerts for a late-joining logger, one publisher (the
+/// monitor).
 pub fn open_alerts(node: &Node<Ipc>, name: &str) -> Result<PubSub<Alert>, FeedError> {
     open_pubsub!(node, name, Alert, msg::ALERT_TYPE, |b| b
         .enable_safe_overflow(true)
         .subscriber_max_buffer_size(64)
         .history_size(ALERT_HISTORY)
-        .max_publishers(2)
+        .max_publishers(1)
         .max_subscribers(16)
         .max_nodes(32))
 }
 
 /// The `status` service (both sides): safe overflow on, history 1, so a
-/// `monitor status` that joins late gets the latest status at once.
+/// `monitor status` that joins late gets the latest status at once; one
+/// publisher: the one monitor of these services (a second monitor on the
+/// same names is refused at start, naming the first one's pid).
 pub fn open_status(node: &Node<Ipc>, name: &str) -> Result<PubSub<Status>, FeedError> {
     open_pubsub!(node, name, Status, msg::STATUS_TYPE, |b| b
         .enable_safe_overflow(true)
         .subscriber_max_buffer_size(4)
         .history_size(1)
-        .max_publishers(2)
+        .max_publishers(1)
         .max_subscribers(16)
         .max_nodes(32))
 }
@@ -322,13 +338,13 @@ pub fn open_commands(node: &Node<Ipc>, name: &str) -> Result<PubSub<Command>, Fe
         .max_nodes(32))
 }
 
-fn open_event(node: &Node<Ipc>, name: &str) -> Result<Event, FeedError> {
+fn open_event(node: &Node<Ipc>, name: &str, max_notifiers: usize) -> Result<Event, FeedError> {
     node.service_builder(&service_name(name)?)
         .event()
         .event_id_max_value(event_id::MAX)
         .notifier_dropped_event(EventId::new(event_id::PEER_DROPPED))
         .notifier_dead_event(EventId::new(event_id::PEER_DEAD))
-        .max_notifiers(16)
+        .max_notifiers(max_notifiers)
         .max_listeners(8)
         .max_nodes(32)
         .open_or_create()
@@ -351,14 +367,76 @@ fn open_event(node: &Node<Ipc>, name: &str) -> Result<Event, FeedError> {
 /// The `wake` event service (both sides): publishers of samples and
 /// commands notify it after each send; the monitor blocks on it.
 pub fn open_wake(node: &Node<Ipc>, name: &str) -> Result<Event, FeedError> {
-    open_event(node, name)
+    open_event(node, name, 16)
 }
 
 /// The `relevitate` event service (both sides). A controller waiting on it
 /// also gets [`event_id::PEER_DEAD`] / [`event_id::PEER_DROPPED`] when its
-/// monitor dies or exits: a protection channel that went away.
+/// monitor dies or exits: a protection channel that went away. One
+/// notifier: only the monitor may wake a controller to re-levitate.
 pub fn open_relevitate(node: &Node<Ipc>, name: &str) -> Result<Event, FeedError> {
-    open_event(node, name)
+    open_event(node, name, 1)
+}
+
+/// The pids of the processes whose nodes hold a publisher on `svc` (those
+/// iceoryx2 can tell).
+pub fn publisher_pids<T: std::fmt::Debug + ZeroCopySend>(svc: &PubSub<T>) -> Vec<i32> {
+    let mut pids = vec![];
+    svc.dynamic_config().list_publishers(|p| {
+        if let Ok(pid) = p.node_id.pid::<Ipc>() {
+            pids.push(pid.value());
+        }
+        CallbackProgression::Continue
+    });
+    pids
+}
+
+/// ", pid N" for an [`FeedError::InUse`] message.
+fn holder_of(pids: &[i32]) -> String {
+    match pids {
+        [] => String::new(),
+        [p] => format!(" (pid {p})"),
+        _ => format!(" (pids {pids:?})"),
+    }
+}
+
+/// Creates the one publisher a service admits. If it is taken, dead nodes
+/// are cleaned up once (a predecessor killed with SIGKILL still holds it)
+/// and it is tried again; a live holder is [`FeedError::InUse`], naming it.
+pub fn sole_publisher<T: std::fmt::Debug + ZeroCopySend>(
+    node: &Node<Ipc>,
+    svc: &PubSub<T>,
+    service: &str,
+    create: impl Fn(
+        &PubSub<T>,
+    )
+        -> Result<Publisher<Ipc, T, ()>, iceoryx2::port::publisher::PublisherCreateError>,
+) -> Result<Publisher<Ipc, T, ()>, FeedError> {
+    use iceoryx2::port::publisher::PublisherCreateError as E;
+    match create(svc) {
+        Ok(p) => return Ok(p),
+        Err(E::ExceedsMaxSupportedPublishers) => {}
+        Err(e) => {
+            return Err(FeedError::Port {
+                service: service.into(),
+                port: "publisher",
+                detail: format!("{e:?}"),
+            })
+        }
+    }
+    cleanup_dead_nodes(node);
+    create(svc).map_err(|e| match e {
+        E::ExceedsMaxSupportedPublishers => FeedError::InUse {
+            service: service.into(),
+            role: "publisher",
+            holder: holder_of(&publisher_pids(svc)),
+        },
+        e => FeedError::Port {
+            service: service.into(),
+            port: "publisher",
+            detail: format!("{e:?}"),
+        },
+    })
 }
 
 /// What a sample publisher does when a subscriber's buffer is full.
@@ -384,7 +462,8 @@ pub struct SamplePublisher {
 
 impl SamplePublisher {
     /// Opens (or creates) the sample and wake services and a publisher and
-    /// notifier on them.
+    /// notifier on them. The sample service admits one publisher: while
+    /// another live process publishes, this is [`FeedError::InUse`].
     pub fn new(
         node: &Node<Ipc>,
         names: &ServiceNames,
@@ -392,18 +471,15 @@ impl SamplePublisher {
     ) -> Result<Self, FeedError> {
         let samples = open_samples(node, &names.samples)?;
         let wake = open_wake(node, &names.wake)?;
-        let publisher = samples
-            .publisher_builder()
-            .backpressure_strategy(match backpressure {
-                Backpressure::Discard => BackpressureStrategy::DiscardData,
-                Backpressure::Block => BackpressureStrategy::RetryUntilDelivered,
-            })
-            .create()
-            .map_err(|e| FeedError::Port {
-                service: names.samples.clone(),
-                port: "publisher",
-                detail: format!("{e:?}"),
-            })?;
+        let strategy = match backpressure {
+            Backpressure::Discard => BackpressureStrategy::DiscardData,
+            Backpressure::Block => BackpressureStrategy::RetryUntilDelivered,
+        };
+        let publisher = sole_publisher(node, &samples, &names.samples, |svc| {
+            svc.publisher_builder()
+                .backpressure_strategy(strategy)
+                .create()
+        })?;
         let notifier = wake
             .notifier_builder()
             .default_event_id(EventId::new(event_id::SAMPLE))

@@ -17,7 +17,7 @@ pub const NAME_LEN: usize = 16;
 
 pub(crate) const SAMPLE_TYPE: &str = "touchdown::Sample/v1";
 pub(crate) const ALERT_TYPE: &str = "touchdown::Alert/v2";
-pub(crate) const STATUS_TYPE: &str = "touchdown::Status/v1";
+pub(crate) const STATUS_TYPE: &str = "touchdown::Status/v2";
 pub(crate) const COMMAND_TYPE: &str = "touchdown::Command/v1";
 
 /// Bits of [`Sample::flags`].
@@ -136,9 +136,15 @@ pub mod alert_kind {
     /// raised.
     pub const TRIP_INHIBITED: u32 = 13;
     /// The samples' acquisition times disagree with the configured sampling
-    /// rate (`value`: the rate they show, Hz; `setpoint`: the configured
-    /// one): Vval is scaled by the rate, so the figures are off.
+    /// rate by more than the tolerance (`value`: the rate they show, Hz;
+    /// `setpoint`: the configured one): Vval is scaled by the rate, so the
+    /// figures are off. The feed is not OK until the rate agrees again.
     pub const TIMEBASE: u32 = 14;
+    /// The sample sequence went back: the source restarted (a new time
+    /// base; the windows restart). `value`: the new sequence number;
+    /// `window`: restarts so far. Restarts that follow each other within
+    /// a second of samples make the feed not OK (two sources on one feed).
+    pub const SEQUENCE_RESTART: u32 = 15;
 
     pub fn name(k: u32) -> &'static str {
         match k {
@@ -156,6 +162,7 @@ pub mod alert_kind {
             UNINHIBITED => "uninhibited",
             TRIP_INHIBITED => "trip-inhibited",
             TIMEBASE => "timebase",
+            SEQUENCE_RESTART => "sequence-restart",
             _ => "?",
         }
     }
@@ -206,27 +213,66 @@ pub struct Alert {
     pub bearing_name: [u8; NAME_LEN],
 }
 
-/// Bits of [`BearingStatus::flags`].
+/// Bits of [`BearingStatus::flags`] and of [`Alert::fault`].
+///
+/// Two kinds of trouble are told apart:
+///
+/// * **Refused samples** (`GLITCH_*`, bits 16..24): a sample that is not a
+///   rotor position (non-finite, out of range, a spike, its plane missing)
+///   is refused: a missing slot that the next good sample bridges, so the
+///   figures go on. A channel that refuses now and then stays **OK** and
+///   keeps its vote; the bits say what was refused within the last window.
+/// * **Not OK** (`FAULT_*`, bits 8..16): a sustained fault. Too many refused
+///   samples (more than `channel.bad_fraction` of the window, or
+///   `channel.bad_run_samples` in a row: then the kinds refused are set as
+///   `FAULT_*` bits), a flat-lined sensor, a lost or interrupted feed, a feed
+///   at the wrong rate, or a sequence that keeps restarting. A not-OK
+///   channel leaves the vote unless it was in danger when it faulted (it then
+///   keeps its danger vote until reset) or the fault action is fail-safe.
 pub mod bearing_flags {
     pub const VVAL_ALERT: u32 = 1 << 0;
     pub const VVAL_DANGER: u32 = 1 << 1;
     pub const VVALA_ALERT: u32 = 1 << 2;
     pub const VVALA_DANGER: u32 = 1 << 3;
-    /// The channel is OK (no fault bit set).
+    /// The channel is OK (no `FAULT_*` bit set).
     pub const CHANNEL_OK: u32 = 1 << 4;
     /// The sliding window spans `n` slots.
     pub const WINDOW_FULL: u32 = 1 << 5;
-    /// Fault: NaN or infinite coordinate.
+    /// The bearing keeps its danger vote while its channel is not OK: it was
+    /// in danger when the channel faulted (cleared by reset).
+    pub const DANGER_HELD: u32 = 1 << 6;
+    /// Not OK: sustained non-finite coordinates.
     pub const FAULT_NON_FINITE: u32 = 1 << 8;
-    /// Fault: coordinate beyond the configured multiple of the clearance.
+    /// Not OK: sustained coordinates beyond the configured multiple of the
+    /// clearance.
     pub const FAULT_RANGE: u32 = 1 << 9;
-    /// Fault: the sensor is flat-lined (identical samples for too long).
+    /// Not OK: the sensor is flat-lined (identical samples for too long).
     pub const FAULT_FLATLINE: u32 = 1 << 10;
-    /// Fault: feed interruption (gap longer than the window) or lost feed.
+    /// Not OK: feed interruption (gap longer than the window) or lost feed.
     pub const FAULT_FEED: u32 = 1 << 11;
-    /// Fault: the plane is not in the samples (`planes` too small).
+    /// Not OK: the plane is not in the samples (`planes` too small).
     pub const FAULT_MISSING_PLANE: u32 = 1 << 12;
+    /// Not OK: sustained spikes (steps faster than
+    /// `channel.spike_clearances_per_sample`).
+    pub const FAULT_SPIKE: u32 = 1 << 13;
+    /// Not OK: the feed's rate, measured from its acquisition times,
+    /// disagrees with `fs_hz` by more than `channel.rate_tolerance`.
+    pub const FAULT_RATE: u32 = 1 << 14;
+    /// Not OK: the sample sequence keeps restarting (two sources, or a
+    /// source that resets its counter).
+    pub const FAULT_SEQUENCE: u32 = 1 << 15;
+    /// All not-OK bits.
     pub const FAULT_MASK: u32 = 0xff << 8;
+    /// Refused within the last window (channel still OK): non-finite.
+    pub const GLITCH_NON_FINITE: u32 = FAULT_NON_FINITE << 8;
+    /// Refused within the last window: out of range.
+    pub const GLITCH_RANGE: u32 = FAULT_RANGE << 8;
+    /// Refused within the last window: plane missing.
+    pub const GLITCH_MISSING_PLANE: u32 = FAULT_MISSING_PLANE << 8;
+    /// Refused within the last window: a spike.
+    pub const GLITCH_SPIKE: u32 = FAULT_SPIKE << 8;
+    /// All refused-sample bits.
+    pub const GLITCH_MASK: u32 = 0xff << 16;
 }
 
 /// One bearing's part of the status.
@@ -274,7 +320,7 @@ pub mod status_flags {
 /// The monitor's periodic state.
 #[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
 #[repr(C)]
-#[type_name("touchdown::Status/v1")]
+#[type_name("touchdown::Status/v2")]
 pub struct Status {
     /// Status messages sent by this monitor (+1 each).
     pub count: u64,
@@ -298,8 +344,17 @@ pub struct Status {
     pub resets: u64,
     /// Feed-lost episodes.
     pub feed_losses: u64,
-    /// Samples whose acquisition time disagrees with the configured rate.
+    /// Rate checks (every 10 ms of samples, over the last 40 ms) whose
+    /// measured rate disagreed with `fs_hz` beyond the tolerance.
     pub timebase_errors: u64,
+    /// The feed's rate measured from its acquisition times over the last
+    /// 40 ms of samples, Hz (NaN before there is one).
+    pub measured_rate_hz: f64,
+    /// Times the sample sequence went back (a source restarted).
+    pub sequence_restarts: u64,
+    /// Event-log lines not printed because their kind came faster than the
+    /// log's rate limit (counted per kind in the log itself).
+    pub suppressed_log_events: u64,
     /// Items dropped because the capture or event-log queue was full.
     pub dropped_log_events: u64,
     /// Sample send -> monitor decision latency since start, ns: median,
@@ -418,6 +473,9 @@ impl Status {
             resets: 0,
             feed_losses: 0,
             timebase_errors: 0,
+            measured_rate_hz: f64::NAN,
+            sequence_restarts: 0,
+            suppressed_log_events: 0,
             dropped_log_events: 0,
             decision_p50_ns: 0,
             decision_p99_ns: 0,

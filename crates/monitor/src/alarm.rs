@@ -8,22 +8,44 @@
 //! before it counts), latching until reset, or non-latching with hysteresis.
 //! Across bearings: the danger **vote** (k of N bearings) makes the **trip**,
 //! and the trip raises relevitate (unless inhibited). The first alarm raised
-//! since the last reset is the **first-out**.
+//! since the last reset is the **first-out**. Every trip names its cause:
+//! bearing, figure, value and setpoint (also a trip raised later, by
+//! uninhibit).
 //!
 //! The Vval setpoint test is done on the exact fixed-point window sum
 //! (`dval >= threshold`, [`LiveSeverity::vval_threshold`]), so the monitor
 //! trips on exactly the sample where the offline engine's sliding Vval first
 //! reaches the setpoint; no per-sample float conversion is involved.
 //!
-//! **Channel OK** (per bearing): a non-finite coordinate, a position more than
-//! `range_clearances` clearances from the centre, a flat-lined sensor, a feed
-//! interruption (a sequence gap longer than the window, DESIGN section 2:
-//! the window restarts and stays not-OK until it has refilled), or a lost
-//! feed (watchdog) make the channel not OK. Refused samples (non-finite, out
-//! of range) never enter a sum: the next good sample bridges the gap as
-//! DESIGN section 2 prescribes. A not-OK channel leaves the vote (so a broken
-//! sensor cannot trip relevitate on its own) unless the fault action is
-//! fail-safe ([`FaultAction::Relevitate`]), where it votes danger.
+//! ## Failing towards protection
+//!
+//! The monitor exists for the moment a drop turns violent, which is also
+//! when probes glitch. So:
+//!
+//! * A **refused sample** (not finite, out of range, a spike, its plane
+//!   missing; [`channel`]) is a missing slot that the next good sample
+//!   bridges, and the figures go on. The channel stays OK and in the vote.
+//!   While the window has such holes, the sliding Vval decided on is the
+//!   larger of the exact window sum and an estimate from its intact
+//!   segments ([`intact`]): bridging alone under-reads by the sensor noise
+//!   of the missing segments, which delays a trip near a setpoint.
+//! * A channel goes **not OK** only on a sustained fault: too many refused
+//!   samples (a fraction of the window, or a run), a flat line, a lost or
+//!   interrupted feed, a feed at the wrong rate ([`rate`]), or a sequence
+//!   that keeps restarting (two sources on one feed).
+//! * A not-OK channel leaves the vote (API 670's "not OK": a broken sensor
+//!   must not trip the machine on its own) **unless it is in danger**: a
+//!   bearing whose danger level is active while its channel is not OK keeps
+//!   its danger vote until reset (held), since the danger was computed from
+//!   samples that were good. With the fail-safe fault action
+//!   ([`FaultAction::Relevitate`]) a not-OK channel votes danger. A feed at
+//!   the wrong rate, or whose sequence keeps restarting, votes danger
+//!   whatever the fault action ([`WRONG_FIGURES`]): its figures are wrong
+//!   on every bearing at once, not missing.
+//! * A reset clears only what is no longer present: a level whose channel
+//!   is not OK (its condition cannot be evaluated) is cleared, so a reset
+//!   while the feed is lost raises nothing until the next feed shows real
+//!   danger.
 //!
 //! **Arming**: alarms are evaluated only while armed. Arming restarts the
 //! running Vvala and the sliding window (the arming sample is the event's
@@ -31,10 +53,20 @@
 //!
 //! **Inhibit** (bypass): everything is evaluated and reported, the trip is
 //! recorded, but relevitate is not raised ([`alert_kind::TRIP_INHIBITED`]).
-//! Lifting the inhibit while the trip stands raises relevitate then: the
-//! danger condition is latched and was never acted on.
+//! Lifting the inhibit while the trip stands raises relevitate then, with
+//! the trip's cause: the danger condition is latched and was never acted on.
 
-use crate::config::{Arming, FaultAction, FigureSetpoints, MonitorConfig};
+mod channel;
+mod intact;
+pub mod rate;
+mod setpoint;
+
+use crate::config::{Arming, FaultAction, MonitorConfig};
+use channel::ChannelHealth;
+use intact::IntactWindow;
+use rate::{RateChange, RateCheck};
+use setpoint::FigureAlarms;
+pub use setpoint::{Level, Transition};
 use touchdown_feed::{
     alert_kind, bearing_flags as bf, figure, level, status_flags, BearingStatus, Sample, Status,
     MAX_PLANES,
@@ -43,11 +75,9 @@ use touchdown_severity::{noise_floor_per_s, FixedRadii, LiveSeverity, NoiseEstim
 
 pub use touchdown_feed::alert_kind::TRIP_INHIBITED;
 
-/// Consecutive samples whose acquisition time disagrees with the configured
-/// rate before it is reported.
-pub const TIMEBASE_RUN: u32 = 100;
-/// Relative disagreement of a sample interval that counts.
-pub const TIMEBASE_TOLERANCE: f64 = 0.05;
+/// Feed faults that make every figure wrong rather than missing: they vote
+/// danger whatever the fault action.
+pub const WRONG_FIGURES: u32 = bf::FAULT_RATE | bf::FAULT_SEQUENCE;
 
 /// `u32::MAX`: not about one bearing.
 pub const NO_BEARING: u32 = u32::MAX;
@@ -149,114 +179,17 @@ impl Outcome {
     }
 }
 
-/// What a [`Level`] did on one value.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Transition {
-    None,
-    Raised,
-    Cleared,
-}
-
-/// One setpoint with its delay and latching/hysteresis, over values of type
-/// `T` (exact [`FixedRadii`] window sums for Vval, `f64` 1/s for Vvala).
-#[derive(Debug, Clone, Copy)]
-pub struct Level<T> {
-    /// Raised at `value >= set` held for `delay + 1` consecutive samples.
-    set: T,
-    /// Non-latching: cleared at `value < clear` (setpoint minus hysteresis).
-    clear: T,
-    delay: u32,
-    run: u32,
-    active: bool,
-}
-
-impl<T: PartialOrd + Copy> Level<T> {
-    pub fn new(set: T, clear: T, delay: u32) -> Self {
-        Level {
-            set,
-            clear,
-            delay,
-            run: 0,
-            active: false,
-        }
-    }
-
-    pub fn is_active(&self) -> bool {
-        self.active
-    }
-
-    /// Evaluates one sample's value.
-    #[inline]
-    pub fn update(&mut self, value: T, latching: bool) -> Transition {
-        if value >= self.set {
-            self.run = self.run.saturating_add(1);
-        } else {
-            self.run = 0;
-        }
-        if !self.active {
-            if self.run > self.delay {
-                self.active = true;
-                return Transition::Raised;
-            }
-        } else if !latching && value < self.clear {
-            self.active = false;
-            return Transition::Cleared;
-        }
-        Transition::None
-    }
-
-    /// Reset: a latched alarm clears unless its condition still holds (above
-    /// the setpoint for longer than the delay).
-    pub fn reset(&mut self) -> Transition {
-        if self.active && self.run <= self.delay {
-            self.active = false;
-            return Transition::Cleared;
-        }
-        Transition::None
-    }
-
-    /// Forgets the consecutive-sample count (a new event).
-    pub fn restart_delay(&mut self) {
-        self.run = 0;
-    }
-}
-
-/// Alert and danger levels of one figure, with their setpoints in 1/s.
-#[derive(Debug, Clone, Copy)]
-struct FigureAlarms<T> {
-    levels: [Option<Level<T>>; 2],
-    setpoints: [f64; 2],
-}
-
-impl<T: PartialOrd + Copy> FigureAlarms<T> {
-    fn new(s: &FigureSetpoints, conv: impl Fn(f64) -> T) -> Self {
-        let mk = |sp: f64| Level::new(conv(sp), conv(sp - s.hysteresis_per_s), s.delay_samples);
-        FigureAlarms {
-            levels: [s.alert_per_s.map(mk), Some(mk(s.danger_per_s))],
-            setpoints: [s.alert_per_s.unwrap_or(f64::NAN), s.danger_per_s],
-        }
-    }
-
-    fn danger(&self) -> bool {
-        self.levels[1].is_some_and(|l| l.is_active())
-    }
-
-    fn alert(&self) -> bool {
-        self.levels[0].is_some_and(|l| l.is_active())
-    }
-}
-
 #[derive(Debug, Clone)]
 struct BearingState {
     plane: usize,
-    range_m2: f64,
     engine: LiveSeverity,
     vval: FigureAlarms<FixedRadii>,
     vvala: Option<FigureAlarms<f64>>,
-    fault: u32,
-    good_run: u64,
-    flat_run: u64,
-    last_xy: Option<[f64; 2]>,
+    channel: ChannelHealth,
+    /// The window's intact segments, for the figure of a window with holes.
+    intact: IntactWindow,
+    /// Danger vote held while the channel is not OK (until reset).
+    held: bool,
     faults: u64,
     missing: u64,
     interruptions: u64,
@@ -272,11 +205,61 @@ struct BearingState {
 }
 
 impl BearingState {
-    fn ok(&self) -> bool {
-        self.fault == 0
-    }
     fn danger(&self) -> bool {
         self.vval.danger() || self.vvala.as_ref().is_some_and(|f| f.danger())
+    }
+
+    /// The bearing's danger figure now, as the cause of a trip: figure,
+    /// value (1/s), setpoint (1/s), window (segments).
+    fn danger_figure(&self) -> (u32, f64, f64, u64) {
+        match &self.vvala {
+            Some(f) if !self.vval.danger() && f.danger() => (
+                figure::VVALA,
+                self.engine.vvala_per_s(),
+                f.setpoints[1],
+                self.engine.segments(),
+            ),
+            _ => (
+                figure::VVAL,
+                self.engine.vval_of(self.dval),
+                self.vval.setpoints[1],
+                self.engine.window(),
+            ),
+        }
+    }
+
+    fn for_each_level(&mut self, mut f: impl FnMut(u32, usize, &mut dyn LevelOps)) {
+        for (li, l) in self.vval.levels.iter_mut().enumerate() {
+            if let Some(l) = l {
+                f(figure::VVAL, li, l);
+            }
+        }
+        if let Some(fa) = self.vvala.as_mut() {
+            for (li, l) in fa.levels.iter_mut().enumerate() {
+                if let Some(l) = l {
+                    f(figure::VVALA, li, l);
+                }
+            }
+        }
+    }
+}
+
+/// What a reset and a restart do to a level, whatever its value type.
+trait LevelOps {
+    fn reset(&mut self) -> Transition;
+    fn clear(&mut self) -> Transition;
+    fn restart_delay(&mut self);
+}
+
+impl<T: PartialOrd + Copy> LevelOps for Level<T> {
+    fn reset(&mut self) -> Transition {
+        Level::reset(self)
+    }
+    fn clear(&mut self) -> Transition {
+        Level::clear(self)
+    }
+    fn restart_delay(&mut self) {
+        Level::restart_delay(self)
     }
 }
 
@@ -296,21 +279,34 @@ pub struct AlarmLogic {
     votes: usize,
     arming: Arming,
     fault_action: FaultAction,
-    flatline_samples: u64,
-    flatline_tol_m: f64,
-    ok_after: u64,
     watchdog_ns: u64,
     window: u64,
     armed: bool,
     inhibited: bool,
     tripped: bool,
     trip_notified: bool,
+    /// What made the standing trip (re-sent when uninhibit acts on it).
+    trip_cause: Option<AlarmEvent>,
     first_out: Option<(u32, u32, u32)>,
     last_seq: Option<u64>,
     last_t_s: f64,
     last_rx_ns: u64,
+    /// The time of the last tick, ns.
+    tick_ns: u64,
     feed_seen: bool,
     feed_lost: bool,
+    /// Not-OK bits of the feed as a whole (lost, rate, sequence), on every
+    /// bearing.
+    feed_fault: u32,
+    rate: RateCheck,
+    sequence_restarts: u64,
+    /// Samples since the last sequence restart.
+    since_restart: u64,
+    /// Samples without a restart that end a sequence fault: a second of
+    /// samples.
+    restart_quiet: u64,
+    /// Channel state (not-OK and refused bits) last reported per bearing.
+    reported: [u32; MAX_PLANES],
     received: u64,
     missing: u64,
     faults: u64,
@@ -320,14 +316,12 @@ pub struct AlarmLogic {
     resets: u64,
     feed_losses: u64,
     fs_hz: f64,
-    timebase_run: u32,
-    timebase_errors: u64,
-    timebase_reported: bool,
     out: Outcome,
 }
 
 impl AlarmLogic {
-    /// Builds the engines (the only allocation: one window ring per bearing).
+    /// Builds the engines (the only allocations: a window ring and a
+    /// verdict ring per bearing).
     pub fn new(cfg: &MonitorConfig) -> Result<Self, EngineError> {
         let mut bearings = Vec::with_capacity(cfg.bearings.len());
         for b in &cfg.bearings {
@@ -339,17 +333,14 @@ impl AlarmLogic {
             })?;
             let vval = FigureAlarms::new(&cfg.vval, |sp| engine.vval_threshold(sp.max(0.0)));
             let vvala = cfg.vvala.as_ref().map(|s| FigureAlarms::new(s, |sp| sp));
-            let range = cfg.channel.range_clearances * b.clearance_m;
             bearings.push(BearingState {
                 plane: b.plane,
-                range_m2: range * range,
                 engine,
                 vval,
                 vvala,
-                fault: 0,
-                good_run: 0,
-                flat_run: 0,
-                last_xy: None,
+                channel: ChannelHealth::new(&cfg.channel, b.clearance_m, cfg.window),
+                intact: IntactWindow::new(cfg.window),
+                held: false,
                 faults: 0,
                 missing: 0,
                 interruptions: 0,
@@ -368,21 +359,26 @@ impl AlarmLogic {
             votes: cfg.votes,
             arming: cfg.arming,
             fault_action: cfg.fault_action,
-            flatline_samples: cfg.channel.flatline_samples,
-            flatline_tol_m: cfg.channel.flatline_tolerance_m,
-            ok_after: cfg.channel.ok_after_samples,
             watchdog_ns: (cfg.channel.watchdog_ms * 1e6) as u64,
             window: cfg.window,
             armed: cfg.arming == Arming::Always,
             inhibited: cfg.inhibit,
             tripped: false,
             trip_notified: false,
+            trip_cause: None,
             first_out: None,
             last_seq: None,
             last_t_s: f64::NAN,
             last_rx_ns: 0,
+            tick_ns: 0,
             feed_seen: false,
             feed_lost: false,
+            feed_fault: 0,
+            rate: RateCheck::new(cfg.fs_hz, cfg.channel.rate_tolerance),
+            sequence_restarts: 0,
+            since_restart: u64::MAX,
+            restart_quiet: (cfg.fs_hz.ceil() as u64).max(1),
+            reported: [0; MAX_PLANES],
             received: 0,
             missing: 0,
             faults: 0,
@@ -392,9 +388,6 @@ impl AlarmLogic {
             resets: 0,
             feed_losses: 0,
             fs_hz: cfg.fs_hz,
-            timebase_run: 0,
-            timebase_errors: 0,
-            timebase_reported: false,
             out: Outcome::new(),
         })
     }
@@ -408,9 +401,10 @@ impl AlarmLogic {
     pub fn is_feed_lost(&self) -> bool {
         self.feed_lost
     }
-    /// Fault bits of bearing `b`.
+    /// Not-OK bits (`FAULT_*`) of bearing `b`: its channel's own and the
+    /// feed's.
     pub fn channel_fault(&self, b: usize) -> u32 {
-        self.bearings.get(b).map_or(0, |s| s.fault)
+        self.bearings.get(b).map_or(0, |s| self.fault_of(s))
     }
     /// Sliding Vval of bearing `b`, 1/s.
     pub fn vval_per_s(&self, b: usize) -> f64 {
@@ -445,6 +439,11 @@ impl AlarmLogic {
         self.first_out
     }
 
+    fn fault_of(&self, b: &BearingState) -> u32 {
+        let own_feed = if b.refilling { bf::FAULT_FEED } else { 0 };
+        b.channel.fault() | own_feed | self.feed_fault
+    }
+
     fn begin(&mut self) {
         self.out.clear();
     }
@@ -452,20 +451,12 @@ impl AlarmLogic {
     fn arm_engines(&mut self) {
         for b in &mut self.bearings {
             b.engine.arm();
-            b.last_xy = None;
-            b.flat_run = 0;
+            b.intact.restart();
             b.dval = FixedRadii::ZERO;
             b.dval_max = FixedRadii::ZERO;
             b.window_full = false;
             b.refilling = false;
-            for l in b.vval.levels.iter_mut().flatten() {
-                l.restart_delay();
-            }
-            if let Some(f) = &mut b.vvala {
-                for l in f.levels.iter_mut().flatten() {
-                    l.restart_delay();
-                }
-            }
+            b.for_each_level(|_, _, l| l.restart_delay());
         }
     }
 
@@ -490,288 +481,327 @@ impl AlarmLogic {
         self.received += 1;
         self.last_rx_ns = now_ns;
         self.feed_seen = true;
-        let before: [u32; MAX_PLANES] = core::array::from_fn(|i| self.fault_of(i));
-        let mut new_epoch = false;
-        if let Some(last) = self.last_seq {
-            if s.seq <= last {
-                // A sequence that does not increase is a new source (a
-                // restarted replay or DAQ): a new time base.
-                new_epoch = true;
-            } else {
-                self.missing += s.seq - last - 1;
-            }
-        }
-        if self.feed_lost || new_epoch {
+        self.sequence(s);
+        if self.feed_lost {
             self.feed_lost = false;
+            self.feed_fault &= !bf::FAULT_FEED;
             let mut e = AlarmEvent::new(alert_kind::FEED_RESTORED);
             e.figure = figure::FEED;
             self.out.push(e);
         }
-        if new_epoch {
-            self.arm_engines();
-            self.timebase_run = 0;
-            self.timebase_reported = false;
-        } else if let Some(last) = self.last_seq {
-            self.check_timebase(s, last);
-        }
-        // A sample lifts the watchdog's feed fault (not that of a window
-        // still refilling after an interruption).
-        for b in &mut self.bearings {
-            if !b.refilling {
-                b.fault &= !bf::FAULT_FEED;
+        match self.rate.push(s.seq, s.t_s) {
+            RateChange::Faulted => {
+                self.feed_fault |= bf::FAULT_RATE;
+                let mut e = AlarmEvent::new(alert_kind::TIMEBASE);
+                e.figure = figure::FEED;
+                e.value = self.rate.measured_hz;
+                e.setpoint = self.fs_hz;
+                self.out.push(e);
             }
+            RateChange::Restored => self.feed_fault &= !bf::FAULT_RATE,
+            RateChange::None => {}
         }
         self.last_seq = Some(s.seq);
         self.last_t_s = s.t_s;
         if self.arming == Arming::AmbOff {
             self.set_armed(!s.amb_on());
         }
-        let latching = self.latching;
-        let armed = self.armed;
-        let window = self.window;
-        let amb_on = s.amb_on();
-        let (flat_n, tol, ok_after) = (self.flatline_samples, self.flatline_tol_m, self.ok_after);
         let mut any_refused = false;
         let mut deciding: Option<AlarmEvent> = None;
-        for (bi, b) in self.bearings.iter_mut().enumerate() {
-            if b.plane >= s.planes as usize {
-                b.fault |= bf::FAULT_MISSING_PLANE;
-                any_refused = true;
-                continue;
-            }
-            b.fault &= !bf::FAULT_MISSING_PLANE;
-            let [x, y] = s.xy_m[b.plane];
-            let refused = if !(x.is_finite() && y.is_finite()) {
-                Some(bf::FAULT_NON_FINITE)
-            } else if x * x + y * y > b.range_m2 {
-                Some(bf::FAULT_RANGE)
-            } else {
-                None
-            };
-            let update = match refused {
-                Some(bit) => Err(bit),
-                None => b.engine.push(s.seq, x, y).map_err(|_| bf::FAULT_RANGE),
-            };
-            let u = match update {
-                Err(bit) => {
-                    b.noise.gap();
-                    b.fault |= bit;
-                    b.good_run = 0;
-                    b.faults += 1;
-                    any_refused = true;
-                    continue;
+        for bi in 0..self.bearings.len() {
+            match self.bearing_sample(bi, s) {
+                Some(raise) => {
+                    deciding = deciding.or(raise);
                 }
-                Ok(u) => u,
-            };
-            b.good_run += 1;
-            if b.good_run >= ok_after {
-                b.fault &= !(bf::FAULT_NON_FINITE | bf::FAULT_RANGE);
-            }
-            if amb_on {
-                if !matches!(u.step, Step::Segment { missing: 0, .. }) {
-                    b.noise.gap();
-                }
-                b.noise.push(x, y);
-            }
-            match u.step {
-                Step::Segment { missing, .. } => b.missing += missing,
-                Step::Interrupted { missing } => {
-                    b.missing += missing;
-                    b.interruptions += 1;
-                    b.refilling = true;
-                }
-                Step::Start => {}
-            }
-            b.window_full = u.window_full;
-            if u.window_full && b.refilling {
-                // Refilled: the sliding Vval is whole again.
-                b.refilling = false;
-                b.fault &= !bf::FAULT_FEED;
-            }
-            if b.refilling {
-                // The window restarted after an interruption: until it has
-                // refilled, the sliding Vval under-reads.
-                b.fault |= bf::FAULT_FEED;
-            }
-            if let Some([lx, ly]) = b.last_xy {
-                if (x - lx).abs() <= tol && (y - ly).abs() <= tol {
-                    b.flat_run += 1;
-                } else {
-                    b.flat_run = 0;
-                }
-            }
-            b.last_xy = Some([x, y]);
-            if flat_n > 0 && b.flat_run >= flat_n {
-                b.fault |= bf::FAULT_FLATLINE;
-            } else {
-                b.fault &= !bf::FAULT_FLATLINE;
-            }
-            b.dval = u.dval;
-            if u.dval > b.dval_max {
-                b.dval_max = u.dval;
-            }
-            if !armed {
-                continue;
-            }
-            // Vval levels, on the exact window sum.
-            for li in 0..2 {
-                let Some(l) = b.vval.levels[li].as_mut() else {
-                    continue;
-                };
-                let t = l.update(u.dval, latching);
-                if t != Transition::None {
-                    let mut e = transition_event(t, bi, figure::VVAL, li);
-                    e.value = b.engine.vval_of(u.dval);
-                    e.setpoint = b.vval.setpoints[li];
-                    e.window = window;
-                    note(
-                        &mut self.first_out,
-                        &mut self.alerts,
-                        &mut self.dangers,
-                        &mut e,
-                        &mut deciding,
-                    );
-                    self.out.push(e);
-                }
-            }
-            if let Some(fa) = b.vvala.as_mut() {
-                let segs = b.engine.segments();
-                // Vvala over less than one window is not yet a figure (a
-                // single segment would be a rate of its own).
-                if segs >= window {
-                    let vvala = b.engine.vvala_per_s();
-                    for li in 0..2 {
-                        let Some(l) = fa.levels[li].as_mut() else {
-                            continue;
-                        };
-                        let t = l.update(vvala, latching);
-                        if t != Transition::None {
-                            let mut e = transition_event(t, bi, figure::VVALA, li);
-                            e.value = vvala;
-                            e.setpoint = fa.setpoints[li];
-                            e.window = segs;
-                            note(
-                                &mut self.first_out,
-                                &mut self.alerts,
-                                &mut self.dangers,
-                                &mut e,
-                                &mut deciding,
-                            );
-                            self.out.push(e);
-                        }
-                    }
-                }
+                None => any_refused = true,
             }
         }
         if any_refused {
             self.faults += 1;
         }
-        self.channel_events(&before, s);
+        self.hold_dangers();
+        self.channel_events(Some(s));
         self.vote(deciding);
         &self.out
     }
 
-    /// Compares the acquisition-time step with `slots / fs`; reports a
-    /// sustained disagreement once per feed epoch (a source with no time
-    /// base, NaN or constant times, is not checked).
-    fn check_timebase(&mut self, s: &Sample, last_seq: u64) {
-        let dt = s.t_s - self.last_t_s;
-        if !dt.is_finite() || dt == 0.0 {
+    /// The sequence number: gaps are counted; one that does not increase
+    /// is a restarted source (a new time base: the windows restart).
+    /// Restarts less than a second of samples apart are two sources on one
+    /// feed (or a source that keeps resetting): the feed is not OK.
+    fn sequence(&mut self, s: &Sample) {
+        let Some(last) = self.last_seq else {
+            return;
+        };
+        if s.seq > last {
+            self.missing += s.seq - last - 1;
+            self.since_restart = self.since_restart.saturating_add(1);
+            if self.feed_fault & bf::FAULT_SEQUENCE != 0 && self.since_restart >= self.restart_quiet
+            {
+                self.feed_fault &= !bf::FAULT_SEQUENCE;
+            }
             return;
         }
-        let slots = (s.seq - last_seq) as f64;
-        let expect = slots / self.fs_hz;
-        if (dt - expect).abs() > TIMEBASE_TOLERANCE * expect {
-            self.timebase_errors += 1;
-            self.timebase_run += 1;
-            if self.timebase_run >= TIMEBASE_RUN && !self.timebase_reported {
-                self.timebase_reported = true;
-                let mut e = AlarmEvent::new(alert_kind::TIMEBASE);
-                e.figure = figure::FEED;
-                e.value = slots / dt;
-                e.setpoint = self.fs_hz;
-                self.out.push(e);
-            }
+        self.sequence_restarts += 1;
+        if self.since_restart < self.restart_quiet {
+            // A storm: reported once, as the feed's fault.
+            self.feed_fault |= bf::FAULT_SEQUENCE;
         } else {
-            self.timebase_run = 0;
+            let mut e = AlarmEvent::new(alert_kind::SEQUENCE_RESTART);
+            e.figure = figure::FEED;
+            e.value = s.seq as f64;
+            e.setpoint = last as f64;
+            e.window = self.sequence_restarts;
+            self.out.push(e);
+        }
+        self.since_restart = 0;
+        self.arm_engines();
+        self.rate.restart();
+        for b in &mut self.bearings {
+            b.channel.restart();
         }
     }
 
-    fn fault_of(&self, b: usize) -> u32 {
-        self.bearings.get(b).map_or(0, |s| s.fault)
+    /// One bearing's part of a sample: the channel's verdict, the window,
+    /// the levels. Returns `None` if the sample was refused, else the
+    /// danger raise it made, if any.
+    #[inline]
+    fn bearing_sample(&mut self, bi: usize, s: &Sample) -> Option<Option<AlarmEvent>> {
+        let (latching, armed, window) = (self.latching, self.armed, self.window);
+        let b = &mut self.bearings[bi];
+        let xy = (b.plane < s.planes as usize).then(|| s.xy_m[b.plane]);
+        let judged = b.channel.judge(s.seq, xy).and_then(|[x, y]| {
+            b.engine
+                .push(s.seq, x, y)
+                .map(|u| (u, [x, y]))
+                .map_err(|_| bf::FAULT_RANGE)
+        });
+        let (u, xy) = match judged {
+            Err(kind) => {
+                b.noise.gap();
+                b.channel.refused(kind);
+                b.faults += 1;
+                return None;
+            }
+            Ok(v) => v,
+        };
+        b.channel.accepted(s.seq, xy);
+        if s.amb_on() {
+            if !matches!(u.step, Step::Segment { missing: 0, .. }) {
+                b.noise.gap();
+            }
+            b.noise.push(xy[0], xy[1]);
+        }
+        match u.step {
+            Step::Segment { missing, length } => {
+                b.missing += missing;
+                b.intact.record(missing, length);
+            }
+            Step::Interrupted { missing } => {
+                b.missing += missing;
+                b.interruptions += 1;
+                b.refilling = true;
+                b.intact.restart();
+                b.intact.start();
+            }
+            Step::Start => b.intact.start(),
+        }
+        b.window_full = u.window_full;
+        if u.window_full {
+            // Refilled: the sliding Vval is whole again.
+            b.refilling = false;
+        }
+        // The exact window sum, or with holes in the window the estimate
+        // from its intact segments if larger.
+        let dval = b.intact.decide(u.dval);
+        b.dval = dval;
+        if dval > b.dval_max {
+            b.dval_max = dval;
+        }
+        if !armed {
+            return Some(None);
+        }
+        // Transitions of the Vval levels (on the exact window sum), then of
+        // the Vvala levels.
+        let mut changed: [Option<AlarmEvent>; 4] = [None; 4];
+        let vval = b.engine.vval_of(dval);
+        for (li, slot) in changed[..2].iter_mut().enumerate() {
+            let Some(l) = b.vval.levels[li].as_mut() else {
+                continue;
+            };
+            let t = l.update(dval, latching);
+            if t != Transition::None {
+                let mut e = transition_event(t, bi, figure::VVAL, li);
+                e.value = vval;
+                e.setpoint = b.vval.setpoints[li];
+                e.window = window;
+                *slot = Some(e);
+            }
+        }
+        let segs = b.engine.segments();
+        // Vvala over less than one window is not yet a figure (a single
+        // segment would be a rate of its own).
+        let vvala = b.engine.vvala_per_s();
+        if let (Some(fa), true) = (b.vvala.as_mut(), segs >= window) {
+            for (li, slot) in changed[2..].iter_mut().enumerate() {
+                let Some(l) = fa.levels[li].as_mut() else {
+                    continue;
+                };
+                let t = l.update(vvala, latching);
+                if t != Transition::None {
+                    let mut e = transition_event(t, bi, figure::VVALA, li);
+                    e.value = vvala;
+                    e.setpoint = fa.setpoints[li];
+                    e.window = segs;
+                    *slot = Some(e);
+                }
+            }
+        }
+        let mut deciding = None;
+        for mut e in changed.into_iter().flatten() {
+            self.note(&mut e, &mut deciding);
+            self.out.push(e);
+        }
+        Some(deciding)
     }
 
-    /// Reports channel fault transitions since `before`.
-    fn channel_events(&mut self, before: &[u32; MAX_PLANES], s: &Sample) {
-        for (bi, b) in self.bearings.iter().enumerate() {
-            let (old, new) = (before[bi], b.fault);
-            if old == new {
-                continue;
+    /// Bookkeeping of a raise: counters, first-out, the deciding danger
+    /// raise.
+    fn note(&mut self, e: &mut AlarmEvent, deciding: &mut Option<AlarmEvent>) {
+        if e.kind != alert_kind::RAISED {
+            return;
+        }
+        if e.level == level::DANGER {
+            self.dangers += 1;
+            deciding.get_or_insert(*e);
+        } else {
+            self.alerts += 1;
+        }
+        if self.first_out.is_none() {
+            self.first_out = Some((e.bearing, e.figure, e.level));
+            e.first_out = true;
+        }
+    }
+
+    /// A bearing in danger while its channel is not OK keeps its danger
+    /// vote until reset.
+    fn hold_dangers(&mut self) {
+        for bi in 0..self.bearings.len() {
+            let b = &self.bearings[bi];
+            if !b.held && b.danger() && self.fault_of(b) != 0 {
+                self.bearings[bi].held = true;
             }
-            let kind = if new == 0 {
-                alert_kind::CHANNEL_OK
-            } else if new & !old != 0 {
+        }
+    }
+
+    /// Reports channel transitions since the last report: a new not-OK or
+    /// refused kind (`CHANNEL_FAULT`, once, not per sample), OK again, and
+    /// clean again. `s`: the sample that changed it (its coordinate is the
+    /// alert's value).
+    fn channel_events(&mut self, s: Option<&Sample>) {
+        for bi in 0..self.bearings.len() {
+            let b = &self.bearings[bi];
+            let now = self.fault_of(b) | b.channel.glitch();
+            // What was reported accumulates while the trouble lasts, so
+            // bits that come and go (a feed interrupted and refilled on
+            // every sample of a storm) are reported once.
+            let old = self.reported[bi];
+            let ok_again = old & bf::FAULT_MASK != 0 && now & bf::FAULT_MASK == 0;
+            let kind = if now & !old != 0 {
+                self.reported[bi] = old | now;
                 alert_kind::CHANNEL_FAULT
+            } else if (now == 0 && old != 0) || ok_again {
+                self.reported[bi] = now;
+                alert_kind::CHANNEL_OK
             } else {
-                // Fewer faults, still not OK: not worth an alert.
                 continue;
             };
             let mut e = AlarmEvent::new(kind);
             e.bearing = bi as u32;
             e.figure = figure::CHANNEL;
-            e.fault = new;
-            // The coordinate that offended (the larger or the non-finite
-            // one); for other faults the sample's x.
-            let [x, y] = s.xy_m[b.plane];
-            e.value = if !x.is_finite() || x.abs() >= y.abs() {
-                x
-            } else {
-                y
-            };
+            e.fault = now;
+            if let Some(s) = s.filter(|s| b.plane < s.planes as usize) {
+                // The coordinate that offended (the larger or the
+                // non-finite one).
+                let [x, y] = s.xy_m[b.plane];
+                e.value = if !x.is_finite() || x.abs() >= y.abs() {
+                    x
+                } else {
+                    y
+                };
+            } else if now & bf::FAULT_RATE != 0 {
+                e.value = self.rate.measured_hz;
+                e.setpoint = self.fs_hz;
+            }
             self.out.push(e);
         }
     }
 
-    /// Danger votes now, and the first bearing that votes by its fault.
+    /// Danger votes now, and the first bearing that votes.
+    ///
+    /// A feed at the wrong rate or with a sequence that keeps restarting
+    /// votes on every bearing whatever the fault action: its figures are
+    /// not missing but wrong (a 20 kHz feed read as 10 kHz halves every
+    /// Vval), on every bearing at once, while everything looks alive.
     fn count_votes(&self) -> (usize, Option<usize>) {
         let fail_safe = self.fault_action == FaultAction::Relevitate;
         let mut votes = 0;
-        let mut fault_vote: Option<usize> = None;
+        let mut first = None;
         for (bi, b) in self.bearings.iter().enumerate() {
-            if b.ok() {
-                if b.danger() {
-                    votes += 1;
-                }
-            } else if fail_safe {
+            let fault = self.fault_of(b);
+            let wrong = fault & WRONG_FIGURES != 0;
+            if (fault == 0 && b.danger()) || (fault != 0 && (b.held || fail_safe || wrong)) {
                 votes += 1;
-                fault_vote.get_or_insert(bi);
+                first.get_or_insert(bi);
             }
         }
-        (votes, fault_vote)
+        (votes, first)
+    }
+
+    /// The cause of a trip that no raise on this call decided: the first
+    /// bearing that votes, with its danger figure, or its fault.
+    fn standing_cause(&self, bi: usize) -> AlarmEvent {
+        let b = &self.bearings[bi];
+        let fault = self.fault_of(b);
+        let mut e = AlarmEvent::new(0);
+        e.bearing = bi as u32;
+        e.fault = fault;
+        if fault == 0 || b.held {
+            (e.figure, e.value, e.setpoint, e.window) = b.danger_figure();
+        } else if fault & (bf::FAULT_FEED | bf::FAULT_RATE | bf::FAULT_SEQUENCE) != 0 {
+            e.bearing = NO_BEARING;
+            e.figure = figure::FEED;
+            if self.feed_lost {
+                e.value = self.last_rx_silence_s();
+                e.setpoint = self.watchdog_ns as f64 * 1e-9;
+            } else if fault & bf::FAULT_RATE != 0 {
+                e.value = self.rate.measured_hz;
+                e.setpoint = self.fs_hz;
+            }
+        } else {
+            e.figure = figure::CHANNEL;
+        }
+        e
+    }
+
+    fn last_rx_silence_s(&self) -> f64 {
+        self.tick_ns.saturating_sub(self.last_rx_ns) as f64 * 1e-9
     }
 
     /// Counts the danger votes and trips or clears.
     fn vote(&mut self, deciding: Option<AlarmEvent>) {
-        let (votes, fault_vote) = self.count_votes();
+        let (votes, first) = self.count_votes();
         if !self.tripped && self.armed && votes >= self.votes {
             self.tripped = true;
             self.trips += 1;
-            let mut e = match deciding {
-                Some(d) => d,
-                None => {
-                    let mut e = AlarmEvent::new(0);
-                    e.bearing = fault_vote.map_or(NO_BEARING, |b| b as u32);
-                    e.figure = if self.feed_lost {
-                        figure::FEED
-                    } else {
-                        figure::CHANNEL
-                    };
-                    e.fault = fault_vote.map_or(0, |b| self.bearings[b].fault);
-                    e
-                }
+            let mut e = match (deciding, first) {
+                (Some(d), _) => d,
+                (None, Some(bi)) => self.standing_cause(bi),
+                (None, None) => AlarmEvent::new(0),
             };
             e.level = level::DANGER;
             e.first_out = false;
+            self.trip_cause = Some(e);
             if self.inhibited {
                 e.kind = TRIP_INHIBITED;
                 self.trip_notified = false;
@@ -782,38 +812,38 @@ impl AlarmLogic {
             }
             self.out.trip_index = self.out.push(e);
         } else if self.tripped && !self.latching && votes < self.votes {
-            self.tripped = false;
-            let mut e = AlarmEvent::new(alert_kind::CLEARED);
-            e.level = level::DANGER;
-            self.out.push(e);
+            self.clear_trip();
         }
+    }
+
+    fn clear_trip(&mut self) {
+        self.tripped = false;
+        self.trip_notified = false;
+        self.trip_cause = None;
+        let mut e = AlarmEvent::new(alert_kind::CLEARED);
+        e.level = level::DANGER;
+        self.out.push(e);
     }
 
     /// The watchdog: call periodically (at least 4 times per watchdog time).
     /// Reports a lost feed once, and votes it if fail-safe.
     pub fn on_tick(&mut self, now_ns: u64) -> &Outcome {
         self.begin();
+        self.tick_ns = now_ns;
         if self.feed_seen
             && !self.feed_lost
             && now_ns.saturating_sub(self.last_rx_ns) > self.watchdog_ns
         {
             self.feed_lost = true;
             self.feed_losses += 1;
+            self.feed_fault |= bf::FAULT_FEED;
             let mut e = AlarmEvent::new(alert_kind::FEED_LOST);
             e.figure = figure::FEED;
-            e.value = now_ns.saturating_sub(self.last_rx_ns) as f64 * 1e-9;
+            e.value = self.last_rx_silence_s();
+            e.setpoint = self.watchdog_ns as f64 * 1e-9;
             self.out.push(e);
-            for (bi, b) in self.bearings.iter_mut().enumerate() {
-                let was_ok = b.fault == 0;
-                b.fault |= bf::FAULT_FEED;
-                if was_ok {
-                    let mut e = AlarmEvent::new(alert_kind::CHANNEL_FAULT);
-                    e.bearing = bi as u32;
-                    e.figure = figure::CHANNEL;
-                    e.fault = b.fault;
-                    self.out.push(e);
-                }
-            }
+            self.hold_dangers();
+            self.channel_events(None);
             self.vote(None);
         }
         &self.out
@@ -824,44 +854,7 @@ impl AlarmLogic {
         use touchdown_feed::command_kind as ck;
         self.begin();
         match kind {
-            ck::RESET => {
-                self.resets += 1;
-                for (bi, b) in self.bearings.iter_mut().enumerate() {
-                    for (li, l) in b.vval.levels.iter_mut().enumerate() {
-                        if l.as_mut().is_some_and(|l| l.reset() == Transition::Cleared) {
-                            self.out.push(transition_event(
-                                Transition::Cleared,
-                                bi,
-                                figure::VVAL,
-                                li,
-                            ));
-                        }
-                    }
-                    if let Some(f) = b.vvala.as_mut() {
-                        for (li, l) in f.levels.iter_mut().enumerate() {
-                            if l.as_mut().is_some_and(|l| l.reset() == Transition::Cleared) {
-                                self.out.push(transition_event(
-                                    Transition::Cleared,
-                                    bi,
-                                    figure::VVALA,
-                                    li,
-                                ));
-                            }
-                        }
-                    }
-                }
-                self.first_out = None;
-                self.out.push(AlarmEvent::new(alert_kind::RESET));
-                // The trip stands while its vote still holds (reset clears
-                // only what is no longer present); it is not raised again.
-                if self.tripped && self.count_votes().0 < self.votes {
-                    self.tripped = false;
-                    self.trip_notified = false;
-                    let mut e = AlarmEvent::new(alert_kind::CLEARED);
-                    e.level = level::DANGER;
-                    self.out.push(e);
-                }
-            }
+            ck::RESET => self.reset(),
             ck::ARM => self.set_armed(true),
             ck::DISARM => self.set_armed(false),
             ck::INHIBIT if !self.inhibited => {
@@ -872,7 +865,8 @@ impl AlarmLogic {
                 self.inhibited = false;
                 self.out.push(AlarmEvent::new(alert_kind::UNINHIBITED));
                 if self.tripped && !self.trip_notified {
-                    let mut e = AlarmEvent::new(alert_kind::RELEVITATE);
+                    let mut e = self.trip_cause.unwrap_or(AlarmEvent::new(0));
+                    e.kind = alert_kind::RELEVITATE;
                     e.level = level::DANGER;
                     self.trip_notified = true;
                     self.out.relevitate = true;
@@ -882,6 +876,31 @@ impl AlarmLogic {
             _ => {}
         }
         &self.out
+    }
+
+    /// Reset: clears latched alarms whose condition is gone (and those whose
+    /// channel is not OK, whose condition cannot be known), the held danger
+    /// votes and the first-out; the trip stands while its vote still holds
+    /// (it is not raised again).
+    fn reset(&mut self) {
+        self.resets += 1;
+        for bi in 0..self.bearings.len() {
+            let unknown = self.fault_of(&self.bearings[bi]) != 0;
+            let b = &mut self.bearings[bi];
+            b.held = false;
+            let out = &mut self.out;
+            b.for_each_level(|fig, li, l| {
+                let t = if unknown { l.clear() } else { l.reset() };
+                if t == Transition::Cleared {
+                    out.push(transition_event(t, bi, fig, li));
+                }
+            });
+        }
+        self.first_out = None;
+        self.out.push(AlarmEvent::new(alert_kind::RESET));
+        if self.tripped && self.count_votes().0 < self.votes {
+            self.clear_trip();
+        }
     }
 
     /// Fills `st` with the current state (counters, figures, flags).
@@ -896,9 +915,11 @@ impl AlarmLogic {
         st.trips = self.trips;
         st.resets = self.resets;
         st.feed_losses = self.feed_losses;
-        st.timebase_errors = self.timebase_errors;
+        st.timebase_errors = self.rate.errors;
+        st.measured_rate_hz = self.rate.measured_hz;
+        st.sequence_restarts = self.sequence_restarts;
         let mut flags = 0;
-        if self.feed_seen && !self.feed_lost {
+        if self.feed_seen && self.feed_fault == 0 {
             flags |= status_flags::FEED_OK;
         }
         if self.armed {
@@ -923,9 +944,13 @@ impl AlarmLogic {
         st.first_out_figure = ff;
         st.first_out_level = fl;
         for (i, b) in self.bearings.iter().enumerate() {
-            let mut f = b.fault;
-            if b.ok() {
+            let fault = self.fault_of(b);
+            let mut f = fault | b.channel.glitch();
+            if fault == 0 {
                 f |= bf::CHANNEL_OK;
+            }
+            if b.held {
+                f |= bf::DANGER_HELD;
             }
             if b.window_full {
                 f |= bf::WINDOW_FULL;
@@ -979,29 +1004,6 @@ fn transition_event(t: Transition, bearing: usize, fig: u32, li: usize) -> Alarm
     e.figure = fig;
     e.level = if li == 0 { level::ALERT } else { level::DANGER };
     e
-}
-
-/// Bookkeeping of a raise: counters, first-out, the deciding danger raise.
-fn note(
-    first_out: &mut Option<(u32, u32, u32)>,
-    alerts: &mut u64,
-    dangers: &mut u64,
-    e: &mut AlarmEvent,
-    deciding: &mut Option<AlarmEvent>,
-) {
-    if e.kind != alert_kind::RAISED {
-        return;
-    }
-    if e.level == level::DANGER {
-        *dangers += 1;
-        deciding.get_or_insert(*e);
-    } else {
-        *alerts += 1;
-    }
-    if first_out.is_none() {
-        *first_out = Some((e.bearing, e.figure, e.level));
-        e.first_out = true;
-    }
 }
 
 #[cfg(test)]

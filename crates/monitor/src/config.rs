@@ -201,13 +201,29 @@ impl Default for AlarmFile {
     }
 }
 
+/// Channel and feed supervision. A refused sample (not a rotor position) is
+/// a missing slot that the next good sample bridges; the channel goes not
+/// OK only on a sustained fault (see [`touchdown_feed::bearing_flags`]).
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ChannelFile {
     /// A position farther from the bearing centre than this many clearances
-    /// is not a rotor position (default 3).
+    /// is not a rotor position: refused (default 3).
     #[serde(default = "default_range")]
     pub range_clearances: f64,
+    /// A position farther from the last accepted one than this many
+    /// clearances per sample slot is a spike: refused (default 0.5, i.e.
+    /// 1.25 m/s for a 250 um clearance at 10 kHz, some 10 times faster than
+    /// a rotor centre moves in whirl; 0 disables).
+    #[serde(default = "default_spike")]
+    pub spike_clearances_per_sample: f64,
+    /// The channel is not OK when more than this fraction of the last
+    /// `window_samples` samples were refused (default 0.5).
+    #[serde(default = "default_bad_fraction")]
+    pub bad_fraction: f64,
+    /// ... or when this many samples in a row were refused (default 20).
+    #[serde(default = "default_bad_run")]
+    pub bad_run_samples: u32,
     /// Identical consecutive positions (within `flatline_tolerance_m`) for
     /// this many samples: flat-lined sensor (default 500; 0 disables).
     #[serde(default = "default_flatline")]
@@ -215,10 +231,15 @@ pub struct ChannelFile {
     /// Tolerance of the flat-line test, m (default 0: bit-identical).
     #[serde(default)]
     pub flatline_tolerance_m: f64,
-    /// Good samples after a non-finite or out-of-range one before the
-    /// channel is OK again (default 10).
+    /// Good samples in a row, after a sustained fault of refused samples has
+    /// ended, before the channel is OK again (default 10).
     #[serde(default = "default_ok_after")]
     pub ok_after_samples: u64,
+    /// The feed is not OK when its rate, measured from the acquisition
+    /// times over 40 ms of samples, differs from `fs_hz` by more than this
+    /// fraction (default 0.01).
+    #[serde(default = "default_rate_tolerance")]
+    pub rate_tolerance: f64,
     /// No sample for this long: feed lost, ms (default 50).
     #[serde(default = "default_watchdog")]
     pub watchdog_ms: f64,
@@ -227,11 +248,23 @@ pub struct ChannelFile {
 fn default_range() -> f64 {
     3.0
 }
+fn default_spike() -> f64 {
+    0.5
+}
+fn default_bad_fraction() -> f64 {
+    0.5
+}
+fn default_bad_run() -> u32 {
+    20
+}
 fn default_flatline() -> u64 {
     500
 }
 fn default_ok_after() -> u64 {
     10
+}
+fn default_rate_tolerance() -> f64 {
+    0.01
 }
 fn default_watchdog() -> f64 {
     50.0
@@ -241,9 +274,13 @@ impl Default for ChannelFile {
     fn default() -> Self {
         ChannelFile {
             range_clearances: default_range(),
+            spike_clearances_per_sample: default_spike(),
+            bad_fraction: default_bad_fraction(),
+            bad_run_samples: default_bad_run(),
             flatline_samples: default_flatline(),
             flatline_tolerance_m: 0.0,
             ok_after_samples: default_ok_after(),
+            rate_tolerance: default_rate_tolerance(),
             watchdog_ms: default_watchdog(),
         }
     }
@@ -488,6 +525,31 @@ impl MonitorConfig {
             return Err(bad(format!(
                 "channel.range_clearances = {}: must be >= 1 (clearances)",
                 c.range_clearances
+            )));
+        }
+        if !(c.spike_clearances_per_sample.is_finite() && c.spike_clearances_per_sample >= 0.0) {
+            return Err(bad(format!(
+                "channel.spike_clearances_per_sample = {}: must be >= 0 (0: off)",
+                c.spike_clearances_per_sample
+            )));
+        }
+        if !(c.bad_fraction.is_finite() && c.bad_fraction > 0.0 && c.bad_fraction < 1.0) {
+            return Err(bad(format!(
+                "channel.bad_fraction = {}: must be > 0 and < 1",
+                c.bad_fraction
+            )));
+        }
+        if c.bad_run_samples == 0 || u64::from(c.bad_run_samples) > f.window_samples {
+            return Err(bad(format!(
+                "channel.bad_run_samples = {}: must be 1..=window_samples ({}): a longer run \
+                 of refused samples would empty the window unnoticed",
+                c.bad_run_samples, f.window_samples
+            )));
+        }
+        if !(c.rate_tolerance.is_finite() && c.rate_tolerance > 0.0 && c.rate_tolerance < 0.5) {
+            return Err(bad(format!(
+                "channel.rate_tolerance = {}: must be > 0 and < 0.5",
+                c.rate_tolerance
             )));
         }
         if !(c.flatline_tolerance_m.is_finite() && c.flatline_tolerance_m >= 0.0) {

@@ -52,8 +52,8 @@ use iceoryx2::port::notifier::Notifier;
 use iceoryx2::port::publisher::Publisher;
 use iceoryx2::port::subscriber::Subscriber;
 use iceoryx2::prelude::*;
-use std::path::PathBuf;
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::Arc;
 use std::time::Duration;
 use touchdown_feed::{
@@ -78,6 +78,17 @@ pub enum DaemonError {
          access to /dev/cpu_dma_latency): {error}"
     )]
     CpuLatency { us: u32, error: std::io::Error },
+    #[error(
+        "another monitor{holder} already runs on these services ({service} has its one \
+         publisher): one monitor per feed, so that one decides and one writes the captures. \
+         Stop it first, or give this one other service names ([services] prefix)"
+    )]
+    AlreadyRunning { service: String, holder: String },
+    #[error(
+        "capture.dir {dir}: cannot write there ({error}): a capture would be lost at the trip. \
+         Make it writable for the monitor's user, or set capture.on = \"never\""
+    )]
+    CaptureDir { dir: PathBuf, error: std::io::Error },
 }
 
 /// What happened while the daemon ran.
@@ -188,11 +199,25 @@ pub fn run(cfg: &MonitorConfig, stop: Option<Arc<AtomicBool>>) -> Result<RunSumm
             "removed what dead iceoryx2 nodes left behind"
         );
     }
+    // The status publisher first: the service admits one, so a second
+    // monitor on these names stops here, before it touches the feed.
+    let status = touchdown_feed::open_status(&node, &names.status)?;
+    let status_pub = touchdown_feed::sole_publisher(&node, &status, &names.status, |svc| {
+        svc.publisher_builder().create()
+    })
+    .map_err(|e| match e {
+        FeedError::InUse {
+            service, holder, ..
+        } => DaemonError::AlreadyRunning { service, holder },
+        e => e.into(),
+    })?;
+    if cfg.capture.on != CaptureOn::Never {
+        check_capture_dir(&cfg.capture.dir)?;
+    }
     let samples = touchdown_feed::open_samples(&node, &names.samples)?;
     let wake = touchdown_feed::open_wake(&node, &names.wake)?;
     let alerts = touchdown_feed::open_alerts(&node, &names.alerts)?;
     let relevitate = touchdown_feed::open_relevitate(&node, &names.relevitate)?;
-    let status = touchdown_feed::open_status(&node, &names.status)?;
     let commands = touchdown_feed::open_commands(&node, &names.commands)?;
     let ports = Ports {
         sub: samples
@@ -203,19 +228,24 @@ pub fn run(cfg: &MonitorConfig, stop: Option<Arc<AtomicBool>>) -> Result<RunSumm
             .listener_builder()
             .create()
             .map_err(port_err(&names.wake, "listener"))?,
-        alerts: alerts
-            .publisher_builder()
-            .create()
-            .map_err(port_err(&names.alerts, "publisher"))?,
+        alerts: touchdown_feed::sole_publisher(&node, &alerts, &names.alerts, |svc| {
+            svc.publisher_builder().create()
+        })?,
         relevitate: relevitate
             .notifier_builder()
             .default_event_id(EventId::new(event_id::RELEVITATE))
             .create()
-            .map_err(port_err(&names.relevitate, "notifier"))?,
-        status: status
-            .publisher_builder()
-            .create()
-            .map_err(port_err(&names.status, "publisher"))?,
+            .map_err(|e| match e {
+                iceoryx2::port::notifier::NotifierCreateError::ExceedsMaxSupportedNotifiers => {
+                    FeedError::InUse {
+                        service: names.relevitate.clone(),
+                        role: "notifier",
+                        holder: String::new(),
+                    }
+                }
+                e => port_err(&names.relevitate, "notifier")(e),
+            })?,
+        status: status_pub,
         commands: commands
             .subscriber_builder()
             .create()
@@ -244,9 +274,11 @@ pub fn run(cfg: &MonitorConfig, stop: Option<Arc<AtomicBool>>) -> Result<RunSumm
 
     let (log_tx, log_rx) = bounded::<LogMsg>(4096);
     let log_cfg = cfg.clone();
+    let suppressed = Arc::new(AtomicU64::new(0));
+    let log_suppressed = suppressed.clone();
     let logger = std::thread::Builder::new()
         .name("monitor-log".into())
-        .spawn(move || crate::eventlog::log_thread(log_rx, &log_cfg))
+        .spawn(move || crate::eventlog::log_thread(log_rx, &log_cfg, log_suppressed))
         .map_err(|e| DaemonError::Thread("event log", e))?;
 
     // Room for 0.2 s of samples, and at least for what an unpaced feed
@@ -307,6 +339,7 @@ pub fn run(cfg: &MonitorConfig, stop: Option<Arc<AtomicBool>>) -> Result<RunSumm
         failed: None,
         latency: touchdown_feed::latency::Histogram::new(),
         receive_errors: 0,
+        suppressed,
     };
     // Our own SIGINT/SIGTERM handlers: a flag, checked after every wake-up
     // and at least once per tick. (iceoryx2's WaitSet would handle them too,
@@ -422,6 +455,8 @@ struct LoopState<'a> {
     failed: Option<FeedError>,
     latency: touchdown_feed::latency::Histogram,
     receive_errors: u32,
+    /// Event-log lines the log thread did not print (rate limit).
+    suppressed: Arc<AtomicU64>,
 }
 
 impl LoopState<'_> {
@@ -577,6 +612,7 @@ impl LoopState<'_> {
             st.sent_ns = now;
             st.uptime_s = (now - self.start_ns) as f64 * 1e-9;
             st.dropped_log_events = self.dropped;
+            st.suppressed_log_events = self.suppressed.load(Ordering::Relaxed);
             [st.decision_p50_ns, st.decision_p99_ns, st.decision_p999_ns] =
                 self.latency.quantiles_ns([0.5, 0.99, 0.999]);
             st.decision_max_ns = self.latency.max_ns();
@@ -593,6 +629,38 @@ impl LoopState<'_> {
             self.cleaned += c;
         }
     }
+}
+
+/// Creates the capture directory and writes (and removes) a file there, so
+/// that a directory the monitor cannot write is found at start, not at the
+/// trip.
+fn check_capture_dir(dir: &Path) -> Result<(), DaemonError> {
+    let probe = dir.join(format!(".touchdown-monitor-{}.probe", std::process::id()));
+    std::fs::create_dir_all(dir)
+        .and_then(|()| std::fs::write(&probe, b"capture directory check\n"))
+        .and_then(|()| std::fs::remove_file(&probe))
+        .map_err(|error| DaemonError::CaptureDir {
+            dir: dir.to_path_buf(),
+            error,
+        })
+}
+
+/// Creates `<stem>.csv` in `dir`, or `<stem>-2.csv`, `<stem>-3.csv`, ...
+/// if it exists: a capture never overwrites an earlier one.
+fn create_unique(dir: &Path, stem: &str) -> std::io::Result<(std::fs::File, PathBuf)> {
+    for n in 1u32.. {
+        let path = if n == 1 {
+            dir.join(format!("{stem}.csv"))
+        } else {
+            dir.join(format!("{stem}-{n}.csv"))
+        };
+        match std::fs::File::create_new(&path) {
+            Ok(f) => return Ok((f, path)),
+            Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => continue,
+            Err(e) => return Err(e),
+        }
+    }
+    Err(std::io::Error::other("no free capture name"))
 }
 
 /// The capture thread: pre-trigger ring, then post-trigger span, written as
@@ -676,16 +744,19 @@ fn capture_thread(rx: Receiver<Sample>, triggers: Receiver<Trigger>, cfg: &Monit
                     .bearings
                     .get(t.bearing as usize)
                     .map_or("feed", |b| b.name.as_str());
-                let path = cfg.capture.dir.join(format!(
-                    "drop-seq{}-{which}-{}.csv",
+                let stem = format!(
+                    "drop-seq{}-{which}-{}",
                     t.seq,
                     touchdown_feed::level::name(t.level)
-                ));
+                );
                 let opened = std::fs::create_dir_all(&cfg.capture.dir)
-                    .and_then(|()| std::fs::File::create(&path))
-                    .and_then(|f| LogWriter::new(BufWriter::new(f), &names, &["seq", "amb_on"]));
+                    .and_then(|()| create_unique(&cfg.capture.dir, &stem))
+                    .and_then(|(f, path)| {
+                        LogWriter::new(BufWriter::new(f), &names, &["seq", "amb_on"])
+                            .map(|w| (w, path))
+                    });
                 match opened {
-                    Ok(mut writer) => {
+                    Ok((mut writer, path)) => {
                         let mut ok = true;
                         for s in ring.drain(..) {
                             if row(&mut writer, &s).is_err() {
@@ -707,7 +778,7 @@ fn capture_thread(rx: Receiver<Sample>, triggers: Receiver<Trigger>, cfg: &Monit
                         }
                     }
                     Err(e) => {
-                        tracing::error!(path = %path.display(), error = %e, "cannot write capture")
+                        tracing::error!(dir = %cfg.capture.dir.display(), name = %stem, error = %e, "cannot write capture")
                     }
                 }
             }

@@ -6,7 +6,10 @@ use crate::alarm::{AlarmEvent, NO_BEARING};
 use crate::config::{LogFile, LogFormat, MonitorConfig};
 use crate::daemon::LogMsg;
 use crossbeam_channel::Receiver;
-use touchdown_feed::{alert_kind, command_kind, figure, level};
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+use touchdown_feed::{alert_kind, bearing_flags, command_kind, figure, level};
 
 /// Installs the global `tracing` subscriber for the monitor: human or JSON
 /// lines, to standard error or the configured file. `RUST_LOG` filters
@@ -100,7 +103,7 @@ fn emit(cfg: &MonitorConfig, e: &AlarmEvent, seq: u64, t_s: f64, latency_ns: u64
             t_s,
             "alarm cleared"
         ),
-        alert_kind::CHANNEL_FAULT => tracing::warn!(
+        alert_kind::CHANNEL_FAULT if e.fault & bearing_flags::FAULT_MASK != 0 => tracing::warn!(
             kind,
             bearing,
             fault = format_args!("{:#x}", e.fault),
@@ -109,7 +112,30 @@ fn emit(cfg: &MonitorConfig, e: &AlarmEvent, seq: u64, t_s: f64, latency_ns: u64
             t_s,
             "channel not OK"
         ),
-        alert_kind::CHANNEL_OK => tracing::info!(kind, bearing, seq, t_s, "channel OK"),
+        alert_kind::CHANNEL_FAULT => tracing::warn!(
+            kind,
+            bearing,
+            fault = format_args!("{:#x}", e.fault),
+            value = e.value,
+            seq,
+            t_s,
+            "channel refusing samples (each bridged by the next good one; still OK and voting)"
+        ),
+        alert_kind::CHANNEL_OK => tracing::info!(
+            kind,
+            bearing,
+            fault = format_args!("{:#x}", e.fault),
+            seq,
+            t_s,
+            "channel OK"
+        ),
+        alert_kind::SEQUENCE_RESTART => tracing::warn!(
+            kind,
+            seq,
+            previous_seq = e.setpoint,
+            restarts = e.window,
+            "sample sequence went back: the source restarted (windows restart)"
+        ),
         alert_kind::FEED_LOST => tracing::warn!(
             kind,
             silent_s = e.value,
@@ -122,9 +148,72 @@ fn emit(cfg: &MonitorConfig, e: &AlarmEvent, seq: u64, t_s: f64, latency_ns: u64
             feed_rate_hz = e.value,
             configured_fs_hz = e.setpoint,
             seq,
-            "the feed's acquisition times disagree with fs_hz: Vval figures are mis-scaled"
+            "the feed's acquisition times disagree with fs_hz (Vval would be mis-scaled): feed not OK"
         ),
         _ => tracing::info!(kind, seq, "monitor state changed"),
+    }
+}
+
+/// Lines of one event kind printed per second at most; the rest are
+/// counted, and the count is printed when the second is over. Relevitate,
+/// inhibited trips and commands are always printed.
+pub const LINES_PER_KIND_PER_S: u32 = 20;
+
+/// The event log's rate limit per alert kind: a storm (a feed restarting
+/// on every sample) is counted, not printed.
+#[derive(Debug)]
+pub(crate) struct RateLimit {
+    since: Instant,
+    printed: [u32; 32],
+    suppressed: [u64; 32],
+    /// All suppressed lines so far (shown in the status).
+    total: Arc<AtomicU64>,
+}
+
+impl RateLimit {
+    pub(crate) fn new(total: Arc<AtomicU64>) -> Self {
+        RateLimit {
+            since: Instant::now(),
+            printed: [0; 32],
+            suppressed: [0; 32],
+            total,
+        }
+    }
+
+    /// Whether a line of `kind` may be printed at `now`.
+    pub(crate) fn admit(&mut self, kind: u32, now: Instant) -> bool {
+        self.roll(now);
+        if matches!(kind, alert_kind::RELEVITATE | alert_kind::TRIP_INHIBITED) {
+            return true;
+        }
+        let k = (kind as usize).min(31);
+        if self.printed[k] < LINES_PER_KIND_PER_S {
+            self.printed[k] += 1;
+            true
+        } else {
+            self.suppressed[k] += 1;
+            self.total.fetch_add(1, Ordering::Relaxed);
+            false
+        }
+    }
+
+    /// Ends the second if it is over: prints what was suppressed in it.
+    pub(crate) fn roll(&mut self, now: Instant) {
+        if now.duration_since(self.since) < Duration::from_secs(1) {
+            return;
+        }
+        self.since = now;
+        for (k, n) in self.suppressed.iter_mut().enumerate() {
+            if *n > 0 {
+                tracing::warn!(
+                    kind = alert_kind::name(k as u32),
+                    suppressed = *n,
+                    "event-log lines of this kind not printed in the last second (rate limit)"
+                );
+                *n = 0;
+            }
+        }
+        self.printed = [0; 32];
     }
 }
 
@@ -134,38 +223,46 @@ fn emit(cfg: &MonitorConfig, e: &AlarmEvent, seq: u64, t_s: f64, latency_ns: u64
 /// futex call) by the sample loop's send right after a relevitate
 /// notification, and would then compete for a core with the controller that
 /// is waking up.
-pub(crate) fn log_thread(rx: Receiver<LogMsg>, cfg: &MonitorConfig) {
-    use std::time::Duration;
+pub(crate) fn log_thread(rx: Receiver<LogMsg>, cfg: &MonitorConfig, suppressed: Arc<AtomicU64>) {
     let mut period = crate::poll::PollPeriod::new(
         Duration::from_millis(10),
         Duration::from_millis(100),
         rx.capacity(),
     );
+    let mut limit = RateLimit::new(suppressed);
     loop {
         period.sleep();
         let mut n = 0;
         loop {
             match rx.try_recv() {
                 Ok(m) => {
-                    log_one(cfg, m);
+                    log_one(cfg, m, &mut limit);
                     n += 1;
                 }
                 Err(crossbeam_channel::TryRecvError::Empty) => break,
-                Err(crossbeam_channel::TryRecvError::Disconnected) => return,
+                Err(crossbeam_channel::TryRecvError::Disconnected) => {
+                    limit.roll(Instant::now() + Duration::from_secs(1));
+                    return;
+                }
             }
         }
+        limit.roll(Instant::now());
         period.taken(n);
     }
 }
 
-fn log_one(cfg: &MonitorConfig, m: LogMsg) {
+fn log_one(cfg: &MonitorConfig, m: LogMsg, limit: &mut RateLimit) {
     match m {
         LogMsg::Alarm {
             event,
             seq,
             t_s,
             latency_ns,
-        } => emit(cfg, &event, seq, t_s, latency_ns),
+        } => {
+            if limit.admit(event.kind, Instant::now()) {
+                emit(cfg, &event, seq, t_s, latency_ns)
+            }
+        }
         LogMsg::Command { kind, nonce } => {
             let name = match kind {
                 command_kind::RESET => "reset",
@@ -180,5 +277,27 @@ fn log_one(cfg: &MonitorConfig, m: LogMsg) {
         LogMsg::ReceiveError => {
             tracing::warn!("receiving a sample failed; retrying at the next wake-up")
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_storm_is_counted_not_printed() {
+        let total = Arc::new(AtomicU64::new(0));
+        let mut limit = RateLimit::new(total.clone());
+        let t0 = Instant::now();
+        let printed = (0..1000)
+            .filter(|_| limit.admit(alert_kind::CHANNEL_FAULT, t0))
+            .count();
+        assert_eq!(printed, LINES_PER_KIND_PER_S as usize);
+        assert_eq!(total.load(Ordering::Relaxed), 1000 - 20);
+        // Other kinds have their own budget; relevitate is never held back.
+        assert!(limit.admit(alert_kind::FEED_LOST, t0));
+        assert!((0..100).all(|_| limit.admit(alert_kind::RELEVITATE, t0)));
+        // The next second prints again.
+        assert!(limit.admit(alert_kind::CHANNEL_FAULT, t0 + Duration::from_millis(1100)));
     }
 }

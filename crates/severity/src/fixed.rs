@@ -71,6 +71,12 @@ impl FixedRadii {
         hi + lo as i64 as f64 * INV_SCALE_63
     }
 
+    /// The value of [`FixedRadii::raw`] back (units of 2^-64 radius).
+    #[inline]
+    pub const fn from_raw(raw: u128) -> Self {
+        FixedRadii(raw)
+    }
+
     /// The raw count of 2^-64 radii.
     pub fn raw(self) -> u128 {
         self.0

@@ -261,24 +261,40 @@ fn faulty(kind: &str, i: u64) -> [f64; 2] {
     }
 }
 
+/// Channel alerts of `ev`: (sample, fault bits).
+fn channel_alerts(ev: &[(u64, AlarmEvent)], kind: u32) -> Vec<(u64, u32)> {
+    ev.iter()
+        .filter(|(_, e)| e.kind == kind)
+        .map(|(i, e)| (*i, e.fault))
+        .collect()
+}
+
 #[test]
-fn faulty_channels_are_not_ok_reported_and_do_not_trip() {
+fn sustained_faults_are_not_ok_reported_twice_and_do_not_trip() {
     for kind in ["nan", "range", "flat"] {
         let mut logic =
             AlarmLogic::new(&cfg(1, "danger_per_s = 40", "", "flatline_samples = 100")).unwrap();
         let ev = run(&mut logic, 2000, |i| vec![faulty(kind, i)]);
         assert!(trips(&ev).is_empty(), "{kind}: {ev:?}");
-        let fault = ev
-            .iter()
-            .find(|(_, e)| e.kind == alert_kind::CHANNEL_FAULT)
-            .unwrap_or_else(|| panic!("{kind}: no fault reported"));
-        let (want_at, bit) = match kind {
-            "nan" => (500, bf::FAULT_NON_FINITE),
-            "range" => (500, bf::FAULT_RANGE),
-            _ => (600, bf::FAULT_FLATLINE),
+        // Refused from 500 on: reported at once as refusing (still OK),
+        // then as not OK after the default run of 20; a flat line has no
+        // refused samples and is not OK after 100.
+        let want = match kind {
+            "nan" => vec![
+                (500, bf::GLITCH_NON_FINITE),
+                (519, bf::GLITCH_NON_FINITE | bf::FAULT_NON_FINITE),
+            ],
+            "range" => vec![
+                (500, bf::GLITCH_RANGE),
+                (519, bf::GLITCH_RANGE | bf::FAULT_RANGE),
+            ],
+            _ => vec![(600, bf::FAULT_FLATLINE)],
         };
-        assert_eq!(fault.0, want_at, "{kind}");
-        assert_eq!(fault.1.fault, bit, "{kind}");
+        assert_eq!(
+            channel_alerts(&ev, alert_kind::CHANNEL_FAULT),
+            want,
+            "{kind}"
+        );
         assert_ne!(logic.channel_fault(0), 0);
         let mut st = status_zero();
         logic.fill_status(&mut st);
@@ -287,7 +303,7 @@ fn faulty_channels_are_not_ok_reported_and_do_not_trip() {
 }
 
 #[test]
-fn fail_safe_trips_on_a_fault() {
+fn fail_safe_trips_on_a_sustained_fault() {
     for kind in ["nan", "range", "flat"] {
         let mut logic = AlarmLogic::new(&cfg(
             1,
@@ -298,18 +314,19 @@ fn fail_safe_trips_on_a_fault() {
         .unwrap();
         let ev = run(&mut logic, 2000, |i| vec![faulty(kind, i)]);
         let t = trips(&ev);
-        assert_eq!(t, vec![if kind == "flat" { 600 } else { 500 }], "{kind}");
+        assert_eq!(t, vec![if kind == "flat" { 600 } else { 519 }], "{kind}");
         let trip = ev
             .iter()
             .find(|(_, e)| e.kind == alert_kind::RELEVITATE)
             .unwrap()
             .1;
-        assert_eq!(trip.figure, figure::CHANNEL);
+        assert_eq!((trip.figure, trip.bearing), (figure::CHANNEL, 0));
+        assert_ne!(trip.fault & bf::FAULT_MASK, 0);
     }
 }
 
 #[test]
-fn a_channel_recovers_after_good_samples_and_the_gap_is_bridged() {
+fn a_refused_sample_is_bridged_and_the_channel_stays_ok() {
     let mut logic =
         AlarmLogic::new(&cfg(1, "danger_per_s = 40", "", "ok_after_samples = 5")).unwrap();
     let f = |i: u64| {
@@ -319,13 +336,18 @@ fn a_channel_recovers_after_good_samples_and_the_gap_is_bridged() {
             circle(i, 10.0)
         }
     };
-    let ev = run(&mut logic, 400, |i| vec![f(i)]);
-    let ok: Vec<u64> = ev
-        .iter()
-        .filter(|(_, e)| e.kind == alert_kind::CHANNEL_OK)
-        .map(|(i, _)| *i)
-        .collect();
-    assert_eq!(ok, vec![305]);
+    let mut ev = vec![];
+    for i in 0..450 {
+        let out = logic.on_sample(&sample(i, &[f(i)]), i * 100_000);
+        ev.extend(out.events().iter().map(|e| (i, *e)));
+        assert_eq!(logic.channel_fault(0), 0, "OK throughout, sample {i}");
+    }
+    // Reported once as refusing, clean again a window (100) later.
+    assert_eq!(
+        channel_alerts(&ev, alert_kind::CHANNEL_FAULT),
+        vec![(300, bf::GLITCH_NON_FINITE)]
+    );
+    assert_eq!(channel_alerts(&ev, alert_kind::CHANNEL_OK), vec![(400, 0)]);
     // The refused sample is a missing slot bridged by the next one.
     let mut st = status_zero();
     logic.fill_status(&mut st);
@@ -476,15 +498,21 @@ fn vvala_has_its_own_setpoints() {
 }
 
 #[test]
-fn a_missing_plane_is_a_channel_fault() {
+fn a_missing_plane_is_refused_then_a_channel_fault() {
     let mut logic = AlarmLogic::new(&cfg(2, "danger_per_s = 40", "", "")).unwrap();
-    let out = logic.on_sample(&sample(0, &[[0.0, 0.0]]), 0);
-    let e = out
-        .events()
+    let ev = run(&mut logic, 30, |i| vec![circle(i, 10.0)]);
+    let on_b1: Vec<(u64, u32)> = ev
         .iter()
-        .find(|e| e.kind == alert_kind::CHANNEL_FAULT)
-        .unwrap();
-    assert_eq!((e.bearing, e.fault), (1, bf::FAULT_MISSING_PLANE));
+        .filter(|(_, e)| e.kind == alert_kind::CHANNEL_FAULT && e.bearing == 1)
+        .map(|(i, e)| (*i, e.fault))
+        .collect();
+    assert_eq!(
+        on_b1,
+        vec![
+            (0, bf::GLITCH_MISSING_PLANE),
+            (19, bf::GLITCH_MISSING_PLANE | bf::FAULT_MISSING_PLANE)
+        ]
+    );
 }
 
 fn status_zero() -> Status {
@@ -492,28 +520,50 @@ fn status_zero() -> Status {
 }
 
 #[test]
-fn a_feed_at_another_rate_than_configured_is_reported_once() {
-    let mut logic = AlarmLogic::new(&cfg(1, "danger_per_s = 40", "", "")).unwrap();
-    let mut at = vec![];
-    for i in 0..500u64 {
-        let mut s = sample(i, &[circle(i, 10.0)]);
-        s.t_s = i as f64 / (2.0 * FS); // a 20 kHz feed, configured as 10 kHz
-        for e in logic.on_sample(&s, 0).events() {
-            if e.kind == alert_kind::TIMEBASE {
-                at.push((i, e.value, e.setpoint));
+fn a_feed_at_another_rate_is_not_ok_within_50_ms_and_trips() {
+    for fail_safe in [false, true] {
+        let alarm = if fail_safe {
+            "fault_action = \"relevitate\""
+        } else {
+            ""
+        };
+        let mut logic = AlarmLogic::new(&cfg(1, "danger_per_s = 40", alarm, "")).unwrap();
+        let mut at = vec![];
+        let mut trip = None;
+        for i in 0..2000u64 {
+            let mut s = sample(i, &[circle(i, 10.0)]);
+            s.t_s = i as f64 / (2.0 * FS); // a 20 kHz feed, configured as 10 kHz
+            let out = logic.on_sample(&s, 0);
+            for e in out.events() {
+                if e.kind == alert_kind::TIMEBASE {
+                    at.push((i, e.value, e.setpoint));
+                }
+            }
+            if let Some(t) = out.trip() {
+                trip.get_or_insert((i, *t));
             }
         }
+        // Reported once, at the second check outside the tolerance: 500
+        // samples (50 ms at the configured rate).
+        assert_eq!(at.len(), 1);
+        let (i, rate, sp) = at[0];
+        assert_eq!(i, 500);
+        assert!(
+            (rate - 2.0 * FS).abs() < 1e-6 * FS && sp == FS,
+            "{rate} {sp}"
+        );
+        assert_eq!(logic.channel_fault(0), bf::FAULT_RATE);
+        let mut st = status_zero();
+        logic.fill_status(&mut st);
+        assert_eq!(st.flags & status_flags::FEED_OK, 0);
+        assert_eq!(st.bearing[0].flags & bf::CHANNEL_OK, 0);
+        assert!((st.measured_rate_hz - 2.0 * FS).abs() < 1e-6 * FS);
+        // Wrong figures trip whatever the fault action.
+        let (i, t) = trip.expect("a wrong rate trips");
+        assert_eq!(i, 500);
+        assert_eq!((t.figure, t.bearing), (figure::FEED, NO_BEARING));
+        assert_eq!((t.value, t.setpoint), (rate, FS));
     }
-    assert_eq!(at.len(), 1);
-    let (i, rate, sp) = at[0];
-    assert_eq!(i, TIMEBASE_RUN as u64);
-    assert!(
-        (rate - 2.0 * FS).abs() < 1e-6 * FS && sp == FS,
-        "{rate} {sp}"
-    );
-    let mut st = status_zero();
-    logic.fill_status(&mut st);
-    assert_eq!(st.timebase_errors, 499);
 }
 
 #[test]
@@ -558,4 +608,257 @@ fn the_noise_floor_comes_from_the_levitated_baseline() {
     let want = touchdown_severity::noise_floor_per_s(sigma, FS, R);
     let got = st.bearing[0].noise_floor_per_s;
     assert!((got / want - 1.0).abs() < 0.05, "{got} vs {want}");
+}
+
+/// `f` with one sample in `every` replaced from `from` on by `glitch`.
+fn glitched(
+    f: impl Fn(u64) -> [f64; 2],
+    from: u64,
+    every: u64,
+    glitch: [f64; 2],
+) -> impl Fn(u64) -> [f64; 2] {
+    move |i| {
+        if i >= from && (i - from) % every == every - 1 {
+            glitch
+        } else {
+            f(i)
+        }
+    }
+}
+
+#[test]
+fn glitches_do_not_blind_the_trip() {
+    // The spiral's clean trip, then the same with 1 in 8 and 1 in 4 samples
+    // out of range (4 clearances), NaN, or an in-range spike, from sample
+    // 200 on.
+    let clean = {
+        let mut logic = AlarmLogic::new(&cfg(2, "danger_per_s = 40", "", "")).unwrap();
+        trips(&run(&mut logic, 5000, |i| vec![spiral(i), spiral(i)]))
+    };
+    assert_eq!(clean.len(), 1);
+    for every in [8, 4] {
+        for glitch in [[4.0 * R, 0.0], [f64::NAN, 0.0], [0.9 * R, 0.9 * R]] {
+            let g = glitched(spiral, 200, every, glitch);
+            let mut logic = AlarmLogic::new(&cfg(2, "danger_per_s = 40", "", "")).unwrap();
+            let ev = run(&mut logic, 5000, |i| vec![g(i), g(i)]);
+            let t = trips(&ev);
+            assert_eq!(t.len(), 1, "1 in {every}, {glitch:?}");
+            assert!(
+                t[0].abs_diff(clean[0]) <= 50,
+                "1 in {every}, {glitch:?}: {} vs {}",
+                t[0],
+                clean[0]
+            );
+            // One channel alert per bearing, not one per sample, and OK.
+            for b in 0..2u32 {
+                let n = ev
+                    .iter()
+                    .filter(|(_, e)| e.kind == alert_kind::CHANNEL_FAULT && e.bearing == b)
+                    .count();
+                assert_eq!(n, 1, "1 in {every}, {glitch:?}, bearing {b}");
+                assert_eq!(logic.channel_fault(b as usize), 0);
+            }
+        }
+    }
+}
+
+#[test]
+fn a_bearing_in_danger_keeps_its_vote_when_its_channel_faults() {
+    // 2 of 2: bearing 0 in danger from the start, then its sensor dies
+    // (NaN from 1000 on); bearing 1 reaches danger at 2000.
+    let c = cfg(2, "danger_per_s = 40", "votes = 2", "");
+    let f0 = |i: u64| {
+        if i < 1000 {
+            circle(i, 60.0)
+        } else {
+            [f64::NAN, 0.0]
+        }
+    };
+    let f1 = |i: u64| circle(i, if i < 2000 { 10.0 } else { 60.0 });
+    let mut logic = AlarmLogic::new(&c).unwrap();
+    let ev = run(&mut logic, 3000, |i| vec![f0(i), f1(i)]);
+    let t = trips(&ev);
+    assert_eq!(t.len(), 1, "the held vote and the new danger trip");
+    assert!((2000..2100).contains(&t[0]), "{t:?}");
+    let mut st = status_zero();
+    logic.fill_status(&mut st);
+    assert_ne!(st.bearing[0].flags & bf::DANGER_HELD, 0);
+    assert_eq!(st.bearing[0].flags & bf::CHANNEL_OK, 0);
+    // A sensor that dies while not in danger does not vote.
+    let f0_calm = |i: u64| if i < 1000 { circle(i, 10.0) } else { f0(i) };
+    let mut logic = AlarmLogic::new(&c).unwrap();
+    let ev = run(&mut logic, 3000, |i| vec![f0_calm(i), f1(i)]);
+    assert!(trips(&ev).is_empty());
+    // The held vote lasts until reset.
+    let mut logic = AlarmLogic::new(&c).unwrap();
+    run(&mut logic, 1500, |i| vec![f0(i), f1(i)]);
+    logic.on_command(ck::RESET);
+    let ev: Vec<_> = (1500..3000)
+        .flat_map(|i| {
+            let out = logic.on_sample(&sample(i, &[f0(i), f1(i)]), 0);
+            out.events().iter().map(|e| (i, *e)).collect::<Vec<_>>()
+        })
+        .collect();
+    assert!(trips(&ev).is_empty(), "reset released the held vote");
+}
+
+#[test]
+fn a_reset_while_the_feed_is_lost_raises_nothing_until_real_danger() {
+    let mut logic = AlarmLogic::new(&cfg(1, "danger_per_s = 40", "", "watchdog_ms = 50")).unwrap();
+    // A drop trips, then the feed is lost in the middle of it.
+    for i in 0..1000u64 {
+        logic.on_sample(&sample(i, &[circle(i, 60.0)]), i * 100_000);
+    }
+    assert!(logic.is_tripped());
+    let lost_at = 1000 * 100_000 + 60_000_000;
+    assert!(logic
+        .on_tick(lost_at)
+        .events()
+        .iter()
+        .any(|e| e.kind == alert_kind::FEED_LOST));
+    logic.on_command(ck::RESET);
+    assert!(!logic.is_tripped(), "nothing can be evaluated: cleared");
+    // The next feed: a levitated rotor at 10 /s raises nothing ...
+    let mut ev = vec![];
+    for i in 5000..8000u64 {
+        let f = if i < 7000 { 10.0 } else { 60.0 };
+        let out = logic.on_sample(&sample(i, &[circle(i, f)]), lost_at + i * 100_000);
+        ev.extend(out.events().iter().map(|e| (i, *e)));
+    }
+    // ... until the motion is violent again, and then the trip names it.
+    let t = trips(&ev);
+    assert_eq!(t.len(), 1);
+    assert!(t[0] > 7000, "{t:?}");
+    let trip = ev
+        .iter()
+        .find(|(_, e)| e.kind == alert_kind::RELEVITATE)
+        .unwrap()
+        .1;
+    assert_eq!((trip.bearing, trip.figure), (0, figure::VVAL));
+    assert!(trip.value >= 40.0 && trip.setpoint == 40.0);
+}
+
+#[test]
+fn a_relevitate_after_uninhibit_names_its_cause() {
+    let mut logic = AlarmLogic::new(&cfg(1, "danger_per_s = 40", "inhibit = true", "")).unwrap();
+    let ev = run(&mut logic, 2000, |i| vec![circle(i, 60.0)]);
+    let inhibited = ev.iter().find(|(_, e)| e.kind == TRIP_INHIBITED).unwrap().1;
+    let out = logic.on_command(ck::UNINHIBIT);
+    assert!(out.relevitate);
+    let trip = *out.trip().unwrap();
+    assert_eq!(trip.kind, alert_kind::RELEVITATE);
+    assert_eq!(
+        (
+            trip.bearing,
+            trip.figure,
+            trip.value,
+            trip.setpoint,
+            trip.window
+        ),
+        (
+            inhibited.bearing,
+            inhibited.figure,
+            inhibited.value,
+            inhibited.setpoint,
+            inhibited.window
+        )
+    );
+    assert_eq!(
+        (trip.bearing, trip.figure, trip.setpoint),
+        (0, figure::VVAL, 40.0)
+    );
+}
+
+#[test]
+fn a_trip_from_a_held_latch_names_the_bearing() {
+    // 2 of 2 again, bearing 1's danger comes from a latch raised before,
+    // the deciding raise is bearing 0's: both name a bearing and a figure.
+    let c = cfg(2, "danger_per_s = 40", "votes = 2", "");
+    let mut logic = AlarmLogic::new(&c).unwrap();
+    let ev = run(&mut logic, 3000, |i| {
+        vec![
+            circle(i, if i < 1500 { 10.0 } else { 60.0 }),
+            circle(i, 60.0),
+        ]
+    });
+    let trip = ev
+        .iter()
+        .find(|(_, e)| e.kind == alert_kind::RELEVITATE)
+        .unwrap()
+        .1;
+    assert_eq!((trip.bearing, trip.figure), (0, figure::VVAL));
+    assert!(trip.value >= 40.0 && trip.setpoint == 40.0);
+    // Fail-safe feed loss names the feed, the silence and the watchdog.
+    let mut logic = AlarmLogic::new(&cfg(
+        1,
+        "danger_per_s = 40",
+        "fault_action = \"relevitate\"",
+        "watchdog_ms = 50",
+    ))
+    .unwrap();
+    run(&mut logic, 100, |i| vec![circle(i, 10.0)]);
+    let out = logic.on_tick(100 * 100_000 + 80_000_000);
+    let trip = *out.trip().expect("fail-safe trips on feed loss");
+    assert_eq!((trip.bearing, trip.figure), (NO_BEARING, figure::FEED));
+    assert!(
+        (trip.value - 0.0801).abs() < 1e-9 && trip.setpoint == 0.05,
+        "{trip:?}"
+    );
+}
+
+#[test]
+fn a_sequence_restart_is_reported_once_and_a_storm_is_a_fault() {
+    let mut logic = AlarmLogic::new(&cfg(1, "danger_per_s = 40", "", "")).unwrap();
+    let mut ev = vec![];
+    fn push(logic: &mut AlarmLogic, ev: &mut Vec<(u64, AlarmEvent)>, k: u64, seq: u64) {
+        let mut s = sample(seq, &[circle(k, 10.0)]);
+        s.t_s = k as f64 / FS;
+        let out = logic.on_sample(&s, 0);
+        ev.extend(out.events().iter().map(|e| (k, *e)));
+    }
+    // A source restarts once: one alert, the channel stays OK.
+    for k in 0..25_000u64 {
+        push(
+            &mut logic,
+            &mut ev,
+            k,
+            if k < 10_000 { k + 50_000 } else { k - 10_000 },
+        );
+    }
+    let restarts: Vec<u64> = ev
+        .iter()
+        .filter(|(_, e)| e.kind == alert_kind::SEQUENCE_RESTART)
+        .map(|(k, _)| *k)
+        .collect();
+    assert_eq!(restarts, vec![10_000]);
+    assert_eq!(logic.channel_fault(0), 0);
+    // Two sources interleaved: one more restart alert, then the feed is not
+    // OK (once), and a second of one source alone clears it.
+    ev.clear();
+    for k in 25_000..45_000u64 {
+        let seq = if k < 35_000 && k % 2 == 0 {
+            k - 25_000
+        } else {
+            k
+        };
+        push(&mut logic, &mut ev, k, seq);
+    }
+    let restarts = ev
+        .iter()
+        .filter(|(_, e)| e.kind == alert_kind::SEQUENCE_RESTART)
+        .count();
+    assert_eq!(restarts, 1);
+    // Each kind once: the first jump forward is an interruption (longer
+    // than the window), the first jump back within a second the storm.
+    let faults = channel_alerts(&ev, alert_kind::CHANNEL_FAULT);
+    assert_eq!(
+        faults,
+        vec![(25_001, bf::FAULT_FEED), (25_002, bf::FAULT_SEQUENCE)],
+        "{:?}",
+        &faults[..faults.len().min(4)]
+    );
+    assert_eq!(logic.channel_fault(0), 0, "quiet for a second: OK again");
+    let mut st = status_zero();
+    logic.fill_status(&mut st);
+    assert!(st.sequence_restarts > 4000, "{}", st.sequence_restarts);
 }
