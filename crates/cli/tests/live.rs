@@ -1231,3 +1231,92 @@ fn captures_never_overwrite_and_an_unwritable_dir_is_refused_at_start() {
     let stem = names[0].trim_end_matches(".csv");
     assert_eq!(names[1], format!("{stem}-2.csv"), "{names:?}");
 }
+
+#[test]
+fn a_reset_while_the_feed_is_lost_raises_nothing_until_real_danger() {
+    let rig = Rig::new("reset-lost");
+    let cfg = rig.config(SHIPPED_SETPOINTS, "", "watchdog_ms = 50");
+    let _mon = rig.monitor(&cfg);
+    let mut ctl = rig.controller();
+    // The drop trips; its DAQ stops in the middle of the violent part.
+    let n = publish_recorded(&rig, |seq| seq as f64 / FS, |_, xy| xy);
+    rig.wait_status(|s| s.received == n, Duration::from_secs(10));
+    assert!(ctl.until(Duration::from_secs(2), |c| c.relevitates == 1));
+    rig.wait_status(|s| s.flags & sf::FEED_OK == 0, Duration::from_secs(2));
+    let out = rig.run(&["monitor", "reset"]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let st = rig.wait_status(|s| s.resets == 1, Duration::from_secs(5));
+    assert_eq!(st.flags & sf::TRIPPED, 0, "nothing to evaluate: cleared");
+    // The next feed: the levitated first 0.9 s of the log (36-43 /s).
+    replay_to_end(
+        &rig,
+        &mut ctl,
+        Path::new(RECORDED),
+        &["--max-samples", "9000"],
+    );
+    let st = rig.wait_status(|s| s.received >= n + 9000, Duration::from_secs(5));
+    assert_eq!(
+        ctl.relevitates,
+        1,
+        "no relevitate from the reset: {:?}",
+        trip_seq(&ctl)
+    );
+    assert_eq!(st.flags & sf::TRIPPED, 0);
+    // Every relevitate named its cause.
+    for t in ctl.of(alert_kind::RELEVITATE) {
+        assert!(t.bearing < 2 && t.figure == figure::VVAL, "{t:?}");
+        assert!(t.value >= 120.0 && t.setpoint == 120.0, "{t:?}");
+    }
+}
+
+#[test]
+fn a_sequence_storm_is_one_fault_not_a_flood_and_trips() {
+    let rig = Rig::new("storm");
+    let cfg = rig.config(SHIPPED_SETPOINTS, "", "watchdog_ms = 1000");
+    let mon = rig.monitor(&cfg);
+    let mut ctl = rig.controller();
+    // Two counters through one publisher (a DAQ with two acquisition
+    // threads): the sequence goes back on every other sample.
+    let publisher = touchdown_feed::SamplePublisher::new(
+        &rig.node,
+        &rig.names,
+        touchdown_feed::Backpressure::Block,
+    )
+    .expect("publisher");
+    while publisher.subscribers() == 0 {
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    publisher.update_connections().unwrap();
+    std::thread::sleep(Duration::from_millis(100));
+    let rows = recorded_rows();
+    for k in 0..20_000u64 {
+        let seq = if k % 2 == 0 { 1_000_000 + k } else { k };
+        let (_, speed, xy, amb) = rows[k as usize];
+        let mut s = Sample::new(seq, k as f64 / FS, speed, amb, 2);
+        s.xy_m[0] = xy[0];
+        s.xy_m[1] = xy[1];
+        publisher.send_quiet(s).expect("send");
+        if k % 64 == 63 {
+            publisher.wake().expect("wake");
+        }
+    }
+    publisher.wake().expect("wake");
+    let st = rig.wait_status(|s| s.received == 20_000, Duration::from_secs(10));
+    ctl.until(Duration::from_millis(300), |_| false);
+    assert!(st.sequence_restarts >= 9_000, "{}", st.sequence_restarts);
+    assert_eq!(st.flags & sf::FEED_OK, 0);
+    assert_eq!(
+        ctl.of(alert_kind::RELEVITATE).len(),
+        1,
+        "wrong figures trip"
+    );
+    assert!(ctl.of(alert_kind::SEQUENCE_RESTART).len() <= 1);
+    mon.signal(libc::SIGTERM);
+    let out = mon.wait(Duration::from_secs(5));
+    let log = String::from_utf8_lossy(&out.stderr);
+    assert!(log.lines().count() < 100, "{} lines", log.lines().count());
+}
