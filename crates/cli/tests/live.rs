@@ -653,10 +653,24 @@ fn monitor_killed_with_sigkill_restarts_cleanly_and_sees_the_feed() {
     );
     assert_ne!(st.flags & sf::FEED_OK, 0);
     drop(replay);
-    // And it still relevitates on a fresh replay.
+    // And it still relevitates on a fresh replay (reset first: the looping
+    // feed may have reached its drop and latched a trip already).
     let mut ctl = rig.controller();
+    rig.wait_status(
+        |s| s.pid == pid && s.flags & sf::FEED_OK == 0,
+        Duration::from_secs(5),
+    );
+    let out = rig.run(&["monitor", "reset"]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let before = rig
-        .wait_status(|s| s.pid == pid, Duration::from_secs(2))
+        .wait_status(
+            |s| s.pid == pid && s.resets == 1 && s.flags & sf::TRIPPED == 0,
+            Duration::from_secs(5),
+        )
         .trips;
     replay_to_end(&rig, &mut ctl, Path::new(RECORDED), &["--unpaced"]);
     let st = rig.wait_status(|s| s.pid == pid && s.trips > before, Duration::from_secs(5));
