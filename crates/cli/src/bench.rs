@@ -160,7 +160,9 @@ impl Bench {
              [[bearing]]\nname = \"nde\"\nplane = 1\nclearance_m = 250e-6\n\
              [setpoints.vval]\n{setpoints}\n[alarm]\n{alarm}\n\
              [channel]\nflatline_samples = 0\nwatchdog_ms = 1000\n\
-             [capture]\n{capture}\n[runtime]\nwait = \"{}\"\n{}",
+             [commands]\nsocket = {:?}\n\
+             [capture]\n{capture}\n[runtime]\nunconfined = \"warn\"\nwait = \"{}\"\n{}",
+            self.dir.path().join(format!("monitor-{}.sock", self.run)),
             if busy { "busy-poll" } else { "blocking" },
             self.cpu_dma_latency_us
                 .map_or(String::new(), |us| format!("cpu_dma_latency_us = {us}\n"))

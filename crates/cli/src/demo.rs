@@ -124,8 +124,12 @@ fn monitor_config(out: &Path, prefix: &str, rig: &touchdown_sim::Rig, danger: f6
         "[setpoints.vval]\ndanger_per_s = {danger:?}\n\n\
          [alarm]\nlatching = true\nvotes = 1\narming = \"amb-off\"   # armed on the drop\n\n\
          [capture]\ndir = \"{}\"\non = \"danger\"\npre_trigger_s = 0.3\npost_trigger_s = 1.0\n\n\
-         [log]\nformat = \"human\"\n",
-        out.join("captures").display()
+         [log]\nformat = \"human\"\n\n\
+         # A demo on this machine's ordinary /dev/shm, not in the rig's confinement.\n\
+         [runtime]\nunconfined = \"warn\"\n\n\
+         [commands]\nsocket = \"{}\"\n",
+        out.join("captures").display(),
+        out.join("monitor.sock").display()
     );
     s
 }

@@ -5,8 +5,7 @@ use clap::{Args, Subcommand};
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
 use touchdown_feed::{
-    bearing_flags as bf, command_kind, figure, level, status_flags as sf, Command, ServiceNames,
-    Status,
+    bearing_flags as bf, figure, level, status_flags as sf, ServiceNames, Status,
 };
 use touchdown_monitor::MonitorConfig;
 
@@ -15,11 +14,12 @@ pub struct MonitorArgs {
     #[command(subcommand)]
     pub command: Option<MonitorCommand>,
     /// The monitor config (TOML; see configs/monitor.toml). Required to run
-    /// the daemon; for the commands it names the services of the monitor to
-    /// talk to.
+    /// the daemon; for the commands it names the monitor's services and
+    /// command socket (`[commands] socket`).
     #[arg(long, value_name = "FILE", global = true)]
     pub config: Option<PathBuf>,
-    /// Service-name prefix of the monitor to talk to (instead of --config).
+    /// Service-name prefix of the monitor to talk to (instead of --config);
+    /// commands go to its default socket, /run/touchdown/monitor/<PREFIX>.sock.
     #[arg(long, value_name = "PREFIX", global = true)]
     pub prefix: Option<String>,
 }
@@ -83,31 +83,35 @@ pub fn run(args: &MonitorArgs) -> Result<(), Failure> {
         Some(MonitorCommand::Status { json, timeout_ms }) => {
             return status(&names(args)?, *json, *timeout_ms)
         }
-        Some(MonitorCommand::Reset) => command_kind::RESET,
-        Some(MonitorCommand::Arm) => command_kind::ARM,
-        Some(MonitorCommand::Disarm) => command_kind::DISARM,
-        Some(MonitorCommand::Inhibit) => command_kind::INHIBIT,
-        Some(MonitorCommand::Uninhibit) => command_kind::UNINHIBIT,
+        Some(MonitorCommand::Reset) => "reset",
+        Some(MonitorCommand::Arm) => "arm",
+        Some(MonitorCommand::Disarm) => "disarm",
+        Some(MonitorCommand::Inhibit) => "inhibit",
+        Some(MonitorCommand::Uninhibit) => "uninhibit",
     };
-    let names = names(args)?;
-    touchdown_feed::quiet_iceoryx2_logs();
-    let node = touchdown_feed::node(&format!("touchdown-cmd-{}", std::process::id()), false)
-        .map_err(io_failure)?;
-    let c = Command {
-        nonce: std::process::id() as u64,
-        kind: cmd,
-        _pad: 0,
-    };
-    let delivered = touchdown_feed::send_command(&node, &names, c, Duration::from_secs(2))
-        .map_err(io_failure)?;
-    if delivered == 0 {
-        return Err(Failure {
-            status: 1,
-            error: anyhow::anyhow!("no monitor is listening on {}", names.commands),
-        });
-    }
-    println!("sent to {delivered} monitor(s) on {}", names.commands);
+    let socket = command_socket(args)?;
+    // Refused, no monitor, no answer: exit 1 with the monitor's reason.
+    let reply =
+        touchdown_monitor::commands::send(&socket, cmd, Duration::from_secs(2)).map_err(|e| {
+            Failure {
+                status: 1,
+                error: e.into(),
+            }
+        })?;
+    println!("{reply} (on {})", socket.display());
     Ok(())
+}
+
+/// The command socket of the monitor addressed by --config / --prefix.
+fn command_socket(args: &MonitorArgs) -> Result<PathBuf, Failure> {
+    Ok(match (&args.config, &args.prefix) {
+        (Some(_), Some(_)) => {
+            return Err(anyhow::anyhow!("give --config or --prefix, not both").into())
+        }
+        (Some(c), None) => MonitorConfig::load(c)?.commands.socket,
+        (None, Some(p)) => touchdown_monitor::commands::default_socket(p),
+        (None, None) => touchdown_monitor::commands::default_socket(touchdown_feed::DEFAULT_PREFIX),
+    })
 }
 
 fn io_failure(e: touchdown_feed::FeedError) -> Failure {

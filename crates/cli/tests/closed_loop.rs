@@ -46,8 +46,10 @@ fn monitor_config(dir: &Path, prefix: &str) -> PathBuf {
          [[bearing]]\nname = \"bb_right\"\nplane = 1\nclearance_m = {R}\n\
          [setpoints.vval]\ndanger_per_s = 60.0\n\
          [alarm]\nlatching = true\narming = \"amb-off\"\n\
-         [capture]\ndir = \"{}\"\non = \"never\"\n",
-        dir.join("captures").display()
+         [capture]\ndir = \"{}\"\non = \"never\"\n\
+         [runtime]\nunconfined = \"warn\"\n[commands]\nsocket = {:?}\n",
+        dir.join("captures").display(),
+        dir.join("monitor.sock")
     );
     let p = dir.join("monitor.toml");
     std::fs::write(&p, text).expect("write config");

@@ -111,9 +111,11 @@ impl Rig {
              [[bearing]]\nname = \"de\"\nplane = 0\nclearance_m = {R}\n\
              [[bearing]]\nname = \"nde\"\nplane = 1\nclearance_m = {R}\n\
              [setpoints.vval]\n{setpoints}\n[alarm]\n{alarm}\n[channel]\n{channel}\n\
-             [capture]\ndir = \"{}\"\npre_trigger_s = 0.05\npost_trigger_s = 0.05\n",
+             [capture]\ndir = \"{}\"\npre_trigger_s = 0.05\npost_trigger_s = 0.05\n\
+             [runtime]\nunconfined = \"warn\"\n[commands]\nsocket = {:?}\n",
             self.prefix,
-            self.path("captures").display()
+            self.path("captures").display(),
+            self.path("monitor.sock")
         );
         let p = self.path("monitor.toml");
         std::fs::write(&p, text).expect("write config");
@@ -161,6 +163,21 @@ impl Rig {
             .args(["--prefix", &self.prefix])
             .output()
             .expect("run touchdown")
+    }
+
+    /// `touchdown monitor <cmd>` to this rig's monitor (its socket from the
+    /// config `Rig::config` wrote).
+    fn command(&self, cmd: &str) -> Output {
+        let out = Command::new(BIN)
+            .args(["monitor", cmd, "--config"])
+            .arg(self.path("monitor.toml"))
+            .output()
+            .expect("run touchdown");
+        if out.status.success() {
+            let text = String::from_utf8_lossy(&out.stdout);
+            assert!(text.starts_with(&format!("accepted {cmd} pid ")), "{text}");
+        }
+        out
     }
 
     /// The first status for which `pred` holds.
@@ -452,7 +469,7 @@ fn latching_holds_until_reset() {
         0
     );
     assert!(st.bearing[0].vval_per_s < 20.0);
-    let out = rig.run(&["monitor", "reset"]);
+    let out = rig.command("reset");
     assert!(
         out.status.success(),
         "{}",
@@ -891,7 +908,7 @@ fn arming_and_inhibit_by_command() {
     assert_eq!(st.flags & sf::ARMED, 0);
     // Armed and inhibited: the trip is recorded and reported, no relevitate.
     for cmd in ["arm", "inhibit"] {
-        let out = rig.run(&["monitor", cmd]);
+        let out = rig.command(cmd);
         assert!(
             out.status.success(),
             "{cmd}: {}",
@@ -908,7 +925,7 @@ fn arming_and_inhibit_by_command() {
     assert_eq!(ctl.of(alert_kind::TRIP_INHIBITED).len(), 1);
     assert!(!ctl.of(alert_kind::INHIBITED).is_empty());
     // Lifting the inhibit with the trip latched relevitates then.
-    let out = rig.run(&["monitor", "uninhibit"]);
+    let out = rig.command("uninhibit");
     assert!(out.status.success());
     assert!(ctl.until(Duration::from_secs(3), |c| c.relevitates == 1));
     assert_eq!(ctl.of(alert_kind::RELEVITATE).len(), 1);
@@ -968,5 +985,86 @@ fn armed_on_amb_off_the_window_starts_at_the_drop() {
     assert!(
         want > off.first_at(0, 40.0).unwrap(),
         "later than always-armed"
+    );
+}
+
+/// systemd supervision: `READY=1` once the monitor is up, `WATCHDOG=1`
+/// every half `WATCHDOG_USEC` from its sample loop, none while the process
+/// is stopped (a hung loop), `STOPPING=1` at SIGTERM. The test is systemd:
+/// it binds the datagram socket it names in `NOTIFY_SOCKET`.
+#[test]
+fn systemd_notifications_ready_watchdog_and_stopping() {
+    use std::os::unix::net::UnixDatagram;
+    let rig = Rig::new("sdnotify");
+    let cfg = rig.config("danger_per_s = 40", "", "");
+    let path = rig.path("notify.sock");
+    let sock = UnixDatagram::bind(&path).expect("bind notify socket");
+    sock.set_read_timeout(Some(Duration::from_millis(20)))
+        .unwrap();
+    // Pings every 50 ms.
+    let child = Command::new(BIN)
+        .args(["monitor", "--config"])
+        .arg(&cfg)
+        .env("NOTIFY_SOCKET", &path)
+        .env("WATCHDOG_USEC", "100000")
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("start monitor");
+    let mon = Proc {
+        child: Some(child),
+        name: "monitor",
+    };
+    // Messages received within `span`.
+    let collect = |span: Duration| {
+        let start = Instant::now();
+        let mut got = vec![];
+        let mut buf = [0u8; 256];
+        while start.elapsed() < span {
+            if let Ok(n) = sock.recv(&mut buf) {
+                got.push(String::from_utf8_lossy(&buf[..n]).to_string());
+            }
+        }
+        got
+    };
+    let first = collect(Duration::from_secs(10));
+    let ready = first.iter().position(|m| m == "READY=1").expect("READY=1");
+    assert!(
+        first[..ready].iter().all(|m| m != "WATCHDOG=1"),
+        "ready before the first ping: {first:?}"
+    );
+    let pings = collect(Duration::from_secs(1))
+        .iter()
+        .filter(|m| *m == "WATCHDOG=1")
+        .count();
+    assert!((10..=25).contains(&pings), "{pings} pings in 1 s at 50 ms");
+    mon.signal(libc::SIGSTOP);
+    collect(Duration::from_millis(100));
+    let stopped = collect(Duration::from_millis(500));
+    assert!(
+        stopped.is_empty(),
+        "pings from a stopped monitor: {stopped:?}"
+    );
+    mon.signal(libc::SIGCONT);
+    let resumed = collect(Duration::from_millis(500));
+    assert!(resumed.iter().any(|m| m == "WATCHDOG=1"), "{resumed:?}");
+    mon.signal(libc::SIGTERM);
+    let last = collect(Duration::from_secs(3));
+    assert!(last.iter().any(|m| m == "STOPPING=1"), "{last:?}");
+    let out = mon.wait(Duration::from_secs(5));
+    assert!(out.status.success());
+}
+
+/// A command to a monitor that is not running says so and exits 1.
+#[test]
+fn a_command_without_a_monitor_fails_clearly() {
+    let rig = Rig::new("nomon");
+    rig.config("danger_per_s = 40", "", "");
+    let out = rig.command("reset");
+    assert_eq!(out.status.code(), Some(1));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("no monitor is listening on") && err.contains("monitor.sock"),
+        "{err}"
     );
 }

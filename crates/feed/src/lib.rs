@@ -15,11 +15,15 @@
 //! | default name | pattern | direction | what |
 //! | --- | --- | --- | --- |
 //! | `touchdown/samples` | publish-subscribe [`Sample`] | replay/DAQ -> monitor, viewers | one message per acquisition instant |
-//! | `touchdown/wake` | event | sample and command publishers -> monitor | "a sample (id 1) / a command (id 2) was sent" |
+//! | `touchdown/wake` | event | sample publishers, the monitor's command thread -> monitor | "a sample (id 1) was sent / a command (id 2) was accepted" |
 //! | `touchdown/alerts` | publish-subscribe [`Alert`] | monitor -> controller, loggers | alarm transitions with their details |
 //! | `touchdown/relevitate` | event | monitor -> AMB controller | the wake-up to re-levitate (id 1) |
 //! | `touchdown/status` | publish-subscribe [`Status`] | monitor -> dashboards, `monitor status` | periodic state |
-//! | `touchdown/commands` | publish-subscribe [`Command`] | `monitor reset` etc. -> monitor | reset, arm, inhibit |
+//!
+//! Commands to the monitor (reset, arm, inhibit, ...) do not travel over
+//! iceoryx2: a publish-subscribe service says nothing about who sent a
+//! message. They go over the monitor's UNIX socket, which knows its peer's
+//! uid (`touchdown_monitor::commands`).
 //!
 //! [`ServiceNames`] holds them; [`ServiceNames::with_prefix`] moves the whole
 //! set (tests use a unique prefix each so they run in parallel).
@@ -65,7 +69,7 @@ pub mod msg;
 
 pub use msg::{
     alert_kind, bearing_flags, command_kind, figure, level, sample_flags, status_flags, Alert,
-    BearingStatus, Command, Sample, Status, MAX_PLANES, NAME_LEN,
+    BearingStatus, Sample, Status, MAX_PLANES, NAME_LEN,
 };
 
 use iceoryx2::node::CleanupState;
@@ -88,7 +92,8 @@ pub type Event = ev::PortFactory<Ipc>;
 pub mod event_id {
     /// `wake`: a sample was sent on `samples`.
     pub const SAMPLE: usize = 1;
-    /// `wake`: a command was sent on `commands`.
+    /// `wake`: the monitor's command thread accepted a command (it is
+    /// waiting in the monitor's own queue).
     pub const COMMAND: usize = 2;
     /// `relevitate`: re-levitate now (the alert message has the details).
     pub const RELEVITATE: usize = 1;
@@ -163,7 +168,6 @@ pub struct ServiceNames {
     pub alerts: String,
     pub relevitate: String,
     pub status: String,
-    pub commands: String,
 }
 
 /// Prefix of the default service names.
@@ -185,7 +189,6 @@ impl ServiceNames {
             alerts: format!("{p}/alerts"),
             relevitate: format!("{p}/relevitate"),
             status: format!("{p}/status"),
-            commands: format!("{p}/commands"),
         }
     }
 }
@@ -309,19 +312,6 @@ pub fn open_status(node: &Node<Ipc>, name: &str) -> Result<PubSub<Status>, FeedE
         .max_nodes(32))
 }
 
-/// The `commands` service (both sides): a handful of commands in flight, no
-/// history (a reset sent before the monitor started must not clear a latch
-/// set later).
-pub fn open_commands(node: &Node<Ipc>, name: &str) -> Result<PubSub<Command>, FeedError> {
-    open_pubsub!(node, name, Command, msg::COMMAND_TYPE, |b| b
-        .enable_safe_overflow(true)
-        .subscriber_max_buffer_size(16)
-        .history_size(0)
-        .max_publishers(16)
-        .max_subscribers(4)
-        .max_nodes(32))
-}
-
 fn open_event(node: &Node<Ipc>, name: &str) -> Result<Event, FeedError> {
     node.service_builder(&service_name(name)?)
         .event()
@@ -348,8 +338,9 @@ fn open_event(node: &Node<Ipc>, name: &str) -> Result<Event, FeedError> {
         })
 }
 
-/// The `wake` event service (both sides): publishers of samples and
-/// commands notify it after each send; the monitor blocks on it.
+/// The `wake` event service (both sides): publishers of samples notify it
+/// after each send, the monitor's command thread after each accepted
+/// command; the monitor's sample loop blocks on it.
 pub fn open_wake(node: &Node<Ipc>, name: &str) -> Result<Event, FeedError> {
     open_event(node, name)
 }
@@ -475,58 +466,6 @@ impl SamplePublisher {
                 detail: format!("{e:?}"),
             })
     }
-}
-
-/// Sends a command to a running monitor: publish on `commands`, then wake
-/// it. Returns the number of monitors reached (0: none running). Waits up to
-/// `connect` for a monitor's subscriber to be connected.
-pub fn send_command(
-    node: &Node<Ipc>,
-    names: &ServiceNames,
-    command: Command,
-    connect: Duration,
-) -> Result<usize, FeedError> {
-    let commands = open_commands(node, &names.commands)?;
-    let wake = open_wake(node, &names.wake)?;
-    let publisher = commands
-        .publisher_builder()
-        .create()
-        .map_err(|e| FeedError::Port {
-            service: names.commands.clone(),
-            port: "publisher",
-            detail: format!("{e:?}"),
-        })?;
-    let notifier = wake
-        .notifier_builder()
-        .default_event_id(EventId::new(event_id::COMMAND))
-        .create()
-        .map_err(|e| FeedError::Port {
-            service: names.wake.clone(),
-            port: "notifier",
-            detail: format!("{e:?}"),
-        })?;
-    let io = |what, e: String| FeedError::Io {
-        service: names.commands.clone(),
-        what,
-        detail: e,
-    };
-    let start = std::time::Instant::now();
-    while commands.dynamic_config().number_of_subscribers() == 0 && start.elapsed() < connect {
-        std::thread::sleep(Duration::from_millis(5));
-    }
-    // The monitor's side of a new connection exists once it has polled the
-    // subscriber (it does on every wake and tick); give it one tick.
-    publisher
-        .update_connections()
-        .map_err(|e| io("connection update", format!("{e:?}")))?;
-    std::thread::sleep(Duration::from_millis(50));
-    let delivered = publisher
-        .send_copy(command)
-        .map_err(|e| io("send", format!("{e:?}")))?;
-    notifier
-        .notify()
-        .map_err(|e| io("wake notification", format!("{e:?}")))?;
-    Ok(delivered)
 }
 
 /// Blocks until `listener` has a notification or `timeout` passes, then

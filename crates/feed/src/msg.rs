@@ -18,7 +18,6 @@ pub const NAME_LEN: usize = 16;
 pub(crate) const SAMPLE_TYPE: &str = "touchdown::Sample/v1";
 pub(crate) const ALERT_TYPE: &str = "touchdown::Alert/v2";
 pub(crate) const STATUS_TYPE: &str = "touchdown::Status/v1";
-pub(crate) const COMMAND_TYPE: &str = "touchdown::Command/v1";
 
 /// Bits of [`Sample::flags`].
 pub mod sample_flags {
@@ -322,7 +321,8 @@ pub struct Status {
     pub bearing: [BearingStatus; MAX_PLANES],
 }
 
-/// What a [`Command`] asks.
+/// The commands a monitor takes (over its command socket, by name:
+/// `touchdown_monitor::commands`).
 pub mod command_kind {
     /// Clear latched alarms and the trip (only those no longer above their
     /// setpoints stay clear) and the first-out.
@@ -344,18 +344,6 @@ pub mod command_kind {
             _ => return None,
         })
     }
-}
-
-/// A request to a running monitor.
-#[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
-#[repr(C)]
-#[type_name("touchdown::Command/v1")]
-pub struct Command {
-    /// Caller-chosen id, echoed in the event log.
-    pub nonce: u64,
-    /// [`command_kind`].
-    pub kind: u32,
-    pub _pad: u32,
 }
 
 /// `name` as a zero-padded fixed-size field (cut at a char boundary).

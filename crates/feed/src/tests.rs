@@ -9,12 +9,10 @@ fn unique(tag: &str) -> ServiceNames {
 fn sizes_are_fixed_and_pointer_free() {
     assert_eq!(std::mem::size_of::<Sample>(), 40 + 16 * MAX_PLANES);
     assert_eq!(std::mem::align_of::<Sample>(), 8);
-    assert_eq!(std::mem::size_of::<Command>(), 16);
     // SAFETY: type_name only reads a constant.
     assert_eq!(unsafe { Sample::type_name() }, msg::SAMPLE_TYPE);
     assert_eq!(unsafe { Alert::type_name() }, msg::ALERT_TYPE);
     assert_eq!(unsafe { Status::type_name() }, msg::STATUS_TYPE);
-    assert_eq!(unsafe { Command::type_name() }, msg::COMMAND_TYPE);
 }
 
 #[test]
@@ -159,16 +157,25 @@ fn the_deployed_iceoryx2_config_is_valid() {
     let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
         .join("../../deploy/iceoryx2/iceoryx2.toml");
     if std::env::var_os("TOUCHDOWN_WRITE_ICEORYX2_CONFIG").is_some() {
-        let text = toml::to_string(&iceoryx2::config::Config::default()).unwrap();
-        let head = "# iceoryx2 0.10 configuration for touchdown (iceoryx2's defaults, written by\n\
-                    # the feed crate's test; see deploy/OPERATIONS.md). Install as\n\
-                    # /etc/iceoryx2/iceoryx2.toml. touchdown's services set their own QoS;\n\
-                    # what matters here is the shared root (/tmp/iceoryx2, /dev/shm/iox2_*)\n\
-                    # and dead-node clean-up on node creation and service open.\n\n";
+        let mut cfg = iceoryx2::config::Config::default();
+        cfg.global
+            .set_root_path(&iceoryx2::prelude::Path::new(DEPLOYED_ROOT_PATH.as_bytes()).unwrap());
+        cfg.defaults.event.event_id_max_value = event_id::MAX;
+        let text = toml::to_string(&cfg).unwrap();
+        let head = "# iceoryx2 0.10 configuration for touchdown (iceoryx2's defaults but the\n\
+                    # root path and the event ids, written by the feed crate's test; see deploy/OPERATIONS.md).\n\
+                    # Install as /etc/iceoryx2/iceoryx2.toml. touchdown's services set their\n\
+                    # own QoS; what matters here is the root path, the rig's group-only\n\
+                    # directory (/run/touchdown/iceoryx2, made by deploy/tmpfiles.d), and\n\
+                    # dead-node clean-up on node creation and service open.\n\n";
         std::fs::write(&path, format!("{head}{text}")).unwrap();
     }
     let fp = iceoryx2::prelude::FilePath::new(path.to_str().unwrap().as_bytes()).unwrap();
     let cfg = iceoryx2::config::Config::from_file(&fp).expect("valid iceoryx2 config");
     assert!(cfg.global.node.cleanup_dead_nodes_on_creation);
     assert!(cfg.global.service.cleanup_dead_nodes_on_open);
+    assert_eq!(cfg.global.root_path().to_string(), DEPLOYED_ROOT_PATH);
 }
+
+/// The rig's iceoryx2 root directory (deploy/tmpfiles.d/touchdown.conf).
+const DEPLOYED_ROOT_PATH: &str = "/run/touchdown/iceoryx2/";

@@ -50,6 +50,8 @@ pub struct MonitorFile {
     pub log: LogFile,
     #[serde(default)]
     pub runtime: RuntimeFile,
+    #[serde(default)]
+    pub commands: crate::commands::CommandsFile,
 }
 
 /// How the sample loop waits for samples.
@@ -83,6 +85,23 @@ pub struct RuntimeFile {
     /// or a udev rule for the service's group). None: leave it to the system.
     #[serde(default)]
     pub cpu_dma_latency_us: Option<u32>,
+    /// What to do when the shared state (`/dev/shm`, the iceoryx2 root
+    /// directory) is open to other users ([`crate::confine`]).
+    #[serde(default)]
+    pub unconfined: Unconfined,
+}
+
+/// What the monitor does at start when its shared state is not confined
+/// to the rig (any local user could feed it samples or break its restart).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Default)]
+#[serde(rename_all = "kebab-case")]
+pub enum Unconfined {
+    /// Refuse to start, naming what is open (default: fail towards
+    /// protection; a monitor anyone can feed is not one).
+    #[default]
+    Refuse,
+    /// Start, and log a warning naming what is open (development, tests).
+    Warn,
 }
 
 fn default_window() -> u64 {
@@ -102,7 +121,6 @@ pub struct ServicesFile {
     pub alerts: Option<String>,
     pub relevitate: Option<String>,
     pub status: Option<String>,
-    pub commands: Option<String>,
 }
 
 #[derive(Debug, Clone, Deserialize)]
@@ -348,6 +366,7 @@ pub struct MonitorConfig {
     pub capture: CaptureFile,
     pub log: LogFile,
     pub runtime: RuntimeFile,
+    pub commands: crate::commands::CommandAccess,
 }
 
 impl MonitorConfig {
@@ -526,7 +545,6 @@ impl MonitorConfig {
             (&mut services.alerts, &s.alerts),
             (&mut services.relevitate, &s.relevitate),
             (&mut services.status, &s.status),
-            (&mut services.commands, &s.commands),
         ] {
             if let Some(v) = v {
                 *slot = v.clone();
@@ -549,6 +567,13 @@ impl MonitorConfig {
             capture: f.capture,
             log: f.log,
             runtime: f.runtime,
+            commands: crate::commands::CommandAccess::from_file(
+                &f.commands,
+                s.prefix
+                    .as_deref()
+                    .unwrap_or(touchdown_feed::DEFAULT_PREFIX),
+            )
+            .map_err(bad)?,
         })
     }
 }

@@ -28,24 +28,32 @@
 //!   receiver to wake (no syscall per sample).
 //! * **Event-log thread**: turns alarm events into `tracing` events (human
 //!   or JSON lines, see [`crate::eventlog`]).
+//! * **Command thread** ([`crate::commands`]): serves the command socket,
+//!   checks each sender's uid and groups, queues accepted commands in a
+//!   preallocated channel and wakes the sample loop (`wake` event id
+//!   [`event_id::COMMAND`]); the loop applies them with a `try_recv`.
 //!
 //! ## The tick
 //!
 //! Every `min(status period, watchdog / 4)`: the feed watchdog, the status
-//! message, pending commands, and, while the feed is lost (and only then,
+//! message, pending commands, systemd's watchdog ping (at most one per half
+//! `WATCHDOG_USEC`, [`crate::sdnotify`]), and, while the feed is lost (and only then,
 //! since it touches the file system), iceoryx2 dead-node clean-up, so a
 //! publisher killed with SIGKILL is removed and its successor can connect.
 //!
 //! ## Start and stop
 //!
 //! At start, dead nodes are cleaned up (a monitor killed with `kill -9`
-//! restarts cleanly). SIGINT and SIGTERM end the loop (our own handlers set a
+//! restarts cleanly) and the shared state's confinement is checked
+//! ([`crate::confine`], `runtime.unconfined`); once the services, the
+//! command socket and the threads are up, systemd is told `READY=1`, and
+//! `STOPPING=1` when the loop ends. SIGINT and SIGTERM end the loop (our own handlers set a
 //! flag; any other interrupted wait, e.g. SIGSTOP/SIGCONT, is ignored); the
 //! threads finish their work (a capture in progress is
 //! written out) and the node is dropped, removing its resources.
 
 use crate::alarm::{AlarmEvent, AlarmLogic, NO_BEARING};
-use crate::config::{CaptureOn, MonitorConfig, WaitMode};
+use crate::config::{CaptureOn, MonitorConfig, Unconfined, WaitMode};
 use crossbeam_channel::{bounded, Receiver, Sender, TrySendError};
 use iceoryx2::port::listener::Listener;
 use iceoryx2::port::notifier::Notifier;
@@ -57,7 +65,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 use std::time::Duration;
 use touchdown_feed::{
-    alert_kind, event_id, level, monotonic_ns, Alert, Command, FeedError, Ipc, Sample, Status,
+    alert_kind, event_id, level, monotonic_ns, Alert, FeedError, Ipc, Sample, Status,
 };
 
 /// A failure of the daemon.
@@ -73,6 +81,14 @@ pub enum DaemonError {
     LockMemory(std::io::Error),
     #[error("cannot start the {0} thread: {1}")]
     Thread(&'static str, std::io::Error),
+    #[error(transparent)]
+    Commands(#[from] crate::commands::CommandError),
+    #[error(
+        "the shared state is not confined to the rig: {0}. Any local user could feed this \
+         monitor samples, remove its services or break its restart. Run it in the rig's \
+         confinement (deploy/OPERATIONS.md), or set runtime.unconfined = \"warn\" to run anyway"
+    )]
+    Unconfined(String),
     #[error(
         "cannot hold a CPU wake-up latency of {us} us (runtime.cpu_dma_latency_us; needs write \
          access to /dev/cpu_dma_latency): {error}"
@@ -100,9 +116,17 @@ pub enum LogMsg {
         /// Send of the sample -> decision, ns (0: not from a sample).
         latency_ns: u64,
     },
-    Command {
+    /// A command the sample loop applied, with its sender.
+    Command { kind: u32, uid: u32, pid: i32 },
+    /// A command the command thread refused (at most one logged a
+    /// second; `suppressed`: refusals not logged since the last one).
+    CommandRefused {
         kind: u32,
-        nonce: u64,
+        uid: u32,
+        gid: u32,
+        pid: i32,
+        refusal: crate::commands::Refusal,
+        suppressed: u64,
     },
     /// Receiving a sample failed (first of a run of failures).
     ReceiveError,
@@ -122,7 +146,6 @@ struct Ports {
     alerts: Publisher<Ipc, Alert, ()>,
     relevitate: Notifier<Ipc>,
     status: Publisher<Ipc, Status, ()>,
-    commands: Subscriber<Ipc, Command, ()>,
 }
 
 fn port_err<'a, E: std::fmt::Debug>(
@@ -179,6 +202,20 @@ fn hold_cpu_latency(us: u32) -> std::io::Result<std::fs::File> {
 pub fn run(cfg: &MonitorConfig, stop: Option<Arc<AtomicBool>>) -> Result<RunSummary, DaemonError> {
     touchdown_feed::quiet_iceoryx2_logs();
     let names = &cfg.services;
+    // Before touching the shared state: a monitor that anyone could feed
+    // is refused before it opens anything.
+    let open = crate::confine::unconfined();
+    if !open.is_empty() {
+        let open = open.join("; ");
+        match cfg.runtime.unconfined {
+            Unconfined::Refuse => return Err(DaemonError::Unconfined(open)),
+            Unconfined::Warn => tracing::warn!(
+                open = %open,
+                "the shared state is not confined to the rig: any local user can feed this \
+                 monitor samples or break its restart (runtime.unconfined = \"warn\")"
+            ),
+        }
+    }
     let node = touchdown_feed::node(&format!("touchdown-monitor-{}", std::process::id()), false)?;
     let (cleaned, failed) = touchdown_feed::cleanup_dead_nodes(&node);
     if cleaned + failed > 0 {
@@ -193,7 +230,6 @@ pub fn run(cfg: &MonitorConfig, stop: Option<Arc<AtomicBool>>) -> Result<RunSumm
     let alerts = touchdown_feed::open_alerts(&node, &names.alerts)?;
     let relevitate = touchdown_feed::open_relevitate(&node, &names.relevitate)?;
     let status = touchdown_feed::open_status(&node, &names.status)?;
-    let commands = touchdown_feed::open_commands(&node, &names.commands)?;
     let ports = Ports {
         sub: samples
             .subscriber_builder()
@@ -216,14 +252,11 @@ pub fn run(cfg: &MonitorConfig, stop: Option<Arc<AtomicBool>>) -> Result<RunSumm
             .publisher_builder()
             .create()
             .map_err(port_err(&names.status, "publisher"))?,
-        commands: commands
-            .subscriber_builder()
-            .create()
-            .map_err(port_err(&names.commands, "subscriber"))?,
     };
     // A subscriber's side of its connections exists after its first poll.
     let _ = ports.sub.has_samples();
-    let _ = ports.commands.has_samples();
+    // Bound before the threads start: a socket in use is an error at once.
+    let command_socket = crate::commands::CommandSocket::bind(&cfg.commands.socket)?;
 
     let mut logic = AlarmLogic::new(cfg)?;
     if cfg.runtime.lock_memory {
@@ -248,6 +281,8 @@ pub fn run(cfg: &MonitorConfig, stop: Option<Arc<AtomicBool>>) -> Result<RunSumm
         .name("monitor-log".into())
         .spawn(move || crate::eventlog::log_thread(log_rx, &log_cfg))
         .map_err(|e| DaemonError::Thread("event log", e))?;
+    let (command_thread, command_rx) =
+        crate::commands::spawn(command_socket, cfg.commands.clone(), names, log_tx.clone())?;
 
     // Room for 0.2 s of samples, and at least for what an unpaced feed
     // (some 1.3 M samples/s) brings while the capture thread sleeps (at most
@@ -284,12 +319,28 @@ pub fn run(cfg: &MonitorConfig, stop: Option<Arc<AtomicBool>>) -> Result<RunSumm
         danger_per_s = cfg.vval.danger_per_s,
         votes = cfg.votes,
         latching = cfg.latching,
+        commands = %cfg.commands.socket.display(),
         "monitor started"
     );
+    let mut watchdog =
+        crate::sdnotify::Watchdog::new(crate::sdnotify::Notifier::from_env(), monotonic_ns());
+    if let Some(n) = watchdog.notifier() {
+        let _ = n.send(b"READY=1");
+    }
+    if let Some(p) = watchdog.period_ns() {
+        if p < tick_ns {
+            tracing::warn!(
+                watchdog_ping_ms = p as f64 * 1e-6,
+                tick_ms = tick_ns as f64 * 1e-6,
+                "systemd's WatchdogSec is shorter than two ticks of the monitor: pings come late"
+            );
+        }
+    }
 
     let start_ns = monotonic_ns();
     let mut state = LoopState {
         ports: &ports,
+        commands: command_rx,
         logic: &mut logic,
         log_tx,
         cap_tx,
@@ -329,6 +380,7 @@ pub fn run(cfg: &MonitorConfig, stop: Option<Arc<AtomicBool>>) -> Result<RunSumm
             if now >= next_tick {
                 next_tick = now + tick_ns;
                 state.tick();
+                watchdog.tick(now);
             }
             if SIGNALLED.load(Ordering::Relaxed)
                 || stop.as_ref().is_some_and(|s| s.load(Ordering::Relaxed))
@@ -360,6 +412,7 @@ pub fn run(cfg: &MonitorConfig, stop: Option<Arc<AtomicBool>>) -> Result<RunSumm
                 // Keep the wake event's queue from filling up.
                 let _ = state.ports.listener.try_wait(|_| {});
                 state.tick();
+                watchdog.tick(now);
                 if SIGNALLED.load(Ordering::Relaxed)
                     || stop.as_ref().is_some_and(|s| s.load(Ordering::Relaxed))
                 {
@@ -373,6 +426,10 @@ pub fn run(cfg: &MonitorConfig, stop: Option<Arc<AtomicBool>>) -> Result<RunSumm
             std::hint::spin_loop();
         },
     }
+    if let Some(n) = watchdog.notifier() {
+        let _ = n.send(b"STOPPING=1");
+    }
+    command_thread.stop();
     let summary = RunSummary {
         received: state.logic.fill_received(),
         trips: state.logic.trips(),
@@ -405,6 +462,7 @@ pub fn run(cfg: &MonitorConfig, stop: Option<Arc<AtomicBool>>) -> Result<RunSumm
 
 struct LoopState<'a> {
     ports: &'a Ports,
+    commands: Receiver<crate::commands::Accepted>,
     logic: &'a mut AlarmLogic,
     log_tx: Sender<LogMsg>,
     cap_tx: Sender<Sample>,
@@ -466,11 +524,11 @@ impl LoopState<'_> {
                 }
             }
         }
-        while let Ok(Some(c)) = self.ports.commands.receive() {
-            let c: Command = *c;
+        while let Ok(c) = self.commands.try_recv() {
             self.log(LogMsg::Command {
                 kind: c.kind,
-                nonce: c.nonce,
+                uid: c.uid,
+                pid: c.pid,
             });
             self.logic.on_command(c.kind);
             let (seq, t) = self.logic.last_sample();

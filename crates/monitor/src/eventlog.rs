@@ -3,6 +3,7 @@
 //! disk.
 
 use crate::alarm::{AlarmEvent, NO_BEARING};
+use crate::commands::Refusal;
 use crate::config::{LogFile, LogFormat, MonitorConfig};
 use crate::daemon::LogMsg;
 use crossbeam_channel::Receiver;
@@ -158,6 +159,17 @@ pub(crate) fn log_thread(rx: Receiver<LogMsg>, cfg: &MonitorConfig) {
     }
 }
 
+fn command_name(kind: u32) -> &'static str {
+    match kind {
+        command_kind::RESET => "reset",
+        command_kind::ARM => "arm",
+        command_kind::DISARM => "disarm",
+        command_kind::INHIBIT => "inhibit",
+        command_kind::UNINHIBIT => "uninhibit",
+        _ => "unknown",
+    }
+}
+
 fn log_one(cfg: &MonitorConfig, m: LogMsg) {
     match m {
         LogMsg::Alarm {
@@ -166,16 +178,31 @@ fn log_one(cfg: &MonitorConfig, m: LogMsg) {
             t_s,
             latency_ns,
         } => emit(cfg, &event, seq, t_s, latency_ns),
-        LogMsg::Command { kind, nonce } => {
-            let name = match kind {
-                command_kind::RESET => "reset",
-                command_kind::ARM => "arm",
-                command_kind::DISARM => "disarm",
-                command_kind::INHIBIT => "inhibit",
-                command_kind::UNINHIBIT => "uninhibit",
-                _ => "unknown",
+        LogMsg::Command { kind, uid, pid } => {
+            tracing::info!(command = command_name(kind), uid, pid, "command applied");
+        }
+        LogMsg::CommandRefused {
+            kind,
+            uid,
+            gid,
+            pid,
+            refusal,
+            suppressed,
+        } => {
+            let why = match refusal {
+                Refusal::NotAllowed => "sender not in commands.allowed_users/allowed_groups",
+                Refusal::Unknown => "unknown command",
+                Refusal::QueueFull => "command queue full",
             };
-            tracing::info!(command = name, nonce, "command received");
+            tracing::warn!(
+                command = command_name(kind),
+                uid,
+                gid,
+                pid,
+                reason = why,
+                not_logged_before = suppressed,
+                "command refused"
+            );
         }
         LogMsg::ReceiveError => {
             tracing::warn!("receiving a sample failed; retrying at the next wake-up")

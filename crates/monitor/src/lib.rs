@@ -9,8 +9,11 @@ pub mod config;
 
 pub use alarm::{AlarmEvent, AlarmLogic, Outcome};
 pub use config::{ConfigError, MonitorConfig};
+pub mod commands;
+pub mod confine;
 pub mod daemon;
 pub mod eventlog;
 mod poll;
+pub mod sdnotify;
 
 pub use daemon::{run, DaemonError, RunSummary};

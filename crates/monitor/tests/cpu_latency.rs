@@ -17,12 +17,15 @@ fn holds_cpu_latency() -> bool {
 #[test]
 fn the_daemon_holds_the_cpu_latency_request_while_it_runs() {
     let prefix = format!("touchdown-pmqos-{}", std::process::id());
+    let dir = tempfile::tempdir().unwrap();
     // 2000 us allows every idle state of any machine: the request is real,
     // its effect nil, so the test does not change the machine it runs on.
     let text = format!(
         "fs_hz = 10000\n[services]\nprefix = \"{prefix}\"\n\
          [[bearing]]\nname = \"de\"\nplane = 0\nclearance_m = 1e-3\n\
-         [setpoints.vval]\ndanger_per_s = 40\n[runtime]\ncpu_dma_latency_us = 2000\n"
+         [setpoints.vval]\ndanger_per_s = 40\n[runtime]\ncpu_dma_latency_us = 2000\nunconfined = \"warn\"\n\
+         [commands]\nsocket = {:?}\n",
+        dir.path().join("monitor.sock")
     );
     let cfg = MonitorConfig::from_toml(&text, Path::new("t.toml")).unwrap();
     assert_eq!(cfg.runtime.cpu_dma_latency_us, Some(2000));

@@ -15,7 +15,7 @@ use std::path::Path;
 use std::sync::atomic::{AtomicBool, AtomicI64, AtomicU64, Ordering};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
-use touchdown_feed::{command_kind, Backpressure, Command, Sample, SamplePublisher, ServiceNames};
+use touchdown_feed::{Backpressure, Sample, SamplePublisher, ServiceNames};
 use touchdown_monitor::MonitorConfig;
 
 struct Counting;
@@ -51,12 +51,10 @@ unsafe impl GlobalAlloc for Counting {
 #[global_allocator]
 static A: Counting = Counting;
 
-fn reset(nonce: u64) -> Command {
-    Command {
-        nonce,
-        kind: command_kind::RESET,
-        _pad: 0,
-    }
+/// A reset through the monitor's command socket (the command thread
+/// allocates; the sample loop only takes it from its queue).
+fn reset(socket: &Path) {
+    touchdown_monitor::commands::send(socket, "reset", Duration::from_secs(5)).unwrap();
 }
 
 /// Waits until the monitor's status satisfies `pred`.
@@ -129,9 +127,12 @@ fn the_daemon_loop_allocates_nothing_in_steady_state() {
          [setpoints.vval]\nalert_per_s = 20\ndanger_per_s = 40\n\
          [alarm]\nlatching = false\n\
          [channel]\nflatline_samples = 50\nwatchdog_ms = 5000\n\
-         [capture]\non = \"danger\"\ndir = {:?}\npre_trigger_s = 0.01\npost_trigger_s = 0.01\n",
-        dir.path().join("cap")
+         [capture]\non = \"danger\"\ndir = {:?}\npre_trigger_s = 0.01\npost_trigger_s = 0.01\n\
+         [runtime]\nunconfined = \"warn\"\n[commands]\nsocket = {:?}\n",
+        dir.path().join("cap"),
+        dir.path().join("monitor.sock")
     );
+    let socket = dir.path().join("monitor.sock");
     let cfg = MonitorConfig::from_toml(&text, Path::new("t.toml")).unwrap();
     let stop = Arc::new(AtomicBool::new(false));
     let daemon = {
@@ -157,18 +158,11 @@ fn the_daemon_loop_allocates_nothing_in_steady_state() {
     // Warm up: every path once (connections, first trip, first capture,
     // first command).
     feed(&p, 0, 6000);
-    touchdown_feed::send_command(&node, &names, reset(0), Duration::from_secs(2)).unwrap();
+    reset(&socket);
     let st = wait_status(&status, |s| s.received >= 5990 && s.resets >= 1);
     assert!(st.trips > 0 && st.faults > 0, "{st:?}");
 
-    // Commands' connection set up before counting (a new connection
-    // allocates, once).
-    let commands = touchdown_feed::open_commands(&node, &names.commands).unwrap();
-    let cmd_pub = commands.publisher_builder().create().unwrap();
-    let wake = touchdown_feed::open_wake(&node, &names.wake).unwrap();
-    let notifier = wake.notifier_builder().create().unwrap();
-    cmd_pub.send_copy(reset(1)).unwrap();
-    notifier.notify().unwrap();
+    reset(&socket);
     // Quiet long enough for every alarm of the warm-up to clear (their
     // "cleared" alerts are messages too).
     quiet(&p, 6000, 8000);
@@ -194,8 +188,7 @@ fn the_daemon_loop_allocates_nothing_in_steady_state() {
     let before = ALLOCS.load(Ordering::Relaxed);
     feed(&p, 28_000, 48_000);
     for k in 0..5 {
-        cmd_pub.send_copy(reset(k + 2)).unwrap();
-        notifier.notify().unwrap();
+        reset(&socket);
         std::thread::sleep(Duration::from_millis(30 + 5 * k));
     }
     let st2 = wait_status(&status, |s| {
