@@ -24,6 +24,10 @@ const ICEORYX2_CONFIG: &str = concat!(
     env!("CARGO_MANIFEST_DIR"),
     "/../../deploy/iceoryx2/iceoryx2.toml"
 );
+const TMPFILES: &str = concat!(
+    env!("CARGO_MANIFEST_DIR"),
+    "/../../deploy/tmpfiles.d/touchdown.conf"
+);
 const RECORDED: &str = concat!(
     env!("CARGO_MANIFEST_DIR"),
     "/../../configs/logs/synthetic-drop.csv"
@@ -282,7 +286,54 @@ fn only_the_rig_feeds_and_commands_the_monitor() {
     ]));
 
     let tmp = tempfile::tempdir().unwrap();
-    let base = tmp.path().to_path_buf();
+    // The shipped tmpfiles.d entry makes the rig's directories, in a root
+    // of the test's own whose user database maps the shipped names
+    // (touchdown, touchdown-rig) to the test's users.
+    let root = tmp.path().join("root");
+    std::fs::create_dir_all(root.join("etc")).unwrap();
+    std::fs::create_dir_all(root.join("run")).unwrap();
+    mkdir(tmp.path(), "0755", "root:root");
+    mkdir(&root, "0755", "root:root");
+    mkdir(&root.join("run"), "0755", "root:root");
+    let gid = {
+        let out = ok(Command::new("getent").args(["group", &group]));
+        String::from_utf8_lossy(&out.stdout)
+            .split(':')
+            .nth(2)
+            .expect("gid")
+            .to_string()
+    };
+    let muid = uid(&site_users[0]);
+    std::fs::write(
+        root.join("etc/passwd"),
+        format!("root:x:0:0::/root:/bin/sh\ntouchdown:x:{muid}:{gid}::/:/usr/sbin/nologin\n"),
+    )
+    .unwrap();
+    std::fs::write(
+        root.join("etc/group"),
+        format!("root:x:0:\ntouchdown-rig:x:{gid}:\n"),
+    )
+    .unwrap();
+    let base = root.join("run/touchdown");
+    if Command::new("systemd-tmpfiles")
+        .arg("--version")
+        .output()
+        .is_ok()
+    {
+        ok(Command::new("systemd-tmpfiles")
+            .arg(format!("--root={}", root.display()))
+            .args(["--create", TMPFILES]));
+    } else {
+        eprintln!("systemd-tmpfiles not installed: making the directories as touchdown.conf says");
+        mkdir(&base, "0755", "root:root");
+        mkdir(&base.join("shm"), "2770", &format!("root:{group}"));
+        mkdir(&base.join("iceoryx2"), "2770", &format!("root:{group}"));
+        mkdir(
+            &base.join("monitor"),
+            "0750",
+            &format!("{}:{group}", site_users[0]),
+        );
+    }
     let site = Site {
         base: base.clone(),
         group: group.clone(),
@@ -292,11 +343,19 @@ fn only_the_rig_feeds_and_commands_the_monitor() {
         prefix: format!("tdconf-{id}"),
     };
     let (mon, member, stranger) = (&site.monitor_user, &site.member, &site.stranger);
-    // What deploy/tmpfiles.d/touchdown.conf makes under /run/touchdown.
-    mkdir(&base, "0755", "root:root");
-    mkdir(&base.join("shm"), "2770", &format!("root:{group}"));
-    mkdir(&base.join("iceoryx2"), "2770", &format!("root:{group}"));
-    mkdir(&base.join("monitor"), "0750", &format!("{mon}:{group}"));
+    for (dir, mode, owner) in [
+        ("shm", 0o2770, 0),
+        ("iceoryx2", 0o2770, 0),
+        ("monitor", 0o750, muid),
+    ] {
+        use std::os::unix::fs::MetadataExt;
+        let m = std::fs::metadata(base.join(dir)).expect("made by tmpfiles.d");
+        assert_eq!(
+            (m.mode() & 0o7777, m.uid(), m.gid().to_string()),
+            (mode, owner, gid.clone()),
+            "{dir}"
+        );
+    }
     mkdir(&site.work(), "0755", "root:root");
     write_iceoryx2_config(&site.work(), &base.join("iceoryx2"));
     // The stranger's own iceoryx2 world.

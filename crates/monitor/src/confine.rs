@@ -118,4 +118,22 @@ mod tests {
         assert_eq!(exposure(&inner), None);
         assert!(exposure(&dir.path().join("missing")).is_some());
     }
+
+    /// A root directory somebody else made first (a squatter after a
+    /// reboot) is not confined, however closed it is.
+    #[test]
+    fn a_directory_owned_by_another_user_is_not_confined() {
+        // SAFETY: geteuid has no preconditions.
+        if unsafe { libc::geteuid() } != 0 {
+            eprintln!("SKIPPED: needs root to give a directory to another user");
+            return;
+        }
+        let dir = tempfile::tempdir().unwrap();
+        let squat = dir.path().join("iceoryx2");
+        std::fs::create_dir(&squat).unwrap();
+        std::fs::set_permissions(&squat, std::fs::Permissions::from_mode(0o700)).unwrap();
+        std::os::unix::fs::chown(&squat, Some(65534), Some(65534)).unwrap();
+        let e = exposure(&squat).expect("squatted");
+        assert!(e.contains("belongs to uid 65534"), "{e}");
+    }
 }

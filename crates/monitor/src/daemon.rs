@@ -37,18 +37,18 @@
 //!
 //! Every `min(status period, watchdog / 4)`: the feed watchdog, the status
 //! message, pending commands, systemd's watchdog ping (at most one per half
-//! `WATCHDOG_USEC`, [`crate::sdnotify`]), and, while the feed is lost (and only then,
-//! since it touches the file system), iceoryx2 dead-node clean-up, so a
+//! `WATCHDOG_USEC`, [`crate::sdnotify`]), and, while the feed is lost (and
+//! only then, since it touches the file system), iceoryx2 dead-node clean-up, so a
 //! publisher killed with SIGKILL is removed and its successor can connect.
 //!
 //! ## Start and stop
 //!
-//! At start, dead nodes are cleaned up (a monitor killed with `kill -9`
-//! restarts cleanly) and the shared state's confinement is checked
-//! ([`crate::confine`], `runtime.unconfined`); once the services, the
-//! command socket and the threads are up, systemd is told `READY=1`, and
-//! `STOPPING=1` when the loop ends. SIGINT and SIGTERM end the loop (our own handlers set a
-//! flag; any other interrupted wait, e.g. SIGSTOP/SIGCONT, is ignored); the
+//! At start, before anything is opened, the shared state's confinement is
+//! checked ([`crate::confine`], `runtime.unconfined`); then dead nodes are
+//! cleaned up (a monitor killed with `kill -9` restarts cleanly). Once the
+//! services, the command socket and the threads are up, systemd is told
+//! `READY=1`; `STOPPING=1` when the loop ends. SIGINT and SIGTERM end the
+//! loop (our own handlers set a flag; any other interrupted wait, e.g. SIGSTOP/SIGCONT, is ignored); the
 //! threads finish their work (a capture in progress is
 //! written out) and the node is dropped, removing its resources.
 
