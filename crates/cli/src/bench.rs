@@ -23,6 +23,7 @@
 
 use crate::Failure;
 use clap::{Args, Subcommand};
+use std::os::unix::process::CommandExt as _;
 use std::process::{Child, Command, Stdio};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
@@ -36,6 +37,11 @@ use touchdown_feed::{
 pub enum BenchCommand {
     /// Latency publish -> decision and -> relevitate wake-up, lossless rate, CPU at 10 kHz.
     Live(LiveArgs),
+    /// Soak test: a monitor at 10 kHz for minutes, drops and injected faults; drops caught, missed trips, lost samples, RSS.
+    Soak(crate::soak::SoakArgs),
+    /// The soak's feed process (started by `bench soak`).
+    #[command(hide = true)]
+    SoakFeed(crate::soak::FeedArgs),
 }
 
 #[derive(Args, Debug)]
@@ -87,20 +93,50 @@ fn set_fifo(tid: i32, prio: i32) -> anyhow::Result<()> {
 }
 
 pub fn run(cmd: &BenchCommand) -> Result<(), Failure> {
-    let BenchCommand::Live(args) = cmd;
-    live(args).map_err(|e| Failure {
-        status: 1,
-        error: e,
-    })
+    match cmd {
+        BenchCommand::Live(args) => live(args).map_err(|e| Failure {
+            status: 1,
+            error: e,
+        }),
+        BenchCommand::Soak(args) => crate::soak::run(args),
+        BenchCommand::SoakFeed(args) => crate::soak::feed::run(args).map_err(|e| Failure {
+            status: 1,
+            error: e,
+        }),
+    }
 }
 
-struct Monitor {
-    child: Child,
+/// A `touchdown monitor` child process of this one (the same binary),
+/// stopped with SIGTERM (SIGKILL after 3 s) when dropped.
+pub(crate) struct Monitor {
+    pub(crate) child: Child,
+}
+
+impl Monitor {
+    /// Starts `touchdown monitor --config <config>`, its event log
+    /// (standard error) to `log`, with `RUST_LOG=warn`.
+    pub(crate) fn start(config: &std::path::Path, log: Stdio) -> anyhow::Result<Monitor> {
+        let child = Command::new(std::env::current_exe()?)
+            .args(["monitor", "--config"])
+            .arg(config)
+            .env("RUST_LOG", "warn")
+            .stdout(Stdio::null())
+            .stderr(log)
+            // Its own process group: a Ctrl-C meant for this process does
+            // not stop the monitor under it.
+            .process_group(0)
+            .spawn()?;
+        Ok(Monitor { child })
+    }
 }
 
 impl Drop for Monitor {
     fn drop(&mut self) {
-        // SAFETY: kill(2) on our own child.
+        // Already reaped (its pid may be another process's by now).
+        if matches!(self.child.try_wait(), Ok(Some(_))) {
+            return;
+        }
+        // SAFETY: kill(2) on our own child, not yet reaped.
         unsafe {
             libc::kill(self.child.id() as i32, libc::SIGTERM);
         }
@@ -167,14 +203,7 @@ impl Bench {
         );
         let path = self.dir.path().join(format!("monitor-{}.toml", self.run));
         std::fs::write(&path, cfg)?;
-        let child = Command::new(std::env::current_exe()?)
-            .args(["monitor", "--config"])
-            .arg(&path)
-            .env("RUST_LOG", "warn")
-            .stdout(Stdio::null())
-            .stderr(Stdio::null())
-            .spawn()?;
-        let m = Monitor { child };
+        let m = Monitor::start(&path, Stdio::null())?;
         self.status(&names, |_| true, Duration::from_secs(10))?;
         // The main thread (pid) is the sample loop.
         set_fifo(m.child.id() as i32, self.fifo)?;

@@ -13,6 +13,7 @@ mod plot;
 mod replay;
 mod rig;
 mod simulate;
+mod soak;
 mod study;
 
 use clap::{Parser, Subcommand};

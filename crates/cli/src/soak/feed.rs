@@ -1,0 +1,174 @@
+//! The soak's feed process (`touchdown bench soak-feed`, hidden): publishes
+//! the plan's samples at its sampling rate, slot `k` at `t0 + k / fs`, and
+//! keeps its counters in a file both processes map, so the supervisor knows
+//! exactly which slots it sent even after a SIGKILL.
+
+use super::plan::{Content, Plan};
+use anyhow::Context as _;
+use clap::Args;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::time::{Duration, Instant};
+use touchdown_feed::{monotonic_ns, Backpressure, SamplePublisher, ServiceNames};
+
+#[derive(Args, Debug)]
+pub struct FeedArgs {
+    /// The plan (JSON, written by `touchdown bench soak`).
+    #[arg(long, value_name = "FILE")]
+    pub plan: PathBuf,
+    /// The shared counter file.
+    #[arg(long, value_name = "FILE")]
+    pub counters: PathBuf,
+    /// Start the sequence at 0 (a restarted source).
+    #[arg(long, conflicts_with = "seq_offset")]
+    pub restart_seq: bool,
+    /// Otherwise seq = slot - this (the offset of the feed before: the
+    /// sequence goes on counting slots across the restart).
+    #[arg(long, value_name = "N", default_value_t = 0)]
+    pub seq_offset: u64,
+}
+
+/// Indices of the shared counters.
+pub mod counter {
+    /// 1 once the feed has chosen its first slot.
+    pub const READY: usize = 0;
+    pub const FIRST_SLOT: usize = 1;
+    /// seq = slot - OFFSET.
+    pub const OFFSET: usize = 2;
+    /// Slot + 1 of the sample being sent (stored before the send).
+    pub const IN_FLIGHT: usize = 3;
+    /// Slot + 1 of the last sample sent (stored after the send).
+    pub const DONE: usize = 4;
+    pub const SENT: usize = 5;
+    pub const LEN: usize = 8;
+}
+
+/// Counters in a file mapped shared by the feed and the supervisor: plain
+/// atomics in the page cache, no system call per update, and whatever the
+/// feed stored survives its SIGKILL.
+pub struct Counters {
+    ptr: *mut AtomicU64,
+}
+
+impl Counters {
+    /// Maps `path` (created zeroed if `create`).
+    pub fn open(path: &Path, create: bool) -> anyhow::Result<Self> {
+        use std::os::fd::AsRawFd;
+        let f = std::fs::OpenOptions::new()
+            .read(true)
+            .write(true)
+            .create(create)
+            .truncate(create)
+            .open(path)
+            .with_context(|| format!("counter file {}", path.display()))?;
+        let len = counter::LEN * 8;
+        f.set_len(len as u64)?;
+        // SAFETY: a fresh shared mapping of a file of `len` bytes; the
+        // mapping outlives the descriptor, which may close.
+        let p = unsafe {
+            libc::mmap(
+                std::ptr::null_mut(),
+                len,
+                libc::PROT_READ | libc::PROT_WRITE,
+                libc::MAP_SHARED,
+                f.as_raw_fd(),
+                0,
+            )
+        };
+        if p == libc::MAP_FAILED {
+            anyhow::bail!(
+                "cannot map {}: {}",
+                path.display(),
+                std::io::Error::last_os_error()
+            );
+        }
+        Ok(Counters { ptr: p.cast() })
+    }
+
+    fn at(&self, i: usize) -> &AtomicU64 {
+        assert!(i < counter::LEN);
+        // SAFETY: `i` is inside the page-aligned mapping of LEN u64s, which
+        // lives as long as self; AtomicU64 has u64's layout.
+        unsafe { &*self.ptr.add(i) }
+    }
+
+    pub fn get(&self, i: usize) -> u64 {
+        self.at(i).load(Ordering::Acquire)
+    }
+
+    pub fn set(&self, i: usize, v: u64) {
+        self.at(i).store(v, Ordering::Release)
+    }
+}
+
+impl Drop for Counters {
+    fn drop(&mut self) {
+        // SAFETY: unmapping our own mapping once.
+        unsafe { libc::munmap(self.ptr.cast(), counter::LEN * 8) };
+    }
+}
+
+/// The feed process: runs until killed.
+pub fn run(args: &FeedArgs) -> anyhow::Result<()> {
+    let text = std::fs::read_to_string(&args.plan)
+        .with_context(|| format!("soak plan {}", args.plan.display()))?;
+    let plan: Plan = serde_json::from_str(&text)
+        .with_context(|| format!("soak plan {}", args.plan.display()))?;
+    let counters = Counters::open(&args.counters, false)?;
+    touchdown_feed::quiet_iceoryx2_logs();
+    let node = touchdown_feed::node(
+        &format!("touchdown-soak-feed-{}", std::process::id()),
+        false,
+    )?;
+    touchdown_feed::cleanup_dead_nodes(&node);
+    let names = ServiceNames::with_prefix(&plan.prefix);
+    let publisher = SamplePublisher::new(&node, &names, Backpressure::Discard)?;
+    // Wait briefly for the monitor, so the first samples are not sent before
+    // it is connected; a DAQ does not wait for long.
+    let waited = Instant::now();
+    while publisher.subscribers() == 0 && waited.elapsed() < Duration::from_secs(2) {
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    publisher.update_connections()?;
+    std::thread::sleep(Duration::from_millis(20));
+    let content = Content::new(&plan);
+    let period_ns = 1e9 / plan.fs_hz;
+    let due = |slot: u64| plan.t0_ns + (slot as f64 * period_ns) as u64;
+    let now = monotonic_ns();
+    let mut slot = if now <= plan.t0_ns {
+        0
+    } else {
+        ((now - plan.t0_ns) as f64 / period_ns).ceil() as u64
+    };
+    if slot < args.seq_offset {
+        anyhow::bail!(
+            "--seq-offset {} is past the first slot {slot}",
+            args.seq_offset
+        );
+    }
+    let offset = if args.restart_seq {
+        slot
+    } else {
+        args.seq_offset
+    };
+    counters.set(counter::FIRST_SLOT, slot);
+    counters.set(counter::OFFSET, offset);
+    counters.set(counter::DONE, slot);
+    counters.set(counter::IN_FLIGHT, slot);
+    counters.set(counter::READY, 1);
+    // SAFETY: prctl(PR_SET_TIMERSLACK) on the calling thread only.
+    unsafe { libc::prctl(libc::PR_SET_TIMERSLACK, 1u64, 0u64, 0u64, 0u64) };
+    let mut sent = 0u64;
+    loop {
+        touchdown_replay::sleep_until(due(slot));
+        let mut s = content.sample(slot);
+        s.seq = slot - offset;
+        s.t_s = s.seq as f64 / plan.fs_hz;
+        counters.set(counter::IN_FLIGHT, slot + 1);
+        publisher.send(s)?;
+        sent += 1;
+        counters.set(counter::SENT, sent);
+        counters.set(counter::DONE, slot + 1);
+        slot += 1;
+    }
+}
