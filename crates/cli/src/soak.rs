@@ -631,10 +631,31 @@ impl Supervisor<'_> {
             }
             std::thread::sleep(Duration::from_millis(5));
         }
-        self.plan.t0_ns = monotonic_ns() + 300_000_000;
-        self.end_ns = self.plan.t0_ns + (slots as f64 * self.period_ns) as u64;
+        // The first feed starts the clock when it is ready to send; the
+        // plan with that clock is what its successors read.
+        self.plan.t0_ns = 0;
         std::fs::write(&self.plan_path, serde_json::to_string(&self.plan)?)?;
         self.start_feed(false)?;
+        let started = monotonic_ns();
+        while self.epochs[0].counters.get(counter::READY) != 1 {
+            if let Some((c, _)) = &mut self.feed {
+                if let Ok(Some(st)) = c.try_wait() {
+                    anyhow::bail!(
+                        "the feed process exited ({st}) before it started (its log: {})",
+                        self.dir.join("feed.log").display()
+                    );
+                }
+            }
+            if monotonic_ns() - started > 10_000_000_000 {
+                anyhow::bail!("the feed process did not start within 10 s");
+            }
+            std::thread::sleep(Duration::from_millis(1));
+        }
+        self.plan.t0_ns = self.epochs[0].counters.get(counter::T0);
+        self.end_ns = self.plan.t0_ns + (slots as f64 * self.period_ns) as u64;
+        let tmp = self.plan_path.with_extension("json.tmp");
+        std::fs::write(&tmp, serde_json::to_string(&self.plan)?)?;
+        std::fs::rename(&tmp, &self.plan_path)?;
         let mut next_rss = self.plan.t0_ns;
         let progress_ns = (self.args.progress_every_s * 1e9) as u64;
         let mut next_progress = self.plan.t0_ns + progress_ns;
@@ -1327,7 +1348,7 @@ fn table(r: &serde_json::Value) -> String {
     );
     let _ = writeln!(
         s,
-        "             lost outside the injected losses: {} (of {} sent while a monitor was up and reporting; {} sent while none was)",
+        "             lost outside the injected losses: {} (of {} sent between a monitor's first and last status; {} sent outside them: monitor killed, restarting)",
         sm["lost_outside_injected"], sm["sent_while_observed"], sm["sent_not_observed"]
     );
     let ns = &d["not_scoreable"];

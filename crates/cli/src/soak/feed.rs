@@ -40,6 +40,8 @@ pub mod counter {
     /// Slot + 1 of the last sample sent (stored after the send).
     pub const DONE: usize = 4;
     pub const SENT: usize = 5;
+    /// CLOCK_MONOTONIC of slot 0, ns, as this feed used it.
+    pub const T0: usize = 6;
     pub const LEN: usize = 8;
 }
 
@@ -133,12 +135,14 @@ pub fn run(args: &FeedArgs) -> anyhow::Result<()> {
     std::thread::sleep(Duration::from_millis(20));
     let content = Content::new(&plan);
     let period_ns = 1e9 / plan.fs_hz;
-    let due = |slot: u64| plan.t0_ns + (slot as f64 * period_ns) as u64;
     let now = monotonic_ns();
-    let mut slot = if now <= plan.t0_ns {
+    // The first feed of a run starts its clock: slot 0 is now.
+    let t0_ns = if plan.t0_ns == 0 { now } else { plan.t0_ns };
+    let due = |slot: u64| t0_ns + (slot as f64 * period_ns) as u64;
+    let mut slot = if now <= t0_ns {
         0
     } else {
-        ((now - plan.t0_ns) as f64 / period_ns).ceil() as u64
+        ((now - t0_ns) as f64 / period_ns).ceil() as u64
     };
     if slot < args.seq_offset {
         anyhow::bail!(
@@ -155,6 +159,7 @@ pub fn run(args: &FeedArgs) -> anyhow::Result<()> {
     counters.set(counter::OFFSET, offset);
     counters.set(counter::DONE, slot);
     counters.set(counter::IN_FLIGHT, slot);
+    counters.set(counter::T0, t0_ns);
     counters.set(counter::READY, 1);
     // SAFETY: prctl(PR_SET_TIMERSLACK) on the calling thread only.
     unsafe { libc::prctl(libc::PR_SET_TIMERSLACK, 1u64, 0u64, 0u64, 0u64) };

@@ -75,7 +75,8 @@ impl Glitch {
 pub struct Plan {
     pub prefix: String,
     pub fs_hz: f64,
-    /// CLOCK_MONOTONIC of slot 0, ns.
+    /// CLOCK_MONOTONIC of slot 0, ns; 0: the feed that reads it starts
+    /// the clock (the run's first).
     pub t0_ns: u64,
     pub seed: u64,
     pub bearings: Vec<Bearing>,
