@@ -81,6 +81,15 @@ pub struct SoakArgs {
     /// stall, in turns of a random order), s.
     #[arg(long, value_name = "S", default_value_t = 6.0)]
     pub fault_every_s: f64,
+    /// The process faults to inject (comma-separated; `--faults
+    /// publisher-kill,stall` keeps the monitor alive for its RSS trend).
+    #[arg(
+        long,
+        value_name = "KINDS",
+        value_delimiter = ',',
+        default_value = "publisher-kill,monitor-kill,stall"
+    )]
+    pub faults: Vec<plan::FaultChoice>,
     /// Progress line every this many seconds (on standard error).
     #[arg(long, value_name = "S", default_value_t = 10.0)]
     pub progress_every_s: f64,
@@ -348,6 +357,9 @@ struct Supervisor<'a> {
     ran_slots: u64,
     /// Killed, and not restarted before the end.
     monitor_down_at_end: bool,
+    /// Last slot before each feed-lost alert.
+    feed_lost_slots: Vec<u64>,
+    watchdog_ms: f64,
 }
 
 fn soak(args: &SoakArgs) -> anyhow::Result<()> {
@@ -398,6 +410,7 @@ fn soak(args: &SoakArgs) -> anyhow::Result<()> {
         glitches: vec![],
     };
     let rates = Rates {
+        faults: args.faults.clone(),
         drop_every_s: args.drop_every_s,
         glitch_every_s: args.glitch_every_s,
         fault_every_s: args.fault_every_s,
@@ -444,6 +457,8 @@ fn soak(args: &SoakArgs) -> anyhow::Result<()> {
         fault_counts: FaultCounts::default(),
         ran_slots: 0,
         monitor_down_at_end: false,
+        feed_lost_slots: vec![],
+        watchdog_ms: cfg.channel.watchdog_ms,
     };
     // SAFETY: the handler only stores to an atomic (async-signal-safe).
     unsafe {
@@ -802,6 +817,10 @@ impl Supervisor<'_> {
                 .alert_counts
                 .entry(alert_kind::name(a.kind))
                 .or_default() += 1;
+            if a.kind == alert_kind::FEED_LOST {
+                let slot = self.slot_of(a.seq).unwrap_or_else(|| self.slot_at(now));
+                self.feed_lost_slots.push(slot);
+            }
             if a.kind != alert_kind::RELEVITATE {
                 continue;
             }
@@ -1209,6 +1228,37 @@ impl Supervisor<'_> {
             .iter()
             .filter(|g| g.start < last_slot)
             .collect();
+        // Feed losses the faults did not cause: no publisher down or stall
+        // began within a watchdog time of the last sample before it.
+        let watchdog_slots = 2 * (self.watchdog_ms * fs / 1e3) as u64 + 20;
+        let unexplained_feed_losses = self
+            .feed_lost_slots
+            .iter()
+            .filter(|&&s| {
+                !self.outages.iter().any(|o| {
+                    matches!(o.kind, OutageKind::PublisherDown | OutageKind::FeedStalled)
+                        && o.from <= s + watchdog_slots
+                        && o.to.is_none_or(|t| t + watchdog_slots >= s)
+                })
+            })
+            .count();
+        let drop_list: Vec<_> = scores
+            .iter()
+            .map(|s| {
+                json!({
+                    "drop": s.index,
+                    "start_t_s": s.start as f64 / fs,
+                    "expected_trip_seq": s.expected.and_then(|c| self.seq_of(c)),
+                    "verdict": match s.verdict {
+                        Verdict::Caught => "caught",
+                        Verdict::Missed => "missed",
+                        Verdict::NotScoreable(r) => r,
+                    },
+                    "trip_delay_samples": s.delay,
+                    "glitch_burst": s.glitched,
+                })
+            })
+            .collect();
         let f = &self.fault_counts;
         json!({
             "minutes": last_slot as f64 / fs / 60.0,
@@ -1226,6 +1276,8 @@ impl Supervisor<'_> {
                 "received_by_monitor": received,
                 "monitor_missing": missing,
                 "monitor_feed_losses": feed_losses,
+                "feed_lost_alerts": self.feed_lost_slots.len(),
+                "feed_lost_alerts_not_injected": unexplained_feed_losses,
                 "sent_while_observed": observed_sent,
                 "received_while_observed": observed_received,
                 "lost_outside_injected": observed_sent as i64 - observed_received as i64,
@@ -1241,6 +1293,7 @@ impl Supervisor<'_> {
                 "missed_with_glitch_burst": scores.iter().filter(|s| s.verdict == Verdict::Missed && s.glitched).count(),
                 "not_scoreable": not_scoreable,
                 "missed_trips": missed,
+                "list": drop_list,
             },
             "trips": {
                 "total": self.trips.len(),
@@ -1343,8 +1396,8 @@ fn table(r: &serde_json::Value) -> String {
     );
     let _ = writeln!(
         s,
-        "samples      sent {} of {} slots ({} not sent while the publisher was down); received by the monitor {} (missing {}, feed losses {})",
-        sm["sent"], sm["slots"], sm["not_sent_publisher_down"], sm["received_by_monitor"], sm["monitor_missing"], sm["monitor_feed_losses"]
+        "samples      sent {} of {} slots ({} not sent while the publisher was down); received by the monitor {} (missing {}, feed losses {}, of which {} not injected)",
+        sm["sent"], sm["slots"], sm["not_sent_publisher_down"], sm["received_by_monitor"], sm["monitor_missing"], sm["monitor_feed_losses"], sm["feed_lost_alerts_not_injected"]
     );
     let _ = writeln!(
         s,
@@ -1427,5 +1480,19 @@ fn table(r: &serde_json::Value) -> String {
         rss["processes"],
         rss["longest_process_min"].as_f64().unwrap_or(0.0),
     );
+    // Over time: the last reading of each minute.
+    let mut by_minute: BTreeMap<u64, f64> = BTreeMap::new();
+    for p in rss["series"].as_array().into_iter().flatten() {
+        if let (Some(t), Some(kb)) = (p[0].as_f64(), p[2].as_f64()) {
+            by_minute.insert((t / 60.0) as u64, kb);
+        }
+    }
+    if by_minute.len() > 1 {
+        let row: Vec<String> = by_minute
+            .iter()
+            .map(|(m, kb)| format!("{}: {:.1}", m + 1, kb / 1024.0))
+            .collect();
+        let _ = writeln!(s, "             MB at the end of minute {}", row.join(", "));
+    }
     s
 }

@@ -63,6 +63,14 @@ fn a_quarter_minute_soak_injects_every_fault_and_its_report_adds_up() {
         d["missed_trips"].as_array().unwrap().len() as u64,
         u(&d["missed"])
     );
+    let list = d["list"].as_array().unwrap();
+    assert_eq!(list.len() as u64, u(&d["total"]));
+    let verdicts = |v: &str| list.iter().filter(|x| x["verdict"] == v).count() as u64;
+    assert_eq!(verdicts("caught"), u(&d["caught"]));
+    assert_eq!(verdicts("missed"), u(&d["missed"]));
+    for x in list.iter().filter(|x| x["verdict"] == "caught") {
+        assert!(x["trip_delay_samples"].as_i64().unwrap().abs() <= 50, "{x}");
+    }
     // Trips: each is on time, late, early or spurious; the monitors count
     // no more than the alerts showed (a killed one's last status may lag).
     assert_eq!(
@@ -91,6 +99,7 @@ fn a_quarter_minute_soak_injects_every_fault_and_its_report_adds_up() {
     assert_eq!(u(&s["feed_count_mismatches"]), 0, "{s}");
     // The stalls and kills were seen by the monitor as lost feeds.
     assert!(u(&s["monitor_feed_losses"]) > 0, "{s}");
+    assert!(u(&s["feed_lost_alerts_not_injected"]) <= u(&s["feed_lost_alerts"]));
 
     // Processes: every monitor kill is followed by a restart (unless the
     // run ended within the restart delay).

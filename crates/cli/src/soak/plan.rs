@@ -269,9 +269,19 @@ pub struct Fault {
     pub kind: FaultKind,
 }
 
+/// A kind of process fault, as `--faults` names it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum FaultChoice {
+    PublisherKill,
+    MonitorKill,
+    Stall,
+}
+
 /// How often things happen, s (each interval uniform in 0.5-1.5 times it).
-#[derive(Debug, Clone, Copy)]
+#[derive(Debug, Clone)]
 pub struct Rates {
+    /// The process faults to inject, in turns of a random order.
+    pub faults: Vec<FaultChoice>,
     pub drop_every_s: f64,
     pub glitch_every_s: f64,
     pub fault_every_s: f64,
@@ -351,20 +361,20 @@ pub fn draw(
     let mut kinds = vec![];
     let mut at = s(1.0) + jitter(&mut rng, rates.fault_every_s);
     let stall_ms = (2.0 * rates.watchdog_ms).max(100.0) as u64;
-    while at < slots {
+    while at < slots && !rates.faults.is_empty() {
         if kinds.is_empty() {
-            kinds = vec![0, 1, 2];
-            for i in (1..3).rev() {
+            kinds = rates.faults.clone();
+            for i in (1..kinds.len()).rev() {
                 kinds.swap(i, rng.random_range(0..=i));
             }
         }
         let kind = match kinds.pop() {
-            Some(0) => FaultKind::PublisherKill {
+            Some(FaultChoice::PublisherKill) => FaultKind::PublisherKill {
                 down_ms: rng.random_range(100..300),
                 restart_seq: rng.random_bool(0.5),
             },
-            Some(1) => FaultKind::MonitorKill,
-            _ => FaultKind::Stall {
+            Some(FaultChoice::MonitorKill) => FaultKind::MonitorKill,
+            Some(FaultChoice::Stall) | None => FaultKind::Stall {
                 // At most 0.5 s: the catch-up must fit the monitor's buffer.
                 ms: rng.random_range(stall_ms..(2 * stall_ms).clamp(stall_ms + 1, 500)),
             },
@@ -414,6 +424,11 @@ mod tests {
     #[test]
     fn drops_cross_and_samples_are_a_function_of_the_slot() {
         let rates = Rates {
+            faults: vec![
+                FaultChoice::PublisherKill,
+                FaultChoice::MonitorKill,
+                FaultChoice::Stall,
+            ],
             drop_every_s: 3.0,
             glitch_every_s: 0.5,
             fault_every_s: 2.0,
