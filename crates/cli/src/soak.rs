@@ -360,6 +360,7 @@ struct Supervisor<'a> {
     /// Last slot before each feed-lost alert.
     feed_lost_slots: Vec<u64>,
     watchdog_ms: f64,
+    stall_flag_clear_ns: Option<u64>,
 }
 
 fn soak(args: &SoakArgs) -> anyhow::Result<()> {
@@ -405,6 +406,7 @@ fn soak(args: &SoakArgs) -> anyhow::Result<()> {
                 clearance_m: b.clearance_m,
             })
             .collect(),
+        late_ns: (cfg.channel.watchdog_ms * 0.5e6) as u64,
         drop_samples: 0,
         drops: vec![],
         glitches: vec![],
@@ -459,6 +461,7 @@ fn soak(args: &SoakArgs) -> anyhow::Result<()> {
         monitor_down_at_end: false,
         feed_lost_slots: vec![],
         watchdog_ms: cfg.channel.watchdog_ms,
+        stall_flag_clear_ns: None,
     };
     // SAFETY: the handler only stores to an atomic (async-signal-safe).
     unsafe {
@@ -573,6 +576,7 @@ impl Supervisor<'_> {
             self.close(OutageKind::FeedStalled, self.slot_at(monotonic_ns()) + 5);
         }
         let c = &self.epochs[e].counters;
+        c.set(counter::STALL_INJECTED, 1);
         let mut exact = false;
         for _ in 0..50 {
             signal(pid, libc::SIGSTOP);
@@ -603,6 +607,17 @@ impl Supervisor<'_> {
             ep.end = Some(ep.counters.get(counter::DONE));
             ep.sent = ep.counters.get(counter::SENT);
         }
+    }
+
+    /// Episodes of late sends the supervisor did not inject, and the
+    /// latest, ms.
+    fn feed_late(&self) -> (u64, f64) {
+        self.epochs.iter().fold((0, 0.0), |(n, max), e| {
+            (
+                n + e.counters.get(counter::LATE_EPISODES),
+                f64::max(max, e.counters.get(counter::LATE_MAX_NS) as f64 * 1e-6),
+            )
+        })
     }
 
     fn open(&mut self, kind: OutageKind, from: u64) {
@@ -892,6 +907,14 @@ impl Supervisor<'_> {
                     signal(c.id(), libc::SIGCONT);
                 }
                 self.close(OutageKind::FeedStalled, self.slot_at(now) + 5);
+                self.stall_flag_clear_ns = Some(now + 100_000_000);
+            }
+        }
+        // The catch-up after a stall is over: lateness is the feed's again.
+        if self.stall_flag_clear_ns.is_some_and(|t| now >= t) {
+            self.stall_flag_clear_ns = None;
+            if let Some((_, e)) = &self.feed {
+                self.epochs[*e].counters.set(counter::STALL_INJECTED, 0);
             }
         }
         Ok(())
@@ -941,7 +964,8 @@ impl Supervisor<'_> {
                 FaultKind::Stall { ms } if feed_ready => {
                     fc.feed_stalls += 1;
                     fc.feed_stall_ms_total += ms;
-                    if let Some((c, _)) = &self.feed {
+                    if let Some((c, e)) = &self.feed {
+                        self.epochs[*e].counters.set(counter::STALL_INJECTED, 1);
                         signal(c.id(), libc::SIGSTOP);
                     }
                     self.stall_until_ns = Some(now + ms * 1_000_000);
@@ -1278,6 +1302,9 @@ impl Supervisor<'_> {
                 "monitor_feed_losses": feed_losses,
                 "feed_lost_alerts": self.feed_lost_slots.len(),
                 "feed_lost_alerts_not_injected": unexplained_feed_losses,
+                "feed_late_episodes_not_injected": self.feed_late().0,
+                "feed_late_max_ms": self.feed_late().1,
+                "feed_late_threshold_ms": self.plan.late_ns as f64 * 1e-6,
                 "sent_while_observed": observed_sent,
                 "received_while_observed": observed_received,
                 "lost_outside_injected": observed_sent as i64 - observed_received as i64,
@@ -1398,6 +1425,11 @@ fn table(r: &serde_json::Value) -> String {
         s,
         "samples      sent {} of {} slots ({} not sent while the publisher was down); received by the monitor {} (missing {}, feed losses {}, of which {} not injected)",
         sm["sent"], sm["slots"], sm["not_sent_publisher_down"], sm["received_by_monitor"], sm["monitor_missing"], sm["monitor_feed_losses"], sm["feed_lost_alerts_not_injected"]
+    );
+    let _ = writeln!(
+        s,
+        "             the feed itself late by more than {} ms (not injected): {} times, at most {:.1} ms",
+        sm["feed_late_threshold_ms"], sm["feed_late_episodes_not_injected"], sm["feed_late_max_ms"].as_f64().unwrap_or(0.0)
     );
     let _ = writeln!(
         s,

@@ -42,7 +42,15 @@ pub mod counter {
     pub const SENT: usize = 5;
     /// CLOCK_MONOTONIC of slot 0, ns, as this feed used it.
     pub const T0: usize = 6;
-    pub const LEN: usize = 8;
+    /// Set by the supervisor while it stalls the feed (and a moment after):
+    /// lateness then is injected.
+    pub const STALL_INJECTED: usize = 7;
+    /// Episodes of sends later than [`super::plan::Plan::late_ns`] that the
+    /// supervisor did not inject (the feed process starved of CPU).
+    pub const LATE_EPISODES: usize = 8;
+    /// The latest of those sends, ns after its due time.
+    pub const LATE_MAX_NS: usize = 9;
+    pub const LEN: usize = 16;
 }
 
 /// Counters in a file mapped shared by the feed and the supervisor: plain
@@ -164,8 +172,22 @@ pub fn run(args: &FeedArgs) -> anyhow::Result<()> {
     // SAFETY: prctl(PR_SET_TIMERSLACK) on the calling thread only.
     unsafe { libc::prctl(libc::PR_SET_TIMERSLACK, 1u64, 0u64, 0u64, 0u64) };
     let mut sent = 0u64;
+    let (mut late_episodes, mut late_max, mut was_late) = (0u64, 0u64, false);
     loop {
         touchdown_replay::sleep_until(due(slot));
+        let late = monotonic_ns().saturating_sub(due(slot));
+        let is_late = late > plan.late_ns && counters.get(counter::STALL_INJECTED) == 0;
+        if is_late {
+            if !was_late {
+                late_episodes += 1;
+                counters.set(counter::LATE_EPISODES, late_episodes);
+            }
+            if late > late_max {
+                late_max = late;
+                counters.set(counter::LATE_MAX_NS, late_max);
+            }
+        }
+        was_late = is_late;
         let mut s = content.sample(slot);
         s.seq = slot - offset;
         s.t_s = s.seq as f64 / plan.fs_hz;

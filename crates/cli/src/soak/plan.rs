@@ -80,6 +80,9 @@ pub struct Plan {
     pub t0_ns: u64,
     pub seed: u64,
     pub bearings: Vec<Bearing>,
+    /// A send later than this after its due time is reported (half the
+    /// monitor's watchdog time), ns.
+    pub late_ns: u64,
     /// Slots of a drop.
     pub drop_samples: u64,
     /// First slot of each drop, increasing.
@@ -405,6 +408,7 @@ mod tests {
                     clearance_m: 250e-6,
                 },
             ],
+            late_ns: 25_000_000,
             drop_samples: 0,
             drops: vec![],
             glitches: vec![],
