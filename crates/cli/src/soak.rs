@@ -254,11 +254,19 @@ struct Life {
 /// offset.
 struct Epoch {
     counters: Counters,
+    /// The counter file, removed with the epoch.
+    path: PathBuf,
     first_slot: Option<u64>,
     offset: u64,
     end: Option<u64>,
     sent: u64,
     restart_seq: bool,
+}
+
+impl Drop for Epoch {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_file(&self.path);
+    }
 }
 
 impl Epoch {
@@ -360,7 +368,8 @@ struct Supervisor<'a> {
     /// Last slot before each feed-lost alert.
     feed_lost_slots: Vec<u64>,
     watchdog_ms: f64,
-    stall_flag_clear_ns: Option<u64>,
+    /// A stall is over and the feed is catching up on it.
+    stall_catching_up: bool,
 }
 
 fn soak(args: &SoakArgs) -> anyhow::Result<()> {
@@ -461,7 +470,7 @@ fn soak(args: &SoakArgs) -> anyhow::Result<()> {
         monitor_down_at_end: false,
         feed_lost_slots: vec![],
         watchdog_ms: cfg.channel.watchdog_ms,
-        stall_flag_clear_ns: None,
+        stall_catching_up: false,
     };
     // SAFETY: the handler only stores to an atomic (async-signal-safe).
     unsafe {
@@ -526,9 +535,20 @@ impl Supervisor<'_> {
     }
 
     fn start_feed(&mut self, restart_seq: bool) -> anyhow::Result<()> {
-        let path = self
-            .dir
-            .join(format!("feed-{}.counters", self.epochs.len()));
+        // On tmpfs: a shared mapping of a file on a disk file system makes
+        // a store to a page under writeback wait for the disk (stable
+        // pages), hundreds of ms on a busy machine, and the feed with it.
+        let shm = Path::new("/dev/shm");
+        let name = format!(
+            "touchdown-soak-{}-feed-{}.counters",
+            std::process::id(),
+            self.epochs.len()
+        );
+        let path = if shm.is_dir() {
+            shm.join(name)
+        } else {
+            self.dir.join(name)
+        };
         let counters = Counters::open(&path, true)?;
         let log = std::fs::OpenOptions::new()
             .create(true)
@@ -554,6 +574,7 @@ impl Supervisor<'_> {
             .spawn()?;
         self.epochs.push(Epoch {
             counters,
+            path,
             first_slot: None,
             offset: 0,
             end: None,
@@ -611,11 +632,17 @@ impl Supervisor<'_> {
 
     /// Episodes of late sends the supervisor did not inject, and the
     /// latest, ms.
-    fn feed_late(&self) -> (u64, f64) {
-        self.epochs.iter().fold((0, 0.0), |(n, max), e| {
+    fn feed_late(&self) -> (u64, f64, u64) {
+        self.epochs.iter().fold((0, 0.0, 0), |(n, max, at), e| {
+            let ms = e.counters.get(counter::LATE_MAX_NS) as f64 * 1e-6;
             (
                 n + e.counters.get(counter::LATE_EPISODES),
-                f64::max(max, e.counters.get(counter::LATE_MAX_NS) as f64 * 1e-6),
+                f64::max(max, ms),
+                if ms > max {
+                    e.counters.get(counter::LATE_MAX_SLOT)
+                } else {
+                    at
+                },
             )
         })
     }
@@ -907,14 +934,20 @@ impl Supervisor<'_> {
                     signal(c.id(), libc::SIGCONT);
                 }
                 self.close(OutageKind::FeedStalled, self.slot_at(now) + 5);
-                self.stall_flag_clear_ns = Some(now + 100_000_000);
+                self.stall_catching_up = true;
             }
         }
-        // The catch-up after a stall is over: lateness is the feed's again.
-        if self.stall_flag_clear_ns.is_some_and(|t| now >= t) {
-            self.stall_flag_clear_ns = None;
+        // The feed has caught up on the stall: lateness is its own again.
+        if self.stall_catching_up {
+            let slot = self.slot_at(now);
             if let Some((_, e)) = &self.feed {
-                self.epochs[*e].counters.set(counter::STALL_INJECTED, 0);
+                let c = &self.epochs[*e].counters;
+                if c.get(counter::DONE) + 2 >= slot {
+                    c.set(counter::STALL_INJECTED, 0);
+                    self.stall_catching_up = false;
+                }
+            } else {
+                self.stall_catching_up = false;
             }
         }
         Ok(())
@@ -1304,6 +1337,7 @@ impl Supervisor<'_> {
                 "feed_lost_alerts_not_injected": unexplained_feed_losses,
                 "feed_late_episodes_not_injected": self.feed_late().0,
                 "feed_late_max_ms": self.feed_late().1,
+                "feed_late_max_at_s": self.feed_late().2 as f64 / fs,
                 "feed_late_threshold_ms": self.plan.late_ns as f64 * 1e-6,
                 "sent_while_observed": observed_sent,
                 "received_while_observed": observed_received,
@@ -1345,6 +1379,15 @@ impl Supervisor<'_> {
                 "feed_stalls": f.feed_stalls,
                 "feed_stall_ms_total": f.feed_stall_ms_total,
                 "skipped_overlapping": f.skipped_overlapping,
+                "list": self.faults[..self.next_fault].iter().map(|f| json!({
+                    "at_s": f.at_slot as f64 / fs,
+                    "kind": match f.kind {
+                        FaultKind::PublisherKill { restart_seq: true, .. } => "publisher-kill, seq restarting",
+                        FaultKind::PublisherKill { .. } => "publisher-kill, seq continuing",
+                        FaultKind::MonitorKill => "monitor-kill",
+                        FaultKind::Stall { .. } => "stall",
+                    },
+                })).collect::<Vec<_>>(),
             },
             "monitor_restarts": self.monitor_restarts,
             "monitor_unplanned_exits": self.monitor_unplanned_exits,

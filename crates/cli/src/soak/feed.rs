@@ -50,6 +50,8 @@ pub mod counter {
     pub const LATE_EPISODES: usize = 8;
     /// The latest of those sends, ns after its due time.
     pub const LATE_MAX_NS: usize = 9;
+    /// The slot of that send.
+    pub const LATE_MAX_SLOT: usize = 10;
     pub const LEN: usize = 16;
 }
 
@@ -173,6 +175,7 @@ pub fn run(args: &FeedArgs) -> anyhow::Result<()> {
     unsafe { libc::prctl(libc::PR_SET_TIMERSLACK, 1u64, 0u64, 0u64, 0u64) };
     let mut sent = 0u64;
     let (mut late_episodes, mut late_max, mut was_late) = (0u64, 0u64, false);
+    let mut episode = (0u64, 0u64);
     loop {
         touchdown_replay::sleep_until(due(slot));
         let late = monotonic_ns().saturating_sub(due(slot));
@@ -185,7 +188,22 @@ pub fn run(args: &FeedArgs) -> anyhow::Result<()> {
             if late > late_max {
                 late_max = late;
                 counters.set(counter::LATE_MAX_NS, late_max);
+                counters.set(counter::LATE_MAX_SLOT, slot);
             }
+        }
+        if is_late {
+            if !was_late {
+                episode = (slot, 0);
+            }
+            episode.1 = episode.1.max(late);
+        } else if was_late {
+            eprintln!(
+                "soak feed: late by up to {:.1} ms at slots {}..{} (t = {:.3} s)",
+                episode.1 as f64 * 1e-6,
+                episode.0,
+                slot,
+                episode.0 as f64 / plan.fs_hz
+            );
         }
         was_late = is_late;
         let mut s = content.sample(slot);

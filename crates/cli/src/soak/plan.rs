@@ -459,6 +459,25 @@ mod tests {
         assert!(p.glitches.windows(2).all(|w| w[0].end() <= w[1].start));
     }
 
+    /// The levitated baseline sits well below the shipped setpoints (alert
+    /// 80 /s, danger 120 /s): its sliding Vval is the orbit's 10.5 /s and
+    /// the noise's floor together.
+    #[test]
+    fn the_baseline_is_well_below_the_setpoints() {
+        let p = plan();
+        let c = Content::new(&p);
+        let mut e = LiveSeverity::new(250e-6, 1000, 10_000.0).unwrap();
+        let mut max: f64 = 0.0;
+        for slot in 0..20_000 {
+            let [x, y] = c.clean(slot).xy_m[0];
+            e.push(slot, x, y).unwrap();
+            if slot >= 1000 {
+                max = max.max(e.vval_per_s());
+            }
+        }
+        assert!((30.0..60.0).contains(&max), "{max}");
+    }
+
     #[test]
     fn a_setpoint_below_the_baseline_is_refused() {
         let mut p = plan();
