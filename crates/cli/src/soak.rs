@@ -535,9 +535,9 @@ impl Supervisor<'_> {
     }
 
     fn start_feed(&mut self, restart_seq: bool) -> anyhow::Result<()> {
-        // On tmpfs: a shared mapping of a file on a disk file system makes
-        // a store to a page under writeback wait for the disk (stable
-        // pages), hundreds of ms on a busy machine, and the feed with it.
+        // On tmpfs: in a shared mapping of a file on a disk file system, a
+        // store to a page under writeback may wait for the disk (stable
+        // pages), and the feed with it.
         let shm = Path::new("/dev/shm");
         let name = format!(
             "touchdown-soak-{}-feed-{}.counters",
@@ -1104,6 +1104,10 @@ impl Supervisor<'_> {
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 enum Verdict {
     Caught,
+    /// Tripped during the drop, more than [`CAUGHT_WITHIN`] samples before
+    /// the expected trip: relevitate came early, which protects (a
+    /// fail-safe channel fault, say); counted apart, not as missed.
+    Early,
     Missed,
     NotScoreable(&'static str),
 }
@@ -1174,8 +1178,11 @@ impl Supervisor<'_> {
             Some(OutageKind::PublisherDown) => Verdict::NotScoreable("publisher down"),
             Some(OutageKind::FeedStalled) => Verdict::NotScoreable("feed stalled"),
             Some(OutageKind::Tripped) => Verdict::NotScoreable("still tripped"),
-            None if s.delay.is_some_and(|d| d.unsigned_abs() <= CAUGHT_WITHIN) => Verdict::Caught,
-            None => Verdict::Missed,
+            None => match s.delay {
+                Some(d) if d.unsigned_abs() <= CAUGHT_WITHIN => Verdict::Caught,
+                Some(d) if d < 0 => Verdict::Early,
+                _ => Verdict::Missed,
+            },
         };
         Some(s)
     }
@@ -1288,7 +1295,7 @@ impl Supervisor<'_> {
         // Feed losses the faults did not cause: no publisher down or stall
         // began within a watchdog time of the last sample before it.
         let watchdog_slots = 2 * (self.watchdog_ms * fs / 1e3) as u64 + 20;
-        let unexplained_feed_losses = self
+        let unexplained_feed_losses: Vec<f64> = self
             .feed_lost_slots
             .iter()
             .filter(|&&s| {
@@ -1298,7 +1305,8 @@ impl Supervisor<'_> {
                         && o.to.is_none_or(|t| t + watchdog_slots >= s)
                 })
             })
-            .count();
+            .map(|&s| s as f64 / fs)
+            .collect();
         let drop_list: Vec<_> = scores
             .iter()
             .map(|s| {
@@ -1308,6 +1316,7 @@ impl Supervisor<'_> {
                     "expected_trip_seq": s.expected.and_then(|c| self.seq_of(c)),
                     "verdict": match s.verdict {
                         Verdict::Caught => "caught",
+                        Verdict::Early => "early",
                         Verdict::Missed => "missed",
                         Verdict::NotScoreable(r) => r,
                     },
@@ -1334,7 +1343,8 @@ impl Supervisor<'_> {
                 "monitor_missing": missing,
                 "monitor_feed_losses": feed_losses,
                 "feed_lost_alerts": self.feed_lost_slots.len(),
-                "feed_lost_alerts_not_injected": unexplained_feed_losses,
+                "feed_lost_alerts_not_injected": unexplained_feed_losses.len(),
+                "feed_lost_not_injected_after_t_s": unexplained_feed_losses,
                 "feed_late_episodes_not_injected": self.feed_late().0,
                 "feed_late_max_ms": self.feed_late().1,
                 "feed_late_max_at_s": self.feed_late().2 as f64 / fs,
@@ -1347,7 +1357,8 @@ impl Supervisor<'_> {
             },
             "drops": {
                 "total": scores.len(),
-                "scoreable": count(Verdict::Caught) + count(Verdict::Missed),
+                "scoreable": count(Verdict::Caught) + count(Verdict::Early) + count(Verdict::Missed),
+                "tripped_early": count(Verdict::Early),
                 "caught": count(Verdict::Caught),
                 "caught_on_the_expected_sample": scores.iter().filter(|s| s.verdict == Verdict::Caught && s.delay == Some(0)).count(),
                 "missed": count(Verdict::Missed),
@@ -1491,11 +1502,12 @@ fn table(r: &serde_json::Value) -> String {
         .unwrap_or_default();
     let _ = writeln!(
         s,
-        "drops        {}: {} scoreable, caught {} ({} on the expected sample), MISSED {} ({} with a glitch burst); not scoreable {}",
+        "drops        {}: {} scoreable, caught {} ({} on the expected sample), tripped early {}, MISSED {} ({} with a glitch burst); not scoreable {}",
         d["total"],
         d["scoreable"],
         d["caught"],
         d["caught_on_the_expected_sample"],
+        d["tripped_early"],
         d["missed"],
         d["missed_with_glitch_burst"],
         if reasons.is_empty() {

@@ -57,7 +57,11 @@ fn a_quarter_minute_soak_injects_every_fault_and_its_report_adds_up() {
         .map(u)
         .sum();
     assert_eq!(u(&d["scoreable"]) + not_scoreable, u(&d["total"]), "{d}");
-    assert_eq!(u(&d["caught"]) + u(&d["missed"]), u(&d["scoreable"]), "{d}");
+    assert_eq!(
+        u(&d["caught"]) + u(&d["tripped_early"]) + u(&d["missed"]),
+        u(&d["scoreable"]),
+        "{d}"
+    );
     assert!(u(&d["caught_on_the_expected_sample"]) <= u(&d["caught"]));
     assert_eq!(
         d["missed_trips"].as_array().unwrap().len() as u64,
@@ -68,6 +72,7 @@ fn a_quarter_minute_soak_injects_every_fault_and_its_report_adds_up() {
     let verdicts = |v: &str| list.iter().filter(|x| x["verdict"] == v).count() as u64;
     assert_eq!(verdicts("caught"), u(&d["caught"]));
     assert_eq!(verdicts("missed"), u(&d["missed"]));
+    assert_eq!(verdicts("early"), u(&d["tripped_early"]));
     for x in list.iter().filter(|x| x["verdict"] == "caught") {
         assert!(x["trip_delay_samples"].as_i64().unwrap().abs() <= 50, "{x}");
     }
