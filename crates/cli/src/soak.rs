@@ -15,7 +15,9 @@
 //! monitor reset` once the drop is over, and samples the monitor's VmRSS.
 //!
 //! A drop is **caught** when a relevitate alert names a sample within
-//! [`CAUGHT_WITHIN`] samples of its expected trip, **missed** otherwise;
+//! [`CAUGHT_WITHIN`] samples of its expected trip, **tripped early** when
+//! one came during the drop before that (it protected), **missed**
+//! otherwise;
 //! one whose decisive window (the window before the expected trip and the
 //! 50 samples after it) met a monitor outage, a dead or stalled feed or a
 //! monitor still tripped from before is **not scoreable**. Samples are
@@ -1413,15 +1415,37 @@ impl Supervisor<'_> {
     }
 }
 
+/// A monitor's first half minute (its pages being touched for the first
+/// time) is left out of the RSS slope where a process lived long enough.
+const RSS_WARM_UP_MIN: f64 = 0.5;
+
 /// First, max and last VmRSS, and the slope: least squares within each
-/// monitor process (a restart starts a new line, not a step), kB/min.
+/// monitor process (a restart starts a new line, not a step), after each
+/// one's warm-up where at least 3 readings follow it, kB/min.
 fn rss_summary(rss: &[(f64, u32, u64)]) -> serde_json::Value {
     let mut by_pid: BTreeMap<u32, Vec<(f64, f64)>> = BTreeMap::new();
     for &(t, pid, kb) in rss {
         by_pid.entry(pid).or_default().push((t / 60.0, kb as f64));
     }
+    let warm: Vec<Vec<(f64, f64)>> = by_pid
+        .values()
+        .map(|p| {
+            let t0 = p.first().map_or(0.0, |f| f.0);
+            p.iter()
+                .copied()
+                .filter(|q| q.0 - t0 >= RSS_WARM_UP_MIN)
+                .collect::<Vec<_>>()
+        })
+        .filter(|p| p.len() >= 3)
+        .collect();
+    let excludes_warm_up = !warm.is_empty();
+    let lines: Vec<Vec<(f64, f64)>> = if excludes_warm_up {
+        warm
+    } else {
+        by_pid.values().cloned().collect()
+    };
     let (mut sxy, mut sxx) = (0.0, 0.0);
-    for pts in by_pid.values() {
+    for pts in &lines {
         let n = pts.len() as f64;
         let mx = pts.iter().map(|p| p.0).sum::<f64>() / n;
         let my = pts.iter().map(|p| p.1).sum::<f64>() / n;
@@ -1440,6 +1464,8 @@ fn rss_summary(rss: &[(f64, u32, u64)]) -> serde_json::Value {
         "max_kb": rss.iter().map(|r| r.2).max(),
         "last_kb": rss.last().map(|r| r.2),
         "slope_kb_per_min": if sxx > 0.0 { Some(sxy / sxx) } else { None },
+        "slope_after_warm_up": excludes_warm_up,
+        "warm_up_min": RSS_WARM_UP_MIN,
         "longest_process_min": longest_min,
         "series": rss.iter().map(|r| serde_json::json!([r.0, r.1, r.2])).collect::<Vec<_>>(),
     })
@@ -1555,13 +1581,18 @@ fn table(r: &serde_json::Value) -> String {
     );
     let _ = writeln!(
         s,
-        "monitor RSS  first {}, max {}, last {}, slope {} within processes ({} readings every {} s, {} processes, longest {:.2} min)",
+        "monitor RSS  first {}, max {}, last {}, slope {} within processes{} ({} readings every {} s, {} processes, longest {:.2} min)",
         mb(&rss["first_kb"]),
         mb(&rss["max_kb"]),
         mb(&rss["last_kb"]),
         rss["slope_kb_per_min"]
             .as_f64()
             .map_or("-".to_string(), |k| format!("{:+.3} MB/min", k / 1024.0)),
+        if rss["slope_after_warm_up"] == true {
+            format!(", after each one's first {} min", rss["warm_up_min"])
+        } else {
+            ", warm-up included".to_string()
+        },
         rss["samples"],
         rss["every_s"],
         rss["processes"],
