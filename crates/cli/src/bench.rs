@@ -116,17 +116,27 @@ impl Monitor {
     /// Starts `touchdown monitor --config <config>`, its event log
     /// (standard error) to `log`, with `RUST_LOG=warn`.
     pub(crate) fn start(config: &std::path::Path, log: Stdio) -> anyhow::Result<Monitor> {
-        let child = Command::new(std::env::current_exe()?)
-            .args(["monitor", "--config"])
+        let mut cmd = Command::new(std::env::current_exe()?);
+        cmd.args(["monitor", "--config"])
             .arg(config)
             .env("RUST_LOG", "warn")
             .stdout(Stdio::null())
             .stderr(log)
             // Its own process group: a Ctrl-C meant for this process does
             // not stop the monitor under it.
-            .process_group(0)
-            .spawn()?;
-        Ok(Monitor { child })
+            .process_group(0);
+        // SAFETY: prctl(2) only, async-signal-safe, between fork and exec.
+        // If this process dies without stopping it, the monitor is sent
+        // SIGTERM and stops cleanly.
+        unsafe {
+            cmd.pre_exec(|| {
+                libc::prctl(libc::PR_SET_PDEATHSIG, libc::SIGTERM);
+                Ok(())
+            });
+        }
+        Ok(Monitor {
+            child: cmd.spawn()?,
+        })
     }
 }
 

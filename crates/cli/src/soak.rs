@@ -684,8 +684,13 @@ impl Supervisor<'_> {
             }
             if monotonic_ns() - start > 10_000_000_000 {
                 anyhow::bail!(
-                    "the monitor did not report within 10 s (its log: {})",
-                    self.dir.join("monitor.log").display()
+                    "the monitor did not report within 10 s (its log: {}{})",
+                    self.dir.join("monitor.log").display(),
+                    if self.args.dir.is_none() {
+                        ", removed: run with --dir DIR to keep it"
+                    } else {
+                        ""
+                    }
                 );
             }
             std::thread::sleep(Duration::from_millis(5));
@@ -700,8 +705,13 @@ impl Supervisor<'_> {
             if let Some((c, _)) = &mut self.feed {
                 if let Ok(Some(st)) = c.try_wait() {
                     anyhow::bail!(
-                        "the feed process exited ({st}) before it started (its log: {})",
-                        self.dir.join("feed.log").display()
+                        "the feed process exited ({st}) before it started (its log: {}{})",
+                        self.dir.join("feed.log").display(),
+                        if self.args.dir.is_none() {
+                            ", removed: run with --dir DIR to keep it"
+                        } else {
+                            ""
+                        }
                     );
                 }
             }

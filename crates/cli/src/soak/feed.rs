@@ -122,6 +122,9 @@ impl Drop for Counters {
 
 /// The feed process: runs until killed.
 pub fn run(args: &FeedArgs) -> anyhow::Result<()> {
+    // SAFETY: prctl(2) on this process only. A supervisor that dies
+    // (SIGKILL, say) takes its feed with it.
+    unsafe { libc::prctl(libc::PR_SET_PDEATHSIG, libc::SIGKILL) };
     let text = std::fs::read_to_string(&args.plan)
         .with_context(|| format!("soak plan {}", args.plan.display()))?;
     let plan: Plan = serde_json::from_str(&text)
