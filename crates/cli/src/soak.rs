@@ -168,11 +168,26 @@ fn write_config(args: &SoakArgs, dir: &Path, prefix: &str) -> anyhow::Result<Pat
             dir.join("captures").display().to_string().into(),
         );
     }
+    // Its own command socket beside the config, and (like `bench live`'s
+    // monitor) allowed to run where the shared memory is not confined to a
+    // rig: the soak runs on development machines too.
+    let mut commands = toml::Table::new();
+    commands.insert(
+        "socket".into(),
+        dir.join("monitor.sock").display().to_string().into(),
+    );
+    table.insert("commands".into(), commands.into());
+    let runtime = table
+        .entry("runtime")
+        .or_insert_with(|| toml::Table::new().into());
+    if let Some(r) = runtime.as_table_mut() {
+        r.insert("unconfined".into(), "warn".into());
+    }
     let path = dir.join("monitor.toml");
     std::fs::write(
         &path,
         format!(
-            "# {from}, services and captures moved for `touchdown bench soak`\n{}",
+            "# {from}, services, captures and the command socket moved for `touchdown bench soak`\n{}",
             toml::to_string(&table)?
         ),
     )?;
