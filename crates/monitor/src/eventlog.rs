@@ -95,6 +95,9 @@ fn emit(cfg: &MonitorConfig, e: &AlarmEvent, seq: u64, t_s: f64, latency_ns: u64
             first_out = e.first_out,
             "alarm raised"
         ),
+        alert_kind::CLEARED if e.bearing == NO_BEARING => {
+            tracing::info!(kind, seq, t_s, "trip cleared")
+        }
         alert_kind::CLEARED => tracing::info!(
             kind,
             bearing,
