@@ -704,8 +704,8 @@ fn monitor_killed_with_sigkill_restarts_cleanly_and_sees_the_feed() {
     assert!(String::from_utf8_lossy(&out.stderr).contains("monitor stopped"));
 }
 
-/// This process as the DAQ: samples no log can carry (NaN).
-fn publish_faulty(rig: &Rig, kind: &str) {
+/// This process as the DAQ: a lossless publisher, connected to the monitor.
+fn daq_publisher(rig: &Rig) -> touchdown_feed::SamplePublisher {
     let publisher = touchdown_feed::SamplePublisher::new(
         &rig.node,
         &rig.names,
@@ -718,6 +718,12 @@ fn publish_faulty(rig: &Rig, kind: &str) {
     }
     publisher.update_connections().unwrap();
     std::thread::sleep(Duration::from_millis(100));
+    publisher
+}
+
+/// This process as the DAQ: samples no log can carry (NaN).
+fn publish_faulty(rig: &Rig, kind: &str) {
+    let publisher = daq_publisher(rig);
     for i in 0..4000u64 {
         let mut s = Sample::new(i, i as f64 / FS, 5000.0, false, 2);
         let w = 0.2 * i as f64;
@@ -1036,18 +1042,7 @@ fn publish_recorded(
     t: impl Fn(u64) -> f64,
     alter: impl Fn(u64, [[f64; 2]; 2]) -> [[f64; 2]; 2],
 ) -> u64 {
-    let publisher = touchdown_feed::SamplePublisher::new(
-        &rig.node,
-        &rig.names,
-        touchdown_feed::Backpressure::Block,
-    )
-    .expect("publisher");
-    let start = Instant::now();
-    while publisher.subscribers() == 0 && start.elapsed() < Duration::from_secs(5) {
-        std::thread::sleep(Duration::from_millis(5));
-    }
-    publisher.update_connections().unwrap();
-    std::thread::sleep(Duration::from_millis(100));
+    let publisher = daq_publisher(rig);
     let rows = recorded_rows();
     for (i, (_, speed, xy, amb)) in rows.iter().enumerate() {
         let seq = i as u64;
@@ -1312,17 +1307,7 @@ fn a_sequence_storm_is_one_fault_not_a_flood_and_trips() {
     let mut ctl = rig.controller();
     // Two counters through one publisher (a DAQ with two acquisition
     // threads): the sequence goes back on every other sample.
-    let publisher = touchdown_feed::SamplePublisher::new(
-        &rig.node,
-        &rig.names,
-        touchdown_feed::Backpressure::Block,
-    )
-    .expect("publisher");
-    while publisher.subscribers() == 0 {
-        std::thread::sleep(Duration::from_millis(5));
-    }
-    publisher.update_connections().unwrap();
-    std::thread::sleep(Duration::from_millis(100));
+    let publisher = daq_publisher(&rig);
     let rows = recorded_rows();
     for k in 0..20_000u64 {
         let seq = if k % 2 == 0 { 1_000_000 + k } else { k };

@@ -107,15 +107,6 @@ fn emit(cfg: &MonitorConfig, e: &AlarmEvent, seq: u64, t_s: f64, latency_ns: u64
             t_s,
             "alarm cleared"
         ),
-        alert_kind::CHANNEL_FAULT if e.fault & bearing_flags::FAULT_MASK != 0 => tracing::warn!(
-            kind,
-            bearing,
-            fault = format_args!("{:#x}", e.fault),
-            value = e.value,
-            seq,
-            t_s,
-            "channel not OK"
-        ),
         alert_kind::CHANNEL_FAULT => tracing::warn!(
             kind,
             bearing,
@@ -123,7 +114,12 @@ fn emit(cfg: &MonitorConfig, e: &AlarmEvent, seq: u64, t_s: f64, latency_ns: u64
             value = e.value,
             seq,
             t_s,
-            "channel refusing samples (each bridged by the next good one; still OK and voting)"
+            "{}",
+            if e.fault & bearing_flags::FAULT_MASK != 0 {
+                "channel not OK"
+            } else {
+                "channel refusing samples (each bridged by the next good one; still OK and voting)"
+            }
         ),
         alert_kind::CHANNEL_OK => tracing::info!(
             kind,
