@@ -20,12 +20,12 @@ pub fn run(args: &AnalyzeArgs) -> Result<(), Failure> {
     let opts = args.log.options()?;
     let report = analyze(&args.log.log, &opts, &mut NoObserver)?;
     if args.json {
-        println!("{}", serde_json::to_string_pretty(&to_json(&report))?);
+        outln!("{}", serde_json::to_string_pretty(&to_json(&report))?)?;
     } else {
         for w in &report.warnings {
-            eprintln!("touchdown: warning: {w}");
+            errln!("touchdown: warning: {w}")?;
         }
-        print!("{}", table(&report));
+        out!("{}", table(&report))?;
     }
     Ok(())
 }

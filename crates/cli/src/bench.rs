@@ -622,15 +622,15 @@ fn live(args: &LiveArgs) -> anyhow::Result<()> {
     let mut out = serde_json::Map::new();
     let qj = |q: &Quantiles| serde_json::json!({"n": q.n, "p50_us": q.p50_us, "p99_us": q.p99_us, "p99_9_us": q.p999_us, "max_us": q.max_us});
     let row = |what: &str, q: &Quantiles| {
-        println!(
+        outln!(
             "  {what:<38} median {:>7.1} us  p99 {:>7.1} us  p99.9 {:>7.1} us  max {:>8.1} us  (n = {})",
             q.p50_us, q.p99_us, q.p999_us, q.max_us, q.n
         )
     };
-    eprintln!(
+    errln!(
         "bench: timer wake-up floor, {} s ...",
         args.seconds.min(3.0)
-    );
+    )?;
     let floor = timer_floor(args.seconds.min(3.0))?;
     out.insert("timer_wakeup_lateness_at_10khz".into(), qj(&floor));
     let cpu_floor = wakeup_cpu_floor(args.seconds.min(3.0))?;
@@ -639,32 +639,32 @@ fn live(args: &LiveArgs) -> anyhow::Result<()> {
         cpu_floor.into(),
     );
     if !args.json {
-        println!("this machine:");
-        row("timer wake-up lateness at 10 kHz", &floor);
-        println!("  a process that only wakes on a socket at 10 kHz: {cpu_floor:.1} % of one core");
+        outln!("this machine:")?;
+        row("timer wake-up lateness at 10 kHz", &floor)?;
+        outln!("  a process that only wakes on a socket at 10 kHz: {cpu_floor:.1} % of one core")?;
     }
     for &busy in &modes {
         let mode = if busy { "busy-poll" } else { "blocking" };
-        eprintln!("bench: 10 kHz feed, monitor {mode}, {} s ...", args.seconds);
+        errln!("bench: 10 kHz feed, monitor {mode}, {} s ...", args.seconds)?;
         let f = feed_10khz(&mut b, args.seconds, busy, false)?;
         let fc = if busy {
             None
         } else {
-            eprintln!(
+            errln!(
                 "bench: 10 kHz feed, monitor {mode}, captures armed, {} s ...",
                 args.seconds
-            );
+            )?;
             Some(feed_10khz(&mut b, args.seconds, busy, true)?)
         };
-        eprintln!(
+        errln!(
             "bench: relevitate wake-up, listener in the control loop, monitor {mode}, {} trips ...",
             args.trips
-        );
+        )?;
         let r = relevitate_wakeup(&mut b, args.trips, busy, Waiter::ControlLoop)?;
-        eprintln!(
+        errln!(
             "bench: relevitate wake-up, listener on its own thread, monitor {mode}, {} trips ...",
             args.trips
-        );
+        )?;
         let rt = relevitate_wakeup(&mut b, args.trips, busy, Waiter::Thread)?;
         out.insert(
             mode.into(),
@@ -681,27 +681,28 @@ fn live(args: &LiveArgs) -> anyhow::Result<()> {
             }),
         );
         if !args.json {
-            println!("monitor {mode}:");
-            row("send -> decision at 10 kHz", &f.decision);
-            row("crossing send -> relevitate wake-up", &r[0]);
-            row("  of which send -> monitor's decision", &r[1]);
-            row("  of which decision -> wake-up", &r[2]);
-            row("  the same, listener on its own thread", &rt[0]);
-            println!(
+            outln!("monitor {mode}:")?;
+            row("send -> decision at 10 kHz", &f.decision)?;
+            row("crossing send -> relevitate wake-up", &r[0])?;
+            row("  of which send -> monitor's decision", &r[1])?;
+            row("  of which decision -> wake-up", &r[2])?;
+            row("  the same, listener on its own thread", &rt[0])?;
+            outln!(
                 "  monitor CPU at 10 kHz: {:.1} % of one core; missing samples: {}",
-                f.cpu_percent, f.missing
-            );
+                f.cpu_percent,
+                f.missing
+            )?;
             if let Some(fc) = &fc {
-                println!(
+                outln!(
                     "  the same with captures armed (pre-trigger ring fed): {:.1} %; missing samples: {}",
                     fc.cpu_percent, fc.missing
-                );
+                )?;
             }
         }
     }
-    eprintln!("bench: lossless rate, {} samples ...", args.samples);
+    errln!("bench: lossless rate, {} samples ...", args.samples)?;
     let (rate, received, missing) = lossless(&mut b, args.samples)?;
-    eprintln!("bench: paced feed without back-pressure, 1 s per rate ...");
+    errln!("bench: paced feed without back-pressure, 1 s per rate ...")?;
     let mut paced = vec![];
     let mut highest_ok = 0.0;
     for rate_hz in [250e3, 500e3, 1e6, 1.5e6, 2e6] {
@@ -723,16 +724,16 @@ fn live(args: &LiveArgs) -> anyhow::Result<()> {
         serde_json::json!({"samples_per_s": rate, "received": received, "missing": missing}),
     );
     if args.json {
-        println!(
+        outln!(
             "{}",
             serde_json::to_string_pretty(&serde_json::Value::Object(out))?
-        );
+        )?;
     } else {
-        println!(
+        outln!(
             "lossless: {:.0} samples/s sustained ({received} received, {missing} missing; publisher waits for room, one wake-up per 32 samples)",
             rate
-        );
-        println!(
+        )?;
+        outln!(
             "paced, dropping when full (bursts every 100 us, one wake-up each, 1 s per rate): highest rate with none lost {:.2} M samples/s{}",
             highest_ok * 1e-6,
             paced
@@ -742,7 +743,7 @@ fn live(args: &LiveArgs) -> anyhow::Result<()> {
                     " ({} lost of {} at {:.2} M/s)",
                     r["missing"], r["sent"], r["rate_hz"].as_f64().unwrap_or(0.0) * 1e-6
                 ))
-        );
+        )?;
     }
     Ok(())
 }

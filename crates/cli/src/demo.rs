@@ -89,7 +89,7 @@ impl Guard {
 impl Drop for Guard {
     fn drop(&mut self) {
         if self.child.is_some() {
-            eprintln!("demo: stopping {}", self.name);
+            noteln!("demo: stopping {}", self.name);
             self.stop(Duration::from_secs(2));
         }
     }
@@ -101,7 +101,7 @@ fn forward(child: &mut Child, tag: &'static str) -> std::thread::JoinHandle<()> 
     std::thread::spawn(move || {
         if let Some(err) = err {
             for line in BufReader::new(err).lines().map_while(Result::ok) {
-                eprintln!("{tag} {line}");
+                noteln!("{tag} {line}");
             }
         }
     })
@@ -162,7 +162,7 @@ fn demo(args: &DemoArgs) -> anyhow::Result<()> {
     let names = ServiceNames::with_prefix(&prefix);
     let cfg = out.join("monitor.toml");
     std::fs::write(&cfg, monitor_config(out, &prefix, &rig, args.danger_per_s))?;
-    eprintln!(
+    errln!(
         "demo: rig {} ({} backup bearings, clearance {} um), drop at {} rpm; monitor danger setpoint Vval {} /s; services {prefix}/*; output in {}",
         rig.name.as_deref().unwrap_or("default"),
         rig.backup_bearings.len(),
@@ -174,7 +174,7 @@ fn demo(args: &DemoArgs) -> anyhow::Result<()> {
         args.speed_rpm,
         args.danger_per_s,
         out.display()
-    );
+    )?;
 
     touchdown_feed::quiet_iceoryx2_logs();
     let node = touchdown_feed::node(&format!("touchdown-demo-{}", std::process::id()), false)?;
@@ -266,21 +266,21 @@ fn demo(args: &DemoArgs) -> anyhow::Result<()> {
         }
         while let Some(a) = alerts.receive().map_err(|e| anyhow!("alerts: {e:?}"))? {
             if a.kind == alert_kind::RELEVITATE && trip.is_none() {
-                eprintln!(
+                errln!(
                     "demo: >>> RELEVITATE from the monitor: bearing {} Vval {:.1} /s >= {:.1} /s on sample {} (t = {:.4} s)",
                     a.bearing_name(),
                     a.value,
                     a.setpoint,
                     a.seq,
                     a.t_s
-                );
+                )?;
                 trip = Some(*a);
             }
         }
         if Instant::now() >= next {
             next += period;
             if let Some(s) = &latest {
-                eprintln!("demo: {}", status_line(s));
+                errln!("demo: {}", status_line(s))?;
             }
         }
         std::thread::sleep(Duration::from_millis(5));
@@ -314,7 +314,7 @@ fn demo(args: &DemoArgs) -> anyhow::Result<()> {
     let _ = mon_log.join();
     let trip = trip.ok_or_else(|| anyhow!("the monitor never raised relevitate"))?;
     if let Some(s) = &latest {
-        eprintln!("demo: final monitor status: {}", status_line(s));
+        errln!("demo: final monitor status: {}", status_line(s))?;
     }
 
     // 4. The orbit plot of the captured transient.
@@ -341,13 +341,13 @@ fn demo(args: &DemoArgs) -> anyhow::Result<()> {
             String::from_utf8_lossy(&plot.stderr)
         );
     }
-    eprintln!(
+    errln!(
         "demo: done. Captured drop log {} (touchdown analyze {} --rig {}), orbit plot {}",
         capture.display(),
         capture.display(),
         rig_path.display(),
         png.display()
-    );
+    )?;
     Ok(())
 }
 

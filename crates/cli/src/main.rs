@@ -2,7 +2,11 @@
 //!
 //! A thin binary: each subcommand parses its options and calls the library
 //! crates. Exit status 0 on success, 2 on bad input (a malformed log, an
-//! impossible option), 1 when the system fails (I/O).
+//! impossible option), 1 when the system fails (I/O, including a write to a
+//! full disk or a closed standard output: [`output`]).
+
+#[macro_use]
+mod output;
 
 mod analyze;
 mod bench;
@@ -15,7 +19,7 @@ mod rig;
 mod simulate;
 mod study;
 
-use clap::{Parser, Subcommand};
+use clap::{CommandFactory, FromArgMatches, Parser, Subcommand};
 use std::process::ExitCode;
 
 #[derive(Parser)]
@@ -63,10 +67,15 @@ impl<E: Into<anyhow::Error>> From<E> for Failure {
         let error: anyhow::Error = e.into();
         use touchdown_study::results::ResultsError;
         let results_io = |e: &ResultsError| matches!(e, ResultsError::Io { .. });
+        use touchdown_plot::PlotError;
+        let plot_io = |e: &PlotError| matches!(e, PlotError::Draw { .. });
         let status = match error.downcast_ref::<touchdown_droplog::LogError>() {
             Some(e) if !e.is_bad_input() => 1,
             Some(_) => 2,
             None if error.downcast_ref::<std::io::Error>().is_some() => 1,
+            None if error.downcast_ref::<output::WriteError>().is_some() => 1,
+            // Drawing or writing a plot file (its input was checked).
+            None if error.downcast_ref::<PlotError>().is_some_and(plot_io) => 1,
             None if error.downcast_ref::<ResultsError>().is_some_and(results_io) => 1,
             None => 2,
         };
@@ -88,7 +97,19 @@ fn default_sigpipe() {
 }
 
 fn main() -> ExitCode {
-    let cli = Cli::parse();
+    let matches = Cli::command().get_matches();
+    let cli = match Cli::from_arg_matches(&matches) {
+        Ok(cli) => cli,
+        Err(e) => e.exit(),
+    };
+    // `rig check`, `study run`, ...: the subcommand path, for messages.
+    let mut name = Vec::new();
+    let mut m = &matches;
+    while let Some((sub, next)) = m.subcommand() {
+        name.push(sub.to_string());
+        m = next;
+    }
+    output::set_command(name.join(" "));
     if !matches!(
         cli.command,
         Command::Monitor(_) | Command::Replay(_) | Command::Demo(_)
@@ -106,10 +127,15 @@ fn main() -> ExitCode {
         Command::Bench(cmd) => bench::run(&cmd),
         Command::Rig(cmd) => rig::run(&cmd),
     };
+    // What `print!` left in standard output's buffer is written now, so
+    // that a failure to write it is an error too, not lost at exit.
+    let result = result.and_then(|()| Ok(output::flush()?));
     match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(f) => {
-            eprintln!("touchdown: error: {:#}", f.error);
+            // Nothing is left to tell if standard error fails too; the
+            // status still says it.
+            output::note(format_args!("touchdown: error: {:#}", f.error));
             ExitCode::from(f.status)
         }
     }

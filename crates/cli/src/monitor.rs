@@ -106,7 +106,7 @@ pub fn run(args: &MonitorArgs) -> Result<(), Failure> {
             error: anyhow::anyhow!("no monitor is listening on {}", names.commands),
         });
     }
-    println!("sent to {delivered} monitor(s) on {}", names.commands);
+    outln!("sent to {delivered} monitor(s) on {}", names.commands)?;
     Ok(())
 }
 
@@ -163,9 +163,9 @@ fn status(names: &ServiceNames, json: bool, timeout_ms: u64) -> Result<(), Failu
         });
     }
     if json {
-        println!("{}", serde_json::to_string_pretty(&status_json(&st))?);
+        outln!("{}", serde_json::to_string_pretty(&status_json(&st))?)?;
     } else {
-        print!("{}", status_table(&st));
+        out!("{}", status_table(&st))?;
     }
     Ok(())
 }

@@ -109,7 +109,7 @@ pub fn run(cmd: &PlotCommand) -> Result<(), Failure> {
     };
     let report = analyze(&log.log, &opts, &mut traces)?;
     for w in &report.warnings {
-        eprintln!("touchdown: warning: {w}");
+        errln!("touchdown: warning: {w}")?;
     }
     let fs = report.fs_hz;
     match cmd {
@@ -175,6 +175,6 @@ pub fn run(cmd: &PlotCommand) -> Result<(), Failure> {
             touchdown_plot::vval_plot(out, &title(&a.title, log, &what), &traces, a.setpoint)?;
         }
     }
-    eprintln!("touchdown: wrote {}", out.display());
+    errln!("touchdown: wrote {}", out.display())?;
     Ok(())
 }

@@ -186,7 +186,7 @@ fn run_sim(args: &ReplayArgs, path: &Path, ropts: ReplayOptions) -> Result<(), F
     let queued = source.prefill(Duration::from_secs_f64(f.lookahead_s * 100.0 + 10.0));
     let pre = source.report();
     if !args.json {
-        eprintln!(
+        errln!(
             "replay: simulating {} at {} rpm, drop at {} s, {} s after it; {} samples ({:.2} s) prefilled at {:.1}x real time{}",
             path.display(),
             f.speed_rpm.unwrap_or(f64::NAN),
@@ -200,14 +200,14 @@ fn run_sim(args: &ReplayArgs, path: &Path, ropts: ReplayOptions) -> Result<(), F
             } else {
                 ""
             }
-        );
+        )?;
         if pre.prefill_speed < 1.0 {
-            eprintln!(
+            errln!(
                 "replay: the simulator runs slower than real time ({:.2}x): the prefilled {:.2} s of samples carry the feed for about {:.2} s, then samples come late (counted; the clock is not slowed)",
                 pre.prefill_speed,
                 queued as f64 / fs,
                 queued as f64 / fs / (1.0 - pre.prefill_speed)
-            );
+            )?;
         }
     }
     let report = touchdown_replay::replay(&mut source, &ropts).map_err(failure)?;
@@ -218,10 +218,10 @@ fn run_sim(args: &ReplayArgs, path: &Path, ropts: ReplayOptions) -> Result<(), F
     if args.json {
         let mut v = to_json(&report, fs);
         v["sim"] = sim_json(&sim_report, &names, &clearances, notifications, fs);
-        println!("{}", serde_json::to_string_pretty(&v)?);
+        outln!("{}", serde_json::to_string_pretty(&v)?)?;
     } else {
-        eprint!("{}", text(&report, fs));
-        eprint!("{}", sim_text(&sim_report, &names, notifications));
+        err!("{}", text(&report, fs))?;
+        err!("{}", sim_text(&sim_report, &names, notifications))?;
     }
     Ok(())
 }
@@ -340,15 +340,15 @@ fn run_log(args: &ReplayArgs, log: &Path, ropts: ReplayOptions) -> Result<(), Fa
             .iter()
             .map(|(n, m, t)| serde_json::json!({"bearing": n, "vval_sliding_max": m, "vval": t}))
             .collect::<Vec<_>>());
-        println!("{}", serde_json::to_string_pretty(&v)?);
+        outln!("{}", serde_json::to_string_pretty(&v)?)?;
     } else {
-        eprint!("{}", text(&report, fs));
+        err!("{}", text(&report, fs))?;
         for (n, m, t) in &offline {
-            eprintln!(
+            errln!(
                 "replay: offline, bearing {n}: sliding Vval max {m:.3} /s, tumbling Vval {} /s (window {})",
                 t.map_or("-".into(), |t| format!("{t:.3}")),
                 args.mapping.window
-            );
+            )?;
         }
     }
     Ok(())

@@ -236,34 +236,36 @@ fn check(args: &CheckArgs) -> Result<(), Failure> {
             "unbalance_planes": rig.unbalance.len(),
             "fs_hz": rig.fs_hz,
         });
-        println!("{}", serde_json::to_string_pretty(&v)?);
+        outln!("{}", serde_json::to_string_pretty(&v)?)?;
         return Ok(());
     }
-    println!("rig {name}: OK");
-    println!("  shaft length           {:.4} m", s.length_m);
-    println!(
+    outln!("rig {name}: OK")?;
+    outln!("  shaft length           {:.4} m", s.length_m)?;
+    outln!(
         "  mass                   {:.4} kg (shaft {:.4} kg, disks {:.4} kg)",
-        s.total_mass_kg, s.shaft_mass_kg, s.disk_mass_kg
-    );
-    println!(
+        s.total_mass_kg,
+        s.shaft_mass_kg,
+        s.disk_mass_kg
+    )?;
+    outln!(
         "  centre of gravity      z = {:.4} m",
         s.centre_of_gravity_z_m
-    );
-    println!(
+    )?;
+    outln!(
         "  polar inertia          {:.4e} kg*m^2",
         s.polar_inertia_kg_m2
-    );
-    println!(
+    )?;
+    outln!(
         "  diametral inertia      {:.4e} kg*m^2 (about the centre of gravity)",
         s.diametral_inertia_cg_kg_m2
-    );
-    println!(
+    )?;
+    outln!(
         "  mesh                   {} nodes, {} elements, {} DOF",
         s.node_count,
         s.element_count,
         4 * s.node_count
-    );
-    println!(
+    )?;
+    outln!(
         "  planes                 {} disks, {} AMBs, {} sensors, {} backup bearings, {} linear bearings, {} unbalance",
         rig.disks.len(),
         rig.ambs.len(),
@@ -271,8 +273,8 @@ fn check(args: &CheckArgs) -> Result<(), Failure> {
         rig.backup_bearings.len(),
         rig.bearings.len(),
         rig.unbalance.len()
-    );
-    println!("  output sampling rate   {} Hz", rig.fs_hz);
+    )?;
+    outln!("  output sampling rate   {} Hz", rig.fs_hz)?;
     Ok(())
 }
 
@@ -324,11 +326,11 @@ fn modes(args: &ModesArgs) -> Result<(), Failure> {
                     )
                 })
                 .collect();
-            eprintln!(
+            errln!(
                 "touchdown: WARNING: CLOSED LOOP UNSTABLE at {rpm} rpm: {} growing root(s): {}",
                 m.unstable_roots,
                 roots.join(", ")
-            );
+            )?;
         }
     }
     if args.json {
@@ -349,20 +351,20 @@ fn modes(args: &ModesArgs) -> Result<(), Failure> {
                 })
                 .collect(),
         };
-        println!("{}", serde_json::to_string_pretty(&out)?);
+        outln!("{}", serde_json::to_string_pretty(&out)?)?;
     } else {
         let name = rig
             .name
             .clone()
             .unwrap_or_else(|| args.rig.display().to_string());
-        println!(
+        outln!(
             "rig {name}: closed-loop modes up to {} Hz ({} AMB axes linearised; zero roots and overdamped roots with zeta >= {OVERDAMPED_ZETA} left out)",
             args.max_freq_hz,
             cl.loops.len()
-        );
+        )?;
         for (rpm, m) in speeds.iter().zip(&results) {
-            println!();
-            println!(
+            outln!()?;
+            outln!(
                 "{rpm} rpm: {}{}",
                 if m.is_stable() { "stable" } else { "UNSTABLE" },
                 if m.real_roots.is_empty() {
@@ -370,13 +372,16 @@ fn modes(args: &ModesArgs) -> Result<(), Failure> {
                 } else {
                     format!(", {} real roots", m.real_roots.len())
                 }
-            );
-            println!(
+            )?;
+            outln!(
                 "  {:>4}  {:>10}  {:>9}  {:>9}  whirl",
-                "mode", "freq Hz", "zeta", "log dec"
-            );
+                "mode",
+                "freq Hz",
+                "zeta",
+                "log dec"
+            )?;
             for (k, md) in m.modes.iter().enumerate() {
-                println!(
+                outln!(
                     "  {:>4}  {:>10.3}  {:>9.5}  {:>9.5}  {}{}",
                     k + 1,
                     md.frequency_hz,
@@ -388,20 +393,20 @@ fn modes(args: &ModesArgs) -> Result<(), Failure> {
                     } else {
                         ""
                     }
-                );
+                )?;
             }
         }
         // Campbell table: mode rank against speed.
-        println!();
-        println!("Campbell table (Hz; F forward, B backward, - none):");
-        print!("  {:>4}", "mode");
+        outln!()?;
+        outln!("Campbell table (Hz; F forward, B backward, - none):")?;
+        out!("  {:>4}", "mode")?;
         for rpm in &speeds {
-            print!("  {:>12}", format!("{rpm} rpm"));
+            out!("  {:>12}", format!("{rpm} rpm"))?;
         }
-        println!();
+        outln!()?;
         let rows = results.iter().map(|m| m.modes.len()).max().unwrap_or(0);
         for k in 0..rows {
-            print!("  {:>4}", k + 1);
+            out!("  {:>4}", k + 1)?;
             for m in &results {
                 match m.modes.get(k) {
                     Some(md) => {
@@ -410,12 +415,12 @@ fn modes(args: &ModesArgs) -> Result<(), Failure> {
                             Whirl::Backward => "B",
                             Whirl::None => "-",
                         };
-                        print!("  {:>10.2} {tag}", md.frequency_hz);
+                        out!("  {:>10.2} {tag}", md.frequency_hz)?;
                     }
-                    None => print!("  {:>12}", ""),
+                    None => out!("  {:>12}", "")?,
                 }
             }
-            println!();
+            outln!()?;
         }
     }
     if let Some(p) = &args.plot {
@@ -436,7 +441,7 @@ fn modes(args: &ModesArgs) -> Result<(), Failure> {
             .clone()
             .unwrap_or_else(|| args.rig.display().to_string());
         touchdown_plot::campbell_plot(p, &format!("{name}: Campbell diagram"), &points)?;
-        eprintln!("touchdown: wrote {}", p.display());
+        errln!("touchdown: wrote {}", p.display())?;
     }
     if unstable {
         return Err(Failure {
@@ -547,27 +552,32 @@ fn unbalance(args: &UnbalanceArgs) -> Result<(), Failure> {
                 })
             })
             .collect();
-        println!(
+        outln!(
             "{}",
             serde_json::to_string_pretty(&json!({"speeds_rpm": speeds, "planes": planes_json}))?
-        );
+        )?;
     } else {
         let name = rig
             .name
             .clone()
             .unwrap_or_else(|| args.rig.display().to_string());
-        println!(
+        outln!(
             "rig {name}: steady-state unbalance response, AMB loops linearised (amplitude: semi-major axis of the orbit; phase of x and y relative to the rotor angle)"
-        );
+        )?;
         for (p, o) in planes.iter().zip(&orbits) {
-            println!();
-            println!("{} ({}, z = {} m):", p.name, p.kind, p.z_m);
-            println!(
+            outln!()?;
+            outln!("{} ({}, z = {} m):", p.name, p.kind, p.z_m)?;
+            outln!(
                 "  {:>10}  {:>12}  {:>10}  {:>12}  {:>10}  {:>12}",
-                "rpm", "ampl um", "|x| um", "x phase deg", "|y| um", "y phase deg"
-            );
+                "rpm",
+                "ampl um",
+                "|x| um",
+                "x phase deg",
+                "|y| um",
+                "y phase deg"
+            )?;
             for (rpm, o) in speeds.iter().zip(o) {
-                println!(
+                outln!(
                     "  {:>10.1}  {:>12.4}  {:>10.4}  {:>12.2}  {:>10.4}  {:>12.2}",
                     rpm,
                     1e6 * o.semi_major_m(),
@@ -575,7 +585,7 @@ fn unbalance(args: &UnbalanceArgs) -> Result<(), Failure> {
                     o.phase_x_deg(),
                     1e6 * o.amplitude_y_m(),
                     o.phase_y_deg()
-                );
+                )?;
             }
         }
     }
@@ -596,7 +606,7 @@ fn unbalance(args: &UnbalanceArgs) -> Result<(), Failure> {
             .clone()
             .unwrap_or_else(|| args.rig.display().to_string());
         touchdown_plot::unbalance_plot(path, &format!("{name}: unbalance response"), &traces)?;
-        eprintln!("touchdown: wrote {}", path.display());
+        errln!("touchdown: wrote {}", path.display())?;
     }
     Ok(())
 }
@@ -663,7 +673,7 @@ fn bench(args: &BenchArgs) -> Result<(), Failure> {
     let median = sorted[sorted.len() / 2];
     let stats = stats.unwrap_or_default();
     if args.json {
-        println!(
+        outln!(
             "{}",
             serde_json::to_string_pretty(&json!({
                 "speed_rpm": args.speed_rpm,
@@ -683,13 +693,13 @@ fn bench(args: &BenchArgs) -> Result<(), Failure> {
                 "evaluations": stats.evaluations,
                 "checksum": checksum,
             }))?
-        );
+        )?;
     } else {
         let what = match args.drop_at_s {
             Some(t) => format!("drop (AMBs and drive off at {t} s, method {})", args.method),
             None => format!("levitated (method {})", args.method),
         };
-        println!(
+        outln!(
             "{} s {what} at {} rpm, {} samples at {} Hz; reduced rotor: {} modes, {} states (model built in {:.3} s)",
             args.duration_s,
             args.speed_rpm,
@@ -698,22 +708,22 @@ fn bench(args: &BenchArgs) -> Result<(), Failure> {
             layout.modes,
             layout.dim(),
             build_s
-        );
-        println!(
+        )?;
+        outln!(
             "  wall time {:.4} s best, {:.4} s median of {}: real-time factor {:.1}x best, {:.1}x median",
             best,
             median,
             args.repeat,
             args.duration_s / best,
             args.duration_s / median
-        );
-        println!(
+        )?;
+        outln!(
             "  {} steps ({} rejected), {} evaluations, {:.2} us per evaluation",
             stats.accepted,
             stats.rejected,
             stats.evaluations,
             1e6 * best / stats.evaluations.max(1) as f64
-        );
+        )?;
     }
     Ok(())
 }

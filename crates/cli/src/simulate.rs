@@ -259,12 +259,17 @@ fn fmt_opt(v: Option<f64>, prec: usize) -> String {
     v.map_or("-".into(), |v| format!("{v:.prec$}"))
 }
 
-fn print_summary(rig_name: &str, spec: &DropSpec, s: &DropSummary, wall_s: f64) {
-    println!(
+fn print_summary(
+    rig_name: &str,
+    spec: &DropSpec,
+    s: &DropSummary,
+    wall_s: f64,
+) -> Result<(), crate::output::WriteError> {
+    outln!(
         "drop on {rig_name}: {:.0} rpm at delevitation (t = {:.4} s), {} s of drop, {} Hz, simulated in {wall_s:.2} s",
         s.delevitation_speed_rpm, s.delevitation_s, spec.duration_s, s.fs_hz
-    );
-    println!(
+    )?;
+    outln!(
         "{:<12} {:>12} {:>10} {:>12} {:>13} {:>11} {:>11} {:>14}  regimes (s)",
         "bearing",
         "Vval(1000)",
@@ -274,14 +279,21 @@ fn print_summary(rig_name: &str, spec: &DropSpec, s: &DropSummary, wall_s: f64) 
         "max pen",
         "max force",
         "race matched"
-    );
-    println!(
+    )?;
+    outln!(
         "{:<12} {:>12} {:>10} {:>12} {:>13} {:>11} {:>11} {:>14}",
-        "", "1/s", "1/s", "1/s", "s", "um", "N", "s"
-    );
+        "",
+        "1/s",
+        "1/s",
+        "1/s",
+        "s",
+        "um",
+        "N",
+        "s"
+    )?;
     for b in &s.bearings {
         let r = &b.regimes;
-        println!(
+        outln!(
             "{:<12} {:>12} {:>10} {:>12.1} {:>13} {:>11.2} {:>11.1} {:>14}  rocking {:.2}, bouncing {:.2}, forward whirl {:.2}, backward whirl {:.2}, free {:.2} (mostly {})",
             b.name,
             fmt_opt(b.vval, 1),
@@ -297,9 +309,9 @@ fn print_summary(rig_name: &str, spec: &DropSpec, s: &DropSummary, wall_s: f64) 
             r.backward_whirl_s,
             r.free_s,
             dominant(r).name().replace('_', " "),
-        );
+        )?;
     }
-    println!("final speed {:.1} rpm", s.final_speed_rpm);
+    outln!("final speed {:.1} rpm", s.final_speed_rpm)
 }
 
 /// Collects what the drop log and the orbit plot need.
@@ -413,7 +425,7 @@ pub fn run(a: &SimulateArgs) -> Result<(), Failure> {
             .and_then(|mut f| f.flush())
             .with_context(|| format!("writing {}", path.display()))?;
         if !a.json {
-            eprintln!("touchdown: wrote {}", path.display());
+            errln!("touchdown: wrote {}", path.display())?;
         }
     }
     if let (Some(path), Some(orbits)) = (&a.plot, &rec.orbits) {
@@ -422,14 +434,14 @@ pub fn run(a: &SimulateArgs) -> Result<(), Failure> {
             spec.speed_rpm
         );
         touchdown_plot::orbit_plot(path, &title, orbits, OrbitUnits::Micrometres)?;
-        eprintln!("touchdown: wrote {}", path.display());
+        errln!("touchdown: wrote {}", path.display())?;
     }
     if a.json {
         let mut v = summary_json(&summary);
         v["wall_s"] = json!(wall_s);
-        println!("{}", serde_json::to_string_pretty(&v)?);
+        outln!("{}", serde_json::to_string_pretty(&v)?)?;
     } else {
-        print_summary(&rig_name, &spec, &summary, wall_s);
+        print_summary(&rig_name, &spec, &summary, wall_s)?;
     }
     Ok(())
 }
@@ -527,10 +539,10 @@ fn ensemble(
         "wall_s": wall_s,
     });
     if a.json {
-        println!("{}", serde_json::to_string_pretty(&report)?);
+        outln!("{}", serde_json::to_string_pretty(&report)?)?;
         return Ok(());
     }
-    println!(
+    outln!(
         "ensemble of {n} drops on {rig_name} at {:.0} rpm (delevitation jitter {} s, seeds from {}): {} ran, {} failed, {wall_s:.2} s on {} threads",
         spec.speed_rpm,
         if spec.delevitation_jitter_s > 0.0 { spec.delevitation_jitter_s } else { touchdown_sim::drop::ENSEMBLE_JITTER_S },
@@ -538,15 +550,19 @@ fn ensemble(
         ok.len(),
         failed.len(),
         pool.current_num_threads(),
-    );
-    println!(
+    )?;
+    outln!(
         "{:<12} {:>22} {:>22}  regimes reached (members, by most time)",
-        "bearing", "Vval(1000) 1/s", "Vvala 1/s"
-    );
-    println!(
+        "bearing",
+        "Vval(1000) 1/s",
+        "Vvala 1/s"
+    )?;
+    outln!(
         "{:<12} {:>22} {:>22}",
-        "", "mean +- std [min, max]", "mean +- std [min, max]"
-    );
+        "",
+        "mean +- std [min, max]",
+        "mean +- std [min, max]"
+    )?;
     let ms = |v: &Value| {
         if v.is_null() {
             "-".to_string()
@@ -569,17 +585,17 @@ fn ensemble(
                     .collect()
             })
             .unwrap_or_default();
-        println!(
+        outln!(
             "{:<12} {:>22} {:>22}  {}",
             b["name"].as_str().unwrap_or(""),
             ms(&b["vval"]),
             ms(&b["vvala"]),
             reached.join(", ")
-        );
+        )?;
     }
-    println!("final speed {} rpm", ms(&report["final_speed_rpm"]));
+    outln!("final speed {} rpm", ms(&report["final_speed_rpm"]))?;
     for f in &failed {
-        eprintln!("touchdown: member {} failed: {}", f["member"], f["error"]);
+        errln!("touchdown: member {} failed: {}", f["member"], f["error"])?;
     }
     Ok(())
 }

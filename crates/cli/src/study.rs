@@ -228,7 +228,7 @@ fn check_cmd(a: &CheckArgs) -> Result<(), Failure> {
         touchdown_study::Combine::Grid => format!("{} grid", shape.join(" x ")),
         touchdown_study::Combine::Zip => format!("{} zipped", shape[0]),
     };
-    println!(
+    outln!(
         "study \"{}\" ({}): {} runs ({combine}, {} replicate{} each), rig {}",
         spec.name,
         a.study.display(),
@@ -236,7 +236,7 @@ fn check_cmd(a: &CheckArgs) -> Result<(), Failure> {
         spec.replicates,
         if spec.replicates == 1 { "" } else { "s" },
         spec.rig_path.display()
-    );
+    )?;
     for x in &spec.axes {
         let shown: Vec<String> = if x.values.len() <= 6 {
             x.values.iter().map(value_text).collect()
@@ -249,13 +249,13 @@ fn check_cmd(a: &CheckArgs) -> Result<(), Failure> {
                 value_text(&x.values[n - 1]),
             ]
         };
-        println!(
+        outln!(
             "  {}: {} values{}: {}",
             x.path,
             x.values.len(),
             if x.logarithmic { ", logarithmic" } else { "" },
             shown.join(", ")
-        );
+        )?;
     }
     let simulated: f64 = prepared
         .iter()
@@ -277,12 +277,12 @@ fn check_cmd(a: &CheckArgs) -> Result<(), Failure> {
                 .collect()
         })
         .unwrap_or_default();
-    println!(
+    outln!(
         "  {simulated} s simulated in all; {} metrics per run: per backup bearing ({}) {}; and final_speed_rpm",
         names.len(),
         bearings.join(", "),
         figures.join(", "),
-    );
+    )?;
     Ok(())
 }
 
@@ -335,7 +335,7 @@ fn run_cmd(a: &RunArgs) -> Result<(), Failure> {
             if threads == 1 { "" } else { "s" }
         )
     };
-    println!(
+    outln!(
         "study \"{}\": {} runs{from}: {} in this shard, {} already done, {} run now ({} failed){rate}",
         spec.name,
         plan.runs.len(),
@@ -343,8 +343,8 @@ fn run_cmd(a: &RunArgs) -> Result<(), Failure> {
         summary.skipped,
         summary.ran,
         summary.failed,
-    );
-    println!("results: {}", out.join("results.csv").display());
+    )?;
+    outln!("results: {}", out.join("results.csv").display())?;
     Ok(())
 }
 
@@ -354,17 +354,17 @@ pub fn run(cmd: &StudyCommand) -> Result<(), Failure> {
         StudyCommand::Run(a) => run_cmd(a)?,
         StudyCommand::Merge(a) => {
             let s = touchdown_study::merge(&a.dirs, &a.out)?;
-            println!(
+            outln!(
                 "merged {} folders into {}: {} runs ({} failed), none missing or duplicated",
                 a.dirs.len(),
                 a.out.display(),
                 s.runs,
                 s.failed
-            );
+            )?;
         }
         StudyCommand::Plot(a) => {
             for f in touchdown_study::figures::plot_study(&a.dir, &a.out, &a.metrics)? {
-                eprintln!("touchdown: wrote {}", f.display());
+                errln!("touchdown: wrote {}", f.display())?;
             }
         }
     }

@@ -11,6 +11,7 @@ use std::path::{Path, PathBuf};
 use touchdown_severity::regime::{RegimeClassifier, RegimeParams, RegimeSummary};
 use touchdown_severity::{
     noise_floor_per_s, EventReport, EventSeverity, NoiseEstimator, SampleError,
+    PLAUSIBLE_RANGE_CLEARANCES,
 };
 
 /// Clearance radii (metres): one per bearing and/or one for all, given
@@ -868,8 +869,10 @@ pub fn analyze(
     // the event ends on rows that could not be read.
     let mut last_good_seq: Option<u64> = None;
     let mut trailing_bad = 0u64;
-    // Largest squared eccentricity (in clearance radii): no root per sample.
-    let mut max_eccentricity2 = 0.0f64;
+    // Samples beyond the plausible range (squared, in clearance radii: no
+    // root per sample): how many, the first and the farthest.
+    let plausible2 = PLAUSIBLE_RANGE_CLEARANCES * PLAUSIBLE_RANGE_CLEARANCES;
+    let mut implausible = Implausible::default();
     let inv_c2: Vec<f64> = lay.clearances.iter().map(|c| 1.0 / (c * c)).collect();
     let mut prev_lead_in_slot: Option<u64> = None;
     let skip = opts.skip_bad_rows;
@@ -1008,7 +1011,10 @@ pub fn analyze(
                 regimes[b].gaps(missing);
             }
             regimes[b].push(x, y);
-            max_eccentricity2 = max_eccentricity2.max((x * x + y * y) * inv_c2[b]);
+            let e2 = (x * x + y * y) * inv_c2[b];
+            if e2 > plausible2 {
+                implausible.add(e2, b, row.line, t);
+            }
             observer.sample(
                 t,
                 b,
@@ -1128,12 +1134,23 @@ pub fn analyze(
             first_problem.unwrap_or_default()
         ));
     }
-    let max_eccentricity = max_eccentricity2.sqrt();
-    if max_eccentricity > 5.0 {
+    if let (Some(first), Some(far)) = (implausible.first, implausible.farthest) {
+        let name = |b: usize| lay.bearings[b].name.as_str();
         warnings.push(format!(
-            "the rotor centre reaches {} clearances from the bearing centre: check the length unit \
-             (--length-unit, column suffixes) and the clearances",
-            num(max_eccentricity)
+            "{} samples put the rotor centre more than {} clearances from the bearing centre, \
+             where no rotor in its backup bearing can be (the monitor refuses such positions as a \
+             sensor fault): the first at {} (line {}, t = {} s), the farthest {} clearances at {} \
+             (line {}, t = {} s); check the length unit (--length-unit, column suffixes) and the \
+             clearances",
+            implausible.count,
+            num(PLAUSIBLE_RANGE_CLEARANCES),
+            name(first.bearing),
+            first.line,
+            num(first.t_s),
+            num(far.e2.sqrt()),
+            name(far.bearing),
+            far.line,
+            num(far.t_s),
         ));
     }
     let mut bearings = vec![];
@@ -1184,6 +1201,41 @@ pub fn analyze(
         bad_row_lines: skipped_lines,
         warnings,
     })
+}
+
+/// One sample beyond [`PLAUSIBLE_RANGE_CLEARANCES`].
+#[derive(Debug, Clone, Copy)]
+struct FarSample {
+    /// Squared distance from the bearing centre, clearances^2.
+    e2: f64,
+    bearing: usize,
+    line: u64,
+    t_s: f64,
+}
+
+/// The samples of an event beyond [`PLAUSIBLE_RANGE_CLEARANCES`], for the
+/// warning: how many, the first and the farthest.
+#[derive(Debug, Default)]
+struct Implausible {
+    count: u64,
+    first: Option<FarSample>,
+    farthest: Option<FarSample>,
+}
+
+impl Implausible {
+    fn add(&mut self, e2: f64, bearing: usize, line: u64, t_s: f64) {
+        let s = FarSample {
+            e2,
+            bearing,
+            line,
+            t_s,
+        };
+        self.count += 1;
+        self.first.get_or_insert(s);
+        if self.farthest.is_none_or(|f| e2 > f.e2) {
+            self.farthest = Some(s);
+        }
+    }
 }
 
 #[cfg(test)]

@@ -225,7 +225,7 @@ pub struct ChannelFile {
 }
 
 fn default_range() -> f64 {
-    3.0
+    touchdown_severity::PLAUSIBLE_RANGE_CLEARANCES
 }
 fn default_flatline() -> u64 {
     500

@@ -41,6 +41,7 @@ mod event;
 mod fixed;
 mod live;
 mod noise;
+pub mod quote;
 pub mod regime;
 mod segment;
 mod window;
@@ -52,6 +53,17 @@ pub use live::{LiveSeverity, LiveUpdate};
 pub use noise::{noise_floor_per_s, NoiseEstimator};
 pub use segment::{SegmentTracker, Step};
 pub use window::{SlidingWindow, TumblingWindows, MAX_WINDOW};
+
+/// Positions farther than this many clearances from the bearing centre are
+/// not a rotor in its backup bearing: the rotor centre cannot leave the
+/// clearance circle (1) by more than the contact's penetration and the
+/// housing's travel on its support, a fraction of a clearance. Three leaves
+/// room for both and for sensor offsets, and still catches a wrong length
+/// unit (a factor of 1000) or a wrong clearance. The live monitor refuses a
+/// position beyond it as a sensor fault (its default
+/// `channel.range_clearances`), and `touchdown analyze` warns about every
+/// logged sample beyond it: the same bound for the same question.
+pub const PLAUSIBLE_RANGE_CLEARANCES: f64 = 3.0;
 
 /// Checks a clearance radius: finite and > 0 metres.
 pub fn check_clearance(clearance_m: f64) -> Result<f64, ConfigError> {

@@ -1,0 +1,84 @@
+//! Input quoted in error messages, bounded.
+//!
+//! A message that quotes what it refuses (a CSV cell, a header name, a TOML
+//! value) must stay readable when that input is a 50 MB cell or a line
+//! without an end: [`quote`] shows at most [`QUOTE_MAX_CHARS`] characters of
+//! it and then how long it was, `"abc…"…(52428800 bytes)`; [`clip`] does the
+//! same for a message from elsewhere (a parser's) that may quote input
+//! itself, keeping its start and end. Every crate of the workspace quotes
+//! input through these two.
+
+use std::fmt;
+
+/// The most characters of input an error message quotes.
+pub const QUOTE_MAX_CHARS: usize = 80;
+
+/// The characters of a foreign message [`clip`] keeps from its end.
+const CLIP_TAIL_CHARS: usize = 40;
+
+/// `text` quoted (escaped as Rust's `{:?}`), at most [`QUOTE_MAX_CHARS`]
+/// characters of it, then `…(N bytes)` with the whole length.
+pub fn quote(text: &str) -> Quoted<'_> {
+    Quoted(text)
+}
+
+/// See [`quote`].
+#[derive(Debug, Clone, Copy)]
+pub struct Quoted<'a>(&'a str);
+
+impl fmt::Display for Quoted<'_> {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match head(self.0, QUOTE_MAX_CHARS) {
+            None => write!(f, "{:?}", self.0),
+            Some(h) => write!(f, "{h:?}…({} bytes)", self.0.len()),
+        }
+    }
+}
+
+/// `message` unchanged if it has at most `QUOTE_MAX_CHARS + 40`
+/// characters; else its first [`QUOTE_MAX_CHARS`] characters, `…(N
+/// bytes)…` and its last 40 (a parser's message quoting a huge value keeps
+/// what it expected, which comes last).
+pub fn clip(message: &str) -> String {
+    let n = message.chars().count();
+    if n <= QUOTE_MAX_CHARS + CLIP_TAIL_CHARS {
+        return message.to_string();
+    }
+    let start: String = message.chars().take(QUOTE_MAX_CHARS).collect();
+    let end: String = message.chars().skip(n - CLIP_TAIL_CHARS).collect();
+    format!("{start}…({} bytes)…{end}", message.len())
+}
+
+/// The first `max` characters of `text`, if it has more.
+fn head(text: &str, max: usize) -> Option<&str> {
+    text.char_indices().nth(max).map(|(i, _)| &text[..i])
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn short_input_is_quoted_whole() {
+        assert_eq!(quote("x_m").to_string(), "\"x_m\"");
+        assert_eq!(quote("a\"b").to_string(), "\"a\\\"b\"");
+        assert_eq!(clip("short message"), "short message");
+    }
+
+    #[test]
+    fn long_input_is_cut_with_its_length() {
+        let cell = "9".repeat(50 << 20);
+        let q = quote(&cell).to_string();
+        assert_eq!(q, format!("\"{}\"…(52428800 bytes)", "9".repeat(80)));
+        // Characters, not bytes: a multi-byte cell is never cut inside one.
+        let wide = "µ".repeat(100);
+        let q = quote(&wide).to_string();
+        assert!(q.starts_with(&format!("\"{}\"…", "µ".repeat(80))), "{q}");
+        assert!(q.ends_with("(200 bytes)"), "{q}");
+        let m = clip(&format!("invalid type: string \"{cell}\", expected f64"));
+        assert!(m.len() < 200, "{}", m.len());
+        assert!(m.starts_with("invalid type: string \"999"), "{m}");
+        assert!(m.ends_with("\", expected f64"), "{m}");
+        assert!(m.contains("(52428842 bytes)"), "{m}");
+    }
+}
