@@ -75,10 +75,11 @@ mod tests {
         let q = quote(&wide).to_string();
         assert!(q.starts_with(&format!("\"{}\"…", "µ".repeat(80))), "{q}");
         assert!(q.ends_with("(200 bytes)"), "{q}");
-        let m = clip(&format!("invalid type: string \"{cell}\", expected f64"));
+        let message = format!("invalid type: string \"{cell}\", expected f64");
+        let m = clip(&message);
         assert!(m.len() < 200, "{}", m.len());
         assert!(m.starts_with("invalid type: string \"999"), "{m}");
         assert!(m.ends_with("\", expected f64"), "{m}");
-        assert!(m.contains("(52428842 bytes)"), "{m}");
+        assert!(m.contains(&format!("…({} bytes)…", message.len())), "{m}");
     }
 }
