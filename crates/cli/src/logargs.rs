@@ -91,7 +91,7 @@ pub struct LogMapping {
     #[arg(long, value_name = "CHAR", default_value = ",")]
     pub delimiter: String,
     /// Parsing threads (0: one per core).
-    #[arg(long, value_name = "N", default_value_t = 0)]
+    #[arg(long, value_name = "N", default_value_t = 0, value_parser = crate::threads_arg)]
     pub threads: usize,
     /// Rotor spin direction in the log's x-y axes (sets forward vs backward
     /// whirl).

@@ -83,6 +83,17 @@ impl<E: Into<anyhow::Error>> From<E> for Failure {
     }
 }
 
+/// `--threads N`: a count up to [`touchdown_severity::threads::max_threads`]
+/// (0: one per core), refused above it before any thread starts.
+pub fn threads_arg(text: &str) -> Result<usize, String> {
+    let n: usize = text
+        .trim()
+        .parse()
+        .map_err(|_| format!("{text:?} is not a whole number of threads"))?;
+    touchdown_severity::threads::resolve_threads(n)?;
+    Ok(n)
+}
+
 /// Lets a report command die quietly when its reader goes away
 /// (`touchdown analyze ... | head`), as Unix tools do, instead of failing on
 /// a broken pipe. The long-running live commands keep Rust's default (the

@@ -8,11 +8,13 @@ use clap::Args;
 use std::path::{Path, PathBuf};
 use std::time::Duration;
 use touchdown_feed::ServiceNames;
+use touchdown_replay::sim::{LOOKAHEAD_SAMPLE_BYTES, MAX_LOOKAHEAD, MAX_LOOKAHEAD_BYTES};
 use touchdown_replay::{
     LogFileSource, RelevitateListener, ReplayError, ReplayOptions, ReplayReport, SimRunReport,
     SimSource, SimSourceOptions, Source,
 };
 use touchdown_sim::drop::DEFAULT_DROP_DURATION_S;
+use touchdown_sim::limits::{count_text, human_bytes};
 use touchdown_sim::{Machine, MachineOptions, Rig, Simulation};
 
 #[derive(Args, Debug)]
@@ -170,8 +172,19 @@ fn run_sim(args: &ReplayArgs, path: &Path, ropts: ReplayOptions) -> Result<(), F
     let duration = args.mapping.duration_s.unwrap_or(DEFAULT_DROP_DURATION_S);
     let (rig, sim) = simulation(path, f, duration)?;
     let fs = 1.0 / (sim.sample_time_s(1) - sim.sample_time_s(0));
+    let lookahead = (f.lookahead_s * fs).ceil().max(1.0);
+    if lookahead > MAX_LOOKAHEAD as f64 {
+        return Err(bad(format!(
+            "--lookahead-s {}: {} samples at {fs} Hz ({} of queue, allocated up front), more than the {MAX_LOOKAHEAD} samples ({:.0} s at this rate, {} MiB) replay keeps ahead",
+            f.lookahead_s,
+            count_text(lookahead),
+            human_bytes(lookahead * LOOKAHEAD_SAMPLE_BYTES as f64),
+            MAX_LOOKAHEAD as f64 / fs,
+            MAX_LOOKAHEAD_BYTES >> 20,
+        )));
+    }
     let sopts = SimSourceOptions {
-        lookahead: ((f.lookahead_s * fs).ceil() as usize).max(1),
+        lookahead: lookahead as usize,
         relevitate: f.relevitate_on_alert,
         checkpoint_every: f.checkpoint_every,
     };

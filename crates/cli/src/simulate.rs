@@ -23,6 +23,7 @@ use touchdown_severity::regime::Regime;
 use touchdown_sim::drop::{
     DropStart, DEFAULT_DELEVITATION_S, DEFAULT_DROP_DURATION_S, DEFAULT_WINDOW,
 };
+use touchdown_sim::limits::{count_text, MAX_ENSEMBLE};
 use touchdown_sim::overrides::{parse_set, rig_with_overrides};
 use touchdown_sim::{run_drop, DropError, DropSpec, DropSummary, Rig, RigError, Sample};
 
@@ -192,7 +193,7 @@ pub struct SimulateArgs {
     #[arg(long, value_name = "N")]
     pub ensemble: Option<u64>,
     /// Threads for --ensemble (0: all cores).
-    #[arg(long, default_value_t = 0)]
+    #[arg(long, value_name = "N", default_value_t = 0, value_parser = crate::threads_arg)]
     pub threads: usize,
 }
 
@@ -473,6 +474,12 @@ fn ensemble(
 ) -> Result<(), Failure> {
     if n < 2 {
         return Err(bad(format!("--ensemble needs at least 2 members, got {n}")));
+    }
+    if n > MAX_ENSEMBLE {
+        return Err(bad(format!(
+            "--ensemble {n}: more than the {MAX_ENSEMBLE} members an ensemble may have: each is a whole drop, {} s simulated in all",
+            count_text(n as f64 * (spec.delevitation_s + spec.duration_s))
+        )));
     }
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(a.threads)

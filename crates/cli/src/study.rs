@@ -62,7 +62,7 @@ pub struct RunArgs {
     #[arg(long, value_name = "I/N|auto/N")]
     pub shard: Option<String>,
     /// Worker threads (0: all cores). Results do not depend on it.
-    #[arg(long, default_value_t = 0)]
+    #[arg(long, value_name = "N", default_value_t = 0, value_parser = crate::threads_arg)]
     pub threads: usize,
     /// No progress bar (it is drawn on stderr when stderr is a terminal).
     #[arg(long)]
@@ -173,6 +173,8 @@ fn prepare(spec: &StudySpec, plan: &Plan) -> Result<Vec<Prepared>, String> {
             };
             let rig = rig_with_overrides(&spec.rig_text, &sets)
                 .map_err(|e| format!("{}: rig {}: {e}", what(), spec.rig_path.display()))?;
+            drop.check_on(&rig)
+                .map_err(|e| format!("{}: [scenario]: {e}", what()))?;
             Ok(Prepared { rig, drop })
         })
         .collect()

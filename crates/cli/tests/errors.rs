@@ -115,3 +115,309 @@ fn a_full_disk_under_a_file_output_is_an_error_naming_the_file() {
     ]);
     fails_with(&o, 1, &["orbit.png", "No space left on device"]);
 }
+
+// 2. Sizes derived from a rig, refused by `rig check` before anything is
+// allocated.
+
+fn default_rig_with(from: &str, to: &str) -> String {
+    let text = std::fs::read_to_string(DEFAULT_RIG).unwrap();
+    assert!(text.contains(from), "{from:?} not in the default rig");
+    text.replacen(from, to, 1)
+}
+
+#[test]
+fn a_sampling_rate_beyond_reason_is_refused_by_rig_check() {
+    let dir = tmp();
+    let rig = write(
+        dir.path(),
+        "fs.toml",
+        &default_rig_with("fs_hz = 10000.0", "fs_hz = 1e12"),
+    );
+    fails(
+        &["rig", "check", s(&rig)],
+        &[
+            "fs_hz: 1e12 Hz",
+            "7.0e12 samples",
+            "PB of drop log",
+            "at most 1e6 Hz",
+        ],
+    );
+    // And simulate refuses it the same way, at once (it used to allocate
+    // until the process aborted).
+    fails(
+        &[
+            "simulate",
+            "--rig",
+            DEFAULT_RIG,
+            "--speed-rpm",
+            "3000",
+            "--set",
+            "fs_hz=1e12",
+        ],
+        &["fs_hz: 1e12 Hz", "7.0e12 samples"],
+    );
+}
+
+#[test]
+fn a_tiny_finite_element_is_refused_by_rig_check() {
+    let dir = tmp();
+    let rig = write(
+        dir.path(),
+        "mesh.toml",
+        &default_rig_with("max_element_length_m = 0.02", "max_element_length_m = 1e-7"),
+    );
+    fails(
+        &["rig", "check", s(&rig)],
+        &[
+            "mesh.max_element_length_m",
+            "7000000 elements of the 0.7 m shaft",
+            "28000004 DOF",
+            "PB per dense model matrix",
+            "more than the 500 elements",
+            "give at least 1.400e-3 m",
+        ],
+    );
+}
+
+#[test]
+fn a_run_of_too_many_samples_is_refused_before_it_starts() {
+    let t0 = std::time::Instant::now();
+    fails(
+        &[
+            "simulate",
+            "--rig",
+            DEFAULT_RIG,
+            "--speed-rpm",
+            "3000",
+            "--duration",
+            "1e6",
+        ],
+        &[
+            "duration_s",
+            "1.0e10 samples",
+            "TB of drop log",
+            "more than the 1e8",
+        ],
+    );
+    fails(
+        &[
+            "simulate",
+            "--rig",
+            DEFAULT_RIG,
+            "--speed-rpm",
+            "3000",
+            "--ensemble",
+            "1000000000",
+        ],
+        &["--ensemble 1000000000", "more than the 10000 members"],
+    );
+    assert!(t0.elapsed().as_secs_f64() < 10.0, "{:?}", t0.elapsed());
+}
+
+// 3. Studies: counts checked before the plan is expanded; a window that no
+// run can fill.
+
+fn study(dir: &Path, name: &str, body: &str) -> PathBuf {
+    let rig = Path::new(DEFAULT_RIG).canonicalize().unwrap();
+    write(
+        dir,
+        name,
+        &format!("rig = {:?}\n{body}", rig.to_str().unwrap()),
+    )
+}
+
+#[test]
+fn a_study_of_a_billion_runs_is_refused_by_study_check() {
+    let dir = tmp();
+    let one_axis = study(
+        dir.path(),
+        "axis.toml",
+        "[scenario]\nspeed_rpm = 3000.0\n[[axes]]\npath = \"backup_bearings[*].friction_coefficient\"\n\
+         linear = { from = 0.1, to = 0.2, count = 1000000000 }\n",
+    );
+    fails(
+        &["study", "check", s(&one_axis)],
+        &[
+            "axis \"backup_bearings[*].friction_coefficient\"",
+            "1000000000 values",
+            "GB to list them",
+            "more than the 100000 runs",
+        ],
+    );
+    let grid = study(
+        dir.path(),
+        "grid.toml",
+        "replicates = 100\n[scenario]\nspeed_rpm = 3000.0\n\
+         [[axes]]\npath = \"backup_bearings[*].friction_coefficient\"\nlinear = { from = 0.1, to = 0.2, count = 100 }\n\
+         [[axes]]\npath = \"scenario.speed_rpm\"\nlinear = { from = 1000.0, to = 2000.0, count = 100 }\n",
+    );
+    fails(
+        &["study", "check", s(&grid)],
+        &[
+            "a 100 x 100 grid times replicates = 100 is 1000000 runs",
+            "MB to plan them",
+        ],
+    );
+}
+
+#[test]
+fn a_window_no_run_can_fill_is_refused_by_study_check() {
+    let dir = tmp();
+    let short = study(
+        dir.path(),
+        "window.toml",
+        "[scenario]\nspeed_rpm = 3000.0\ndelevitation_s = 0.01\nduration_s = 0.02\nwindow = 1000\n\
+         [[axes]]\npath = \"backup_bearings[*].friction_coefficient\"\nvalues = [0.1, 0.2]\n",
+    );
+    fails(
+        &["study", "check", s(&short)],
+        &[
+            "window = 1000 samples is longer than the drop",
+            "duration_s = 0.02 s",
+            "fs_hz = 10000 Hz is 200 segments",
+        ],
+    );
+    // The rate is the run's: an axis over fs_hz that leaves too few
+    // segments is caught on its run.
+    let by_rate = study(
+        dir.path(),
+        "rate.toml",
+        "[scenario]\nspeed_rpm = 3000.0\ndelevitation_s = 0.01\nduration_s = 0.2\nwindow = 1000\n\
+         [[axes]]\npath = \"fs_hz\"\nvalues = [10000.0, 2000.0]\n",
+    );
+    fails(
+        &["study", "check", s(&by_rate)],
+        &["run 1 (fs_hz = 2000", "fs_hz = 2000 Hz is 400 segments"],
+    );
+}
+
+// 4. Replay: a bounded lookahead, and signals end every wait.
+
+#[test]
+fn a_lookahead_of_a_billion_seconds_is_refused() {
+    let prefix = format!("tderr-look-{}", std::process::id());
+    fails(
+        &[
+            "replay",
+            "--sim",
+            DEFAULT_RIG,
+            "--speed-rpm",
+            "3000",
+            "--lookahead-s",
+            "1e9",
+            "--wait-for",
+            "0",
+            "--prefix",
+            &prefix,
+        ],
+        &[
+            "--lookahead-s 1000000000",
+            "1.0e13 samples at 10000 Hz",
+            "PB of queue",
+            "MiB) replay keeps ahead",
+        ],
+    );
+}
+
+#[test]
+fn a_replay_at_a_crawl_stops_on_sigterm_within_a_second() {
+    let prefix = format!("tderr-crawl-{}", std::process::id());
+    let mut child = Command::new(env!("CARGO_BIN_EXE_touchdown"))
+        .args([
+            "replay",
+            "--log",
+            SHIPPED_LOG,
+            "--rig",
+            DEFAULT_RIG,
+            "--rate",
+            "1e-9",
+            "--wait-for",
+            "0",
+            "--prefix",
+            &prefix,
+            "--json",
+        ])
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    // Let it send its first sample and sleep towards the second (1e5 s
+    // away at this rate).
+    std::thread::sleep(std::time::Duration::from_millis(1500));
+    assert!(
+        child.try_wait().unwrap().is_none(),
+        "replay ended by itself"
+    );
+    // SAFETY: signalling a child this test started.
+    unsafe {
+        libc::kill(child.id() as i32, libc::SIGTERM);
+    }
+    let t0 = std::time::Instant::now();
+    let status = loop {
+        if let Some(st) = child.try_wait().unwrap() {
+            break st;
+        }
+        if t0.elapsed().as_secs_f64() > 5.0 {
+            let _ = child.kill();
+            panic!("replay --rate 1e-9 ignored SIGTERM for 5 s");
+        }
+        std::thread::sleep(std::time::Duration::from_millis(10));
+    };
+    let waited = t0.elapsed().as_secs_f64();
+    let o = child.wait_with_output().unwrap();
+    assert!(status.success(), "{}", stderr(&o));
+    let j: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(j["interrupted"], true, "{j}");
+    assert_eq!(j["sent"], 1, "{j}");
+    assert!(waited < 1.0, "replay took {waited:.2} s to stop on SIGTERM");
+}
+
+// 5. Thread counts.
+
+#[test]
+fn a_hundred_thousand_threads_are_refused_naming_the_flag() {
+    let t0 = std::time::Instant::now();
+    fails(
+        &[
+            "analyze",
+            SHIPPED_LOG,
+            "--rig",
+            DEFAULT_RIG,
+            "--threads",
+            "100000",
+        ],
+        &[
+            "'--threads <N>'",
+            "100000 threads are more than the",
+            "four per core",
+        ],
+    );
+    fails(
+        &[
+            "simulate",
+            "--rig",
+            DEFAULT_RIG,
+            "--speed-rpm",
+            "3000",
+            "--ensemble",
+            "2",
+            "--threads",
+            "100000",
+        ],
+        &["'--threads <N>'", "100000 threads"],
+    );
+    let dir = tmp();
+    fails(
+        &[
+            "study",
+            "run",
+            "configs/studies/friction.toml",
+            "--out",
+            s(dir.path()),
+            "--threads",
+            "100000",
+        ],
+        &["'--threads <N>'", "100000 threads"],
+    );
+    assert!(t0.elapsed().as_secs_f64() < 5.0, "{:?}", t0.elapsed());
+}

@@ -389,11 +389,8 @@ pub fn for_each_row<F>(
 where
     F: FnMut(Row<'_>) -> Result<Flow, LogError>,
 {
-    let threads = if threads == 0 {
-        std::thread::available_parallelism().map_or(2, |n| n.get())
-    } else {
-        threads
-    };
+    let threads = touchdown_severity::threads::resolve_threads(threads)
+        .map_err(|e| LogError::Options(format!("threads: {e}")))?;
     let LogSource {
         path,
         header,

@@ -329,6 +329,34 @@ pub fn sleep_until(deadline_ns: u64) {
     }
 }
 
+/// The longest a wait of replay sleeps before it looks at the stop flag
+/// again: SIGINT/SIGTERM end a replay within this, whatever `--rate` makes
+/// the next deadline.
+pub const STOP_POLL: Duration = Duration::from_millis(50);
+
+/// Sleeps until `deadline_ns` like [`sleep_until`], in slices of at most
+/// [`STOP_POLL`], and returns early (`false`) once a stop was requested
+/// ([`stop_requested`]); `true` when the deadline was reached.
+pub fn sleep_until_or_stop(deadline_ns: u64) -> bool {
+    let slice = STOP_POLL.as_nanos() as u64;
+    loop {
+        if stop_requested() {
+            return false;
+        }
+        let now = monotonic_ns();
+        if now >= deadline_ns {
+            return true;
+        }
+        sleep_until(deadline_ns.min(now.saturating_add(slice)));
+    }
+}
+
+/// Whether SIGINT or SIGTERM arrived since [`stop_on_signals`] (every wait
+/// of replay, the simulator's queue included, checks it).
+pub fn stop_requested() -> bool {
+    STOP.load(Ordering::Relaxed)
+}
+
 /// Unpaced replay notifies the wake event once per this many samples.
 const UNPACED_WAKE_EVERY: u64 = 32;
 
@@ -426,9 +454,11 @@ pub fn replay(source: &mut dyn Source, opts: &ReplayOptions) -> Result<ReplayRep
             s.seq += seq_offset;
             s.t_s += t_offset;
             if opts.paced {
-                let deadline = t0 + (k as f64 * period_ns) as u64;
-                if monotonic_ns() < deadline {
-                    sleep_until(deadline);
+                // (A slow --rate puts deadlines far away: saturating.)
+                let deadline = t0.saturating_add((k as f64 * period_ns) as u64);
+                if monotonic_ns() < deadline && !sleep_until_or_stop(deadline) {
+                    interrupted = true;
+                    break 'outer;
                 }
                 let now = monotonic_ns();
                 let lateness = now.saturating_sub(deadline);

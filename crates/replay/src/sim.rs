@@ -40,7 +40,7 @@
 //! ready, so the seam costs no dry samples.
 
 use crate::{ReplayError, Source};
-use crossbeam_channel::{bounded, select, Receiver, Sender, TryRecvError};
+use crossbeam_channel::{bounded, select, Receiver, RecvTimeoutError, Sender, TryRecvError};
 use std::collections::VecDeque;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::Arc;
@@ -48,6 +48,17 @@ use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 use touchdown_feed::{Sample, MAX_PLANES};
 use touchdown_sim::{Rig, Simulation};
+
+/// The most memory the queue of samples run ahead may take, bytes: the
+/// queue's slots are allocated when it is made, so `--lookahead-s` is
+/// bounded by this (256 MiB: minutes of samples at 10 kHz).
+pub const MAX_LOOKAHEAD_BYTES: usize = 256 << 20;
+
+/// Bytes of one queued sample.
+pub const LOOKAHEAD_SAMPLE_BYTES: usize = std::mem::size_of::<Item>();
+
+/// The most samples [`SimSourceOptions::lookahead`] may be.
+pub const MAX_LOOKAHEAD: usize = MAX_LOOKAHEAD_BYTES / LOOKAHEAD_SAMPLE_BYTES;
 
 /// How the simulator runs ahead.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -195,6 +206,14 @@ impl SimSource {
                 opts.lookahead, opts.checkpoint_every
             )));
         }
+        if opts.lookahead > MAX_LOOKAHEAD {
+            return Err(ReplayError::Source(format!(
+                "lookahead of {} samples ({} bytes each) is more than the {MAX_LOOKAHEAD} samples ({} MiB) the queue may hold",
+                opts.lookahead,
+                LOOKAHEAD_SAMPLE_BYTES,
+                MAX_LOOKAHEAD_BYTES >> 20
+            )));
+        }
         let fs_hz = sim.sample_time_s(1) - sim.sample_time_s(0);
         let fs_hz = 1.0 / fs_hz;
         let produced = Arc::new(AtomicU64::new(0));
@@ -294,6 +313,7 @@ impl SimSource {
             && t0.elapsed() < timeout
             && !self.ended.load(Ordering::Acquire)
             && !self.worker.as_ref().is_none_or(|w| w.is_finished())
+            && !crate::stop_requested()
         {
             std::thread::sleep(Duration::from_millis(2));
         }
@@ -425,9 +445,14 @@ impl Source for SimSource {
                     } else {
                         self.report.ran_dry += 1;
                     }
-                    match self.rx.recv() {
-                        Ok(item) => item,
-                        Err(_) => return Ok(None),
+                    // A simulator slower than the clock: wait, in slices
+                    // that let SIGINT/SIGTERM end the replay.
+                    loop {
+                        match self.rx.recv_timeout(crate::STOP_POLL) {
+                            Ok(item) => break item,
+                            Err(RecvTimeoutError::Timeout) if !crate::stop_requested() => {}
+                            Err(_) => return Ok(None),
+                        }
                     }
                 }
                 Err(TryRecvError::Disconnected) => return Ok(None),

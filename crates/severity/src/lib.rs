@@ -44,6 +44,7 @@ mod noise;
 pub mod quote;
 pub mod regime;
 mod segment;
+pub mod threads;
 mod window;
 
 pub use error::{ConfigError, SampleError};

@@ -209,6 +209,26 @@ impl DropSpec {
         Ok(())
     }
 
+    /// Checks the drop against the rig it runs on: the run's samples
+    /// ([`crate::limits::check_run_samples`]) and a Vval window that fits in
+    /// the drop (a longer one leaves no complete window: no Vval, in every
+    /// run). The message names the key.
+    pub fn check_on(&self, rig: &Rig) -> Result<(), String> {
+        self.check()?;
+        let fs = rig.fs_hz;
+        let run_s = self.delevitation_s + self.duration_s;
+        crate::limits::check_run_samples(run_s, fs, rig.backup_bearings.len())
+            .map_err(|e| format!("delevitation_s + duration_s = {e}"))?;
+        let segments = (self.duration_s * fs).floor();
+        if self.window as f64 > segments {
+            return Err(format!(
+                "window = {} samples is longer than the drop: duration_s = {} s at the rig's fs_hz = {fs} Hz is {segments} segments, so no tumbling window would be complete and no run would have a Vval",
+                self.window, self.duration_s
+            ));
+        }
+        Ok(())
+    }
+
     /// The delevitation instant of this run, s: `delevitation_s` shifted by
     /// a normal variate of standard deviation `delevitation_jitter_s`
     /// (seeded), kept at or after 0.

@@ -51,6 +51,7 @@ pub mod disk;
 pub mod drop;
 pub mod friction;
 pub mod integrator;
+pub mod limits;
 pub mod machine;
 pub mod mesh;
 pub mod modal;

@@ -1853,6 +1853,20 @@ impl<D: DenseStepper> Simulation<D> {
                 format!("must be > 0, got {}", scenario.duration_s),
             );
         }
+        if fs > crate::limits::MAX_FS_HZ {
+            return bad(
+                "fs_hz",
+                format!(
+                    "{fs:e} Hz: the simulator takes at most {:e} Hz",
+                    crate::limits::MAX_FS_HZ
+                ),
+            );
+        }
+        if let Err(reason) =
+            crate::limits::check_run_samples(scenario.duration_s, fs, machine.backups.len())
+        {
+            return bad("duration_s", reason);
+        }
         for (key, v) in [
             ("amb_off_s", scenario.amb_off_s),
             ("drive_off_s", scenario.drive_off_s),

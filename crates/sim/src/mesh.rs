@@ -7,6 +7,7 @@
 //! elements no longer than the maximum element length. Every element lies in
 //! exactly one shaft section, since section boundaries are nodes.
 
+use crate::limits::{count_text, dof_of, human_bytes, MAX_ELEMENTS};
 use crate::rig::Rig;
 
 /// Positions closer than this share one node, m.
@@ -30,6 +31,23 @@ pub enum MeshError {
     /// The shaft has no sections.
     #[error("the shaft has no sections")]
     Empty,
+    /// More elements than [`MAX_ELEMENTS`] (refused before any is made).
+    #[error(
+        "a maximum element length of {max_element_length_m:e} m makes {} elements of the {shaft_length_m} m shaft ({} DOF, {} per dense model matrix), more than the {MAX_ELEMENTS} elements ({} DOF) a model may have: give at least {:.3e} m",
+        count_text(*elements),
+        count_text(dof_of(*elements)),
+        human_bytes(8.0 * dof_of(*elements) * dof_of(*elements)),
+        dof_of(MAX_ELEMENTS as f64),
+        shaft_length_m / MAX_ELEMENTS as f64
+    )]
+    TooManyElements {
+        /// Elements the mesh would have.
+        elements: f64,
+        /// The maximum element length asked for, m.
+        max_element_length_m: f64,
+        /// The shaft's length, m.
+        shaft_length_m: f64,
+    },
 }
 
 /// One beam element between nodes `left_node` and `left_node + 1`.
@@ -61,48 +79,26 @@ impl Mesh {
         planes_z_m: &[f64],
         max_element_length_m: f64,
     ) -> Result<Mesh, MeshError> {
-        if sections_m.is_empty() {
-            return Err(MeshError::Empty);
+        let merged = required_nodes(sections_m, planes_z_m, max_element_length_m)?;
+        // Count first: a tiny element length must be refused before the
+        // nodes are allocated.
+        let split = |a: f64, b: f64| {
+            ((b - a) / max_element_length_m * (1.0 - 1e-12))
+                .ceil()
+                .max(1.0)
+        };
+        let elements: f64 = merged.windows(2).map(|w| split(w[0], w[1])).sum();
+        if elements > MAX_ELEMENTS as f64 {
+            return Err(MeshError::TooManyElements {
+                elements,
+                max_element_length_m,
+                shaft_length_m: merged[merged.len() - 1] - merged[0],
+            });
         }
-        if !(max_element_length_m > 0.0 && max_element_length_m.is_finite()) {
-            return Err(MeshError::BadMaxLength(max_element_length_m));
-        }
-        for (i, &(a, b)) in sections_m.iter().enumerate() {
-            if b - a <= NODE_TOLERANCE_M || (b - a).is_nan() {
-                return Err(MeshError::BadSection(i));
-            }
-            if i > 0 && (a - sections_m[i - 1].1).abs() > NODE_TOLERANCE_M {
-                return Err(MeshError::Gap(i - 1, i));
-            }
-        }
-        let start = sections_m[0].0;
-        let end = sections_m[sections_m.len() - 1].1;
-
-        // Required nodes: section boundaries, then planes snapped onto them.
-        let mut required: Vec<f64> = Vec::with_capacity(sections_m.len() + 1 + planes_z_m.len());
-        required.push(start);
-        required.extend(sections_m.iter().map(|s| s.1));
-        for &z in planes_z_m {
-            if !(z >= start - NODE_TOLERANCE_M && z <= end + NODE_TOLERANCE_M) {
-                return Err(MeshError::PlaneOffShaft(z));
-            }
-            required.push(z.clamp(start, end));
-        }
-        required.sort_by(f64::total_cmp);
-        let mut merged: Vec<f64> = Vec::with_capacity(required.len());
-        for z in required {
-            match merged.last() {
-                Some(&last) if z - last <= NODE_TOLERANCE_M => {}
-                _ => merged.push(z),
-            }
-        }
-
         let mut nodes = vec![merged[0]];
         for w in merged.windows(2) {
             let (a, b) = (w[0], w[1]);
-            let n = ((b - a) / max_element_length_m * (1.0 - 1e-12))
-                .ceil()
-                .max(1.0) as usize;
+            let n = split(a, b) as usize;
             for k in 1..n {
                 nodes.push(a + (b - a) * k as f64 / n as f64);
             }
@@ -157,6 +153,53 @@ impl Mesh {
         (i < self.nodes_z_m.len() && (self.nodes_z_m[i] - z_m).abs() <= NODE_TOLERANCE_M)
             .then_some(i)
     }
+}
+
+/// The nodes the geometry requires (section boundaries and planes, merged
+/// within [`NODE_TOLERANCE_M`]), in increasing `z`, after checking the
+/// sections, the planes and the element length.
+fn required_nodes(
+    sections_m: &[(f64, f64)],
+    planes_z_m: &[f64],
+    max_element_length_m: f64,
+) -> Result<Vec<f64>, MeshError> {
+    if sections_m.is_empty() {
+        return Err(MeshError::Empty);
+    }
+    if !(max_element_length_m > 0.0 && max_element_length_m.is_finite()) {
+        return Err(MeshError::BadMaxLength(max_element_length_m));
+    }
+    for (i, &(a, b)) in sections_m.iter().enumerate() {
+        if b - a <= NODE_TOLERANCE_M || (b - a).is_nan() {
+            return Err(MeshError::BadSection(i));
+        }
+        if i > 0 && (a - sections_m[i - 1].1).abs() > NODE_TOLERANCE_M {
+            return Err(MeshError::Gap(i - 1, i));
+        }
+    }
+    let start = sections_m[0].0;
+    let end = sections_m[sections_m.len() - 1].1;
+
+    // Required nodes: section boundaries, then planes snapped onto them.
+    let mut required: Vec<f64> = Vec::with_capacity(sections_m.len() + 1 + planes_z_m.len());
+    required.push(start);
+    required.extend(sections_m.iter().map(|s| s.1));
+    for &z in planes_z_m {
+        if !(z >= start - NODE_TOLERANCE_M && z <= end + NODE_TOLERANCE_M) {
+            return Err(MeshError::PlaneOffShaft(z));
+        }
+        required.push(z.clamp(start, end));
+    }
+    required.sort_by(f64::total_cmp);
+    let mut merged: Vec<f64> = Vec::with_capacity(required.len());
+    for z in required {
+        match merged.last() {
+            Some(&last) if z - last <= NODE_TOLERANCE_M => {}
+            _ => merged.push(z),
+        }
+    }
+
+    Ok(merged)
 }
 
 #[cfg(test)]

@@ -23,6 +23,8 @@ use std::path::{Path, PathBuf};
 
 use serde::Deserialize;
 
+use crate::limits::{count_text, drop_log_row_bytes, human_bytes, MAX_FS_HZ};
+
 /// Why a rig file could not be used.
 #[derive(Debug, thiserror::Error)]
 pub enum RigError {
@@ -829,6 +831,19 @@ impl Rig {
     /// Refuses impossible values. The error names the key path.
     pub fn validate(&self) -> Result<(), RigError> {
         positive("fs_hz", self.fs_hz)?;
+        if self.fs_hz > MAX_FS_HZ {
+            let run_s = crate::drop::DEFAULT_DELEVITATION_S + crate::drop::DEFAULT_DROP_DURATION_S;
+            let samples = run_s * self.fs_hz;
+            return Err(RigError::invalid(
+                "fs_hz",
+                format!(
+                    "{:e} Hz: a default drop ({run_s} s) would be {} samples ({} of drop log); the simulator takes at most {MAX_FS_HZ:e} Hz",
+                    self.fs_hz,
+                    count_text(samples),
+                    human_bytes(samples * drop_log_row_bytes(self.backup_bearings.len())),
+                ),
+            ));
+        }
         for (i, g) in self.gravity_m_s2.iter().enumerate() {
             finite(&format!("gravity_m_s2[{i}]"), *g)?;
         }
@@ -1144,6 +1159,13 @@ impl Rig {
             non_negative(&format!("{key}.magnitude_kg_m"), u.magnitude_kg_m)?;
             finite(&format!("{key}.phase_deg"), u.phase_deg)?;
         }
+        // The mesh's size, counted before a node is made.
+        crate::mesh::Mesh::of_rig(self).map_err(|e| match e {
+            e @ crate::mesh::MeshError::TooManyElements { .. } => {
+                RigError::invalid("mesh.max_element_length_m", e.to_string())
+            }
+            e => RigError::invalid("shaft", e.to_string()),
+        })?;
         Ok(())
     }
 }

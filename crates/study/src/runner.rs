@@ -87,6 +87,12 @@ where
         )
         .unwrap_or_else(|_| ProgressStyle::default_bar()),
     );
+    let threads = touchdown_severity::threads::resolve_threads(threads).map_err(|message| {
+        ResultsError::Invalid {
+            path: dir.to_path_buf(),
+            message,
+        }
+    })?;
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
         .build()

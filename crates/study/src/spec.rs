@@ -23,6 +23,8 @@
 use serde::Deserialize;
 use std::path::{Path, PathBuf};
 use toml::{Table, Value};
+use touchdown_severity::quote::quote;
+use touchdown_sim::limits::{count_text, human_bytes, MAX_STUDY_RUNS};
 use touchdown_sim::overrides::{apply, rig_with_overrides};
 
 /// A study file that cannot run, with what is wrong.
@@ -200,6 +202,55 @@ impl Axis {
     }
 }
 
+impl AxisValues {
+    /// How many values the axis has, before they are listed.
+    fn len(&self) -> usize {
+        match (&self.values, &self.linear, &self.log) {
+            (Some(v), _, _) => v.len(),
+            (_, Some(r), _) | (_, _, Some(r)) => r.count,
+            _ => 0,
+        }
+    }
+}
+
+/// Refuses a study of more than [`MAX_STUDY_RUNS`] runs (or an axis of more
+/// values) from the counts alone, before a value is listed or a run
+/// planned: `count = 1000000000` must be a message, not an allocation.
+fn check_size(file: &StudyFile) -> Result<(), String> {
+    let per_run =
+        std::mem::size_of::<crate::plan::Run>() + file.axes.len() * std::mem::size_of::<Value>();
+    for a in &file.axes {
+        let n = a.len();
+        if n > MAX_STUDY_RUNS {
+            return Err(format!(
+                "axis {}: {n} values ({} to list them), more than the {MAX_STUDY_RUNS} runs a study may have",
+                quote(&a.path),
+                human_bytes(n as f64 * std::mem::size_of::<Value>() as f64),
+            ));
+        }
+    }
+    let lens: Vec<f64> = file.axes.iter().map(|a| a.len() as f64).collect();
+    let points = match file.combine {
+        Combine::Grid => lens.iter().product::<f64>(),
+        Combine::Zip => lens.iter().copied().fold(0.0, f64::max),
+    };
+    let runs = points * file.replicates as f64;
+    if runs > MAX_STUDY_RUNS as f64 {
+        let shape: Vec<String> = lens.iter().map(|n| n.to_string()).collect();
+        let how = match file.combine {
+            Combine::Grid => format!("a {} grid", shape.join(" x ")),
+            Combine::Zip => format!("{points} zipped points"),
+        };
+        return Err(format!(
+            "{how} times replicates = {} is {} runs ({} to plan them, before any rig or scenario is prepared), more than the {MAX_STUDY_RUNS} a study may have: split it into several study files",
+            file.replicates,
+            count_text(runs),
+            human_bytes(runs * per_run as f64),
+        ));
+    }
+    Ok(())
+}
+
 impl StudySpec {
     /// Reads and checks a study file. `check_scenario` validates a scenario
     /// table (the simulator's rules); every axis value is tried against the
@@ -253,6 +304,7 @@ impl StudySpec {
         if file.replicates == 0 {
             return Err("replicates must be >= 1".into());
         }
+        check_size(&file)?;
         let axes = file
             .axes
             .iter()
