@@ -38,7 +38,7 @@ pub enum MeshError {
         count_text(dof_of(*elements)),
         human_bytes(8.0 * dof_of(*elements) * dof_of(*elements)),
         dof_of(MAX_ELEMENTS as f64),
-        shaft_length_m / MAX_ELEMENTS as f64
+        shaft_length_m / MAX_ELEMENTS.saturating_sub(*intervals).max(1) as f64
     )]
     TooManyElements {
         /// Elements the mesh would have.
@@ -47,6 +47,9 @@ pub enum MeshError {
         max_element_length_m: f64,
         /// The shaft's length, m.
         shaft_length_m: f64,
+        /// Intervals between the nodes the geometry requires (each may
+        /// round its elements up by one).
+        intervals: usize,
     },
 }
 
@@ -93,6 +96,7 @@ impl Mesh {
                 elements,
                 max_element_length_m,
                 shaft_length_m: merged[merged.len() - 1] - merged[0],
+                intervals: merged.len() - 1,
             });
         }
         let mut nodes = vec![merged[0]];

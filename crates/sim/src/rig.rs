@@ -365,13 +365,15 @@ pub struct AmbPlane {
     /// Name of the sensor plane the controller reads (may be away from the
     /// actuator: non-collocated).
     pub sensor: String,
-    /// Nominal air gap `s0`, m.
+    /// Nominal air gap `s0`, m; wider than every backup bearing's
+    /// `radial_clearance_m`, so the rotor lands there before it touches an
+    /// AMB.
     pub air_gap_m: f64,
     /// Bias current `i0`, A.
     pub bias_current_a: f64,
     /// Pole face area `A_a` of one pole, m^2.
     pub pole_area_m2: f64,
-    /// Coil turns `N` of one magnet.
+    /// Coil turns `N` of one magnet (a whole number).
     pub turns: f64,
     /// Pole half-angle `alpha` (angle between a pole and the magnet's axis), deg.
     pub pole_half_angle_deg: f64,
@@ -984,6 +986,12 @@ impl Rig {
             positive(&format!("{key}.bias_current_a"), a.bias_current_a)?;
             positive(&format!("{key}.pole_area_m2"), a.pole_area_m2)?;
             positive(&format!("{key}.turns"), a.turns)?;
+            if a.turns.fract() != 0.0 {
+                return Err(RigError::invalid(
+                    format!("{key}.turns"),
+                    format!("must be a whole number of coil turns, got {}", a.turns),
+                ));
+            }
             let k = format!("{key}.pole_half_angle_deg");
             finite(&k, a.pole_half_angle_deg)?;
             if !(a.pole_half_angle_deg >= 0.0 && a.pole_half_angle_deg < 90.0) {
@@ -1129,6 +1137,22 @@ impl Rig {
                             "a massless housing (housing_mass_kg = 0) needs support damping > 0",
                         ));
                     }
+                }
+            }
+        }
+        // The backup bearings must catch the rotor before it touches an AMB:
+        // every air gap wider than every backup-bearing clearance (the usual
+        // rule makes the clearance half the air gap).
+        for (i, a) in self.ambs.iter().enumerate() {
+            for (j, b) in self.backup_bearings.iter().enumerate() {
+                if a.air_gap_m <= b.radial_clearance_m {
+                    return Err(RigError::invalid(
+                        format!("ambs[{i}].air_gap_m"),
+                        format!(
+                            "{} m is not wider than backup_bearings[{j}].radial_clearance_m = {} m ({}): the rotor would touch the AMB before it lands in the backup bearing",
+                            a.air_gap_m, b.radial_clearance_m, b.name
+                        ),
+                    ));
                 }
             }
         }

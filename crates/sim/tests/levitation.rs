@@ -489,14 +489,10 @@ fn an_unstable_closed_loop_is_detected() {
     ] {
         // The backup bearings would catch the rotor (their clearance is
         // inside the AMB air gap) and hold it there: this test is about the
-        // AMB loop, so they are moved out of the way (2 mm clearance).
-        let rig = rig_with(&[
-            (from, to),
-            (
-                "radial_clearance_m = 0.25e-3",
-                "radial_clearance_m = 2.0e-3",
-            ),
-        ]);
+        // AMB loop, so they are taken out (a clearance wider than the air
+        // gap, as this test once had, is refused by the rig validation).
+        let mut rig = rig_with(&[(from, to)]);
+        rig.backup_bearings.clear();
         let model = RotorModel::from_rig(&rig).unwrap();
         let modes = ClosedLoop::of_rig(&rig, &model)
             .unwrap()

@@ -380,3 +380,73 @@ fn brake_and_surface_values_name_their_keys() {
         "backup_bearings[0].surface: the largest deviation",
     );
 }
+
+#[test]
+fn a_fractional_coil_turn_count_is_refused() {
+    // `turns = 200` appears twice (both AMBs); the first one is ambs[0].
+    let text = default_rig_text().replacen("turns = 200\n", "turns = 200.5\n", 1);
+    let msg = Rig::from_toml_str(&text).unwrap_err().to_string();
+    assert_eq!(
+        msg,
+        "ambs[0].turns: must be a whole number of coil turns, got 200.5"
+    );
+}
+
+#[test]
+fn an_air_gap_inside_the_backup_clearance_is_refused() {
+    // The rotor would touch the AMB before it lands in the backup bearing.
+    let text = default_rig_text().replacen("air_gap_m = 0.5e-3", "air_gap_m = 0.2e-3", 1);
+    let msg = Rig::from_toml_str(&text).unwrap_err().to_string();
+    assert!(
+        msg.starts_with("ambs[0].air_gap_m: 0.0002 m is not wider than backup_bearings[0].radial_clearance_m = 0.00025 m (bb_left)"),
+        "{msg}"
+    );
+    assert!(msg.contains("touch the AMB before"), "{msg}");
+    // Equal is not wider: the two would be touched at once.
+    let text = default_rig_text().replace(
+        "radial_clearance_m = 0.25e-3",
+        "radial_clearance_m = 0.5e-3",
+    );
+    assert!(Rig::from_toml_str(&text).is_err());
+}
+
+#[test]
+fn sizes_are_refused_before_anything_is_allocated() {
+    refused(
+        "fs_hz = 10000.0",
+        "fs_hz = 1e12",
+        "fs_hz: 1e12 Hz: a default drop (7 s) would be 7.0e12 samples (≈ 1.5 PB of drop log)",
+    );
+    refused(
+        "max_element_length_m = 0.02",
+        "max_element_length_m = 1e-7",
+        "mesh.max_element_length_m: a maximum element length of 1e-7 m makes 7000000 elements",
+    );
+    // The limits themselves are allowed, and the element length the
+    // message advises is.
+    assert!(mutated("fs_hz = 10000.0", "fs_hz = 1e6").is_ok());
+    let msg = mutated("max_element_length_m = 0.02", "max_element_length_m = 1e-7")
+        .unwrap_err()
+        .to_string();
+    let advice = msg
+        .rsplit("give at least ")
+        .next()
+        .unwrap()
+        .trim_end_matches(" m");
+    let rig = mutated(
+        "max_element_length_m = 0.02",
+        &format!("max_element_length_m = {advice}"),
+    )
+    .unwrap();
+    let elements = touchdown_sim::mesh::Mesh::of_rig(&rig)
+        .unwrap()
+        .element_count();
+    assert!(
+        elements <= touchdown_sim::limits::MAX_ELEMENTS,
+        "{elements}"
+    );
+    assert!(
+        elements > touchdown_sim::limits::MAX_ELEMENTS * 9 / 10,
+        "{elements}"
+    );
+}

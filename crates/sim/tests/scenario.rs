@@ -556,9 +556,16 @@ fn impossible_scenario_values_name_the_field() {
             "adc_resolution_m",
         );
     }
-    // An offset that needs set-points beyond the AMB air gap: a 2 mm
-    // clearance at 0.9 is 1.8 mm, the air gap 0.5 mm.
-    let wide = rig_with(&[("backup_bearings[*].radial_clearance_m", "2e-3")]);
+    // An offset that needs set-points beyond the AMB air gap. Every
+    // clearance is inside the air gap (0.5 mm), so it takes a tilt: both
+    // backup bearings left of the right AMB, 0.405 mm and 0.009 mm off
+    // centre (0.9 of 0.45 mm and of 0.01 mm) 90 mm apart, put the rotor
+    // about 2 mm off centre at the right AMB, 480 mm further on.
+    let wide = rig_with(&[
+        ("backup_bearings[bb_left].radial_clearance_m", "0.45e-3"),
+        ("backup_bearings[bb_right].radial_clearance_m", "0.01e-3"),
+        ("backup_bearings[bb_right].z_m", "0.12"),
+    ]);
     let machine = Machine::from_rig(&wide, &MachineOptions::default()).unwrap();
     let e = Simulation::new(
         machine,

@@ -35,7 +35,7 @@ path = "disks[central_disk].mass_kg"
 linear = { from = 1.0, to = 5.0, count = 5 }
 [[axes]]
 path = "backup_bearings[*].radial_clearance_m"
-log = { from = 1e-4, to = 1e-3, count = 3 }
+log = { from = 1e-5, to = 1e-4, count = 3 }
 "#;
 
 /// Mass and centre of gravity of the rig with the run's values.
@@ -76,11 +76,11 @@ fn grid_order_values_and_seeds() {
     // First axis slowest, last fastest, replicates innermost.
     assert_eq!(plan.runs[0].values[0].as_float(), Some(1.0));
     assert_eq!(
-        plan.runs[2].values[1].as_float().map(|v| (v * 1e6).round()),
+        plan.runs[2].values[1].as_float().map(|v| (v * 1e7).round()),
         Some(316.0)
     );
     assert_eq!(plan.runs[6].values[0].as_float(), Some(2.0));
-    assert_eq!(plan.runs[5].values[1].as_float(), Some(1e-3));
+    assert_eq!(plan.runs[5].values[1].as_float(), Some(1e-4));
     let seeds: std::collections::HashSet<u64> = plan.runs.iter().map(|r| r.seed).collect();
     assert_eq!(seeds.len(), plan.runs.len(), "distinct seeds");
     assert_eq!(Plan::of(&spec), plan, "deterministic");
