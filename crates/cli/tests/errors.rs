@@ -421,3 +421,123 @@ fn a_hundred_thousand_threads_are_refused_naming_the_flag() {
     );
     assert!(t0.elapsed().as_secs_f64() < 5.0, "{:?}", t0.elapsed());
 }
+
+// 6. Input quoted in messages is bounded.
+
+#[test]
+fn a_huge_cell_is_quoted_with_its_length_not_whole() {
+    let dir = tmp();
+    let cell = "9".repeat(50 << 20);
+    let mut log = String::from("t,a_x,a_y\n0,0,0\n0.0001,0,0\n");
+    log += &format!("0.0002,{cell}x,0\n");
+    let p = write(dir.path(), "cell.csv", &log);
+    let o = touchdown(&["analyze", s(&p), "--clearance", "250e-6"]);
+    let err = stderr(&o);
+    assert_eq!(o.status.code(), Some(2), "{}", &err[..err.len().min(500)]);
+    assert!(err.len() < 400, "{} bytes of message", err.len());
+    assert!(
+        err.contains(&format!(
+            "line 4: column 2 (a_x): \"{}\"…(52428801 bytes) is not a number",
+            "9".repeat(80)
+        )),
+        "{err}"
+    );
+
+    // A header name of 1 MB, asked for as the time column.
+    let name = "n".repeat(1 << 20);
+    let p = write(
+        dir.path(),
+        "head.csv",
+        &format!("t,a_x,a_y,{name}\n0,0,0,0\n"),
+    );
+    let o = touchdown(&[
+        "analyze",
+        s(&p),
+        "--clearance",
+        "250e-6",
+        "--time-column",
+        "missing",
+    ]);
+    let err = stderr(&o);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(
+        err.len() < 600,
+        "{} bytes of message: {}",
+        err.len(),
+        &err[..600]
+    );
+    assert!(err.contains("(1048576 bytes)"), "{err}");
+}
+
+#[test]
+fn a_huge_toml_value_or_line_is_quoted_bounded() {
+    let dir = tmp();
+    let long = "x".repeat(10 << 20);
+    // A string where a number belongs.
+    let rig = write(
+        dir.path(),
+        "value.toml",
+        &default_rig_with("fs_hz = 10000.0", &format!("fs_hz = \"{long}\"")),
+    );
+    let o = touchdown(&["rig", "check", s(&rig)]);
+    let err = stderr(&o);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(err.len() < 500, "{} bytes of message", err.len());
+    assert!(err.contains("fs_hz") && err.contains("bytes)"), "{err}");
+    // A line that is not TOML at all: the parser's own message would
+    // repeat it and pad a caret under its end.
+    let rig = write(dir.path(), "line.toml", &format!("fs_hz = 1{long}\n"));
+    let o = touchdown(&["rig", "check", s(&rig)]);
+    let err = stderr(&o);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(err.len() < 500, "{} bytes of message", err.len());
+    assert!(err.contains("not valid TOML: line 1, column"), "{err}");
+    // A material name of 1 MB, used twice as a plane name.
+    let name = "m".repeat(1 << 20);
+    let rig = write(
+        dir.path(),
+        "name.toml",
+        &default_rig_with("name = \"central_disk\"", &format!("name = \"{name}\"")).replacen(
+            "name = \"unbalance_disk\"",
+            &format!("name = \"{name}\""),
+            1,
+        ),
+    );
+    let o = touchdown(&["rig", "check", s(&rig)]);
+    let err = stderr(&o);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(err.len() < 500, "{} bytes of message", err.len());
+    assert!(
+        err.contains("is used twice") && err.contains("(1048576 bytes)"),
+        "{err}"
+    );
+}
+
+// 8. One plausible range for analyze's warning and the monitor.
+
+#[test]
+fn analyze_warns_about_every_sample_beyond_the_monitors_range() {
+    assert_eq!(
+        touchdown_severity::PLAUSIBLE_RANGE_CLEARANCES,
+        touchdown_monitor::config::ChannelFile::default().range_clearances
+    );
+    // 4 clearances from the centre for 10 samples of 2001: beyond the
+    // monitor's 3 (the old warning waited for 5).
+    let dir = tmp();
+    let mut log = String::from("t,a_x,a_y\n");
+    for i in 0..2001 {
+        let x = if (1000..1010).contains(&i) { 4.0 } else { 0.5 } * 250e-6;
+        log += &format!("{},{x},0\n", i as f64 * 1e-4);
+    }
+    let p = write(dir.path(), "far.csv", &log);
+    let j = json_ok(&["analyze", s(&p), "--clearance", "250e-6", "--json"]);
+    let w = j["warnings"].to_string();
+    assert!(
+        w.contains(
+            "10 samples put the rotor centre more than 3 clearances from the bearing centre"
+        ),
+        "{w}"
+    );
+    assert!(w.contains("the first at a (line 1002, t = 0.1 s)"), "{w}");
+    assert!(w.contains("the farthest 4 clearances at a"), "{w}");
+}

@@ -8,6 +8,7 @@ use crate::columns::{
 use crate::error::{LogError, RowProblem};
 use crate::reader::{for_each_row, Flow, LogSource, ReadPlan};
 use std::path::{Path, PathBuf};
+use touchdown_severity::quote::{clip, list, quote};
 use touchdown_severity::regime::{RegimeClassifier, RegimeParams, RegimeSummary};
 use touchdown_severity::{
     noise_floor_per_s, EventReport, EventSeverity, NoiseEstimator, SampleError,
@@ -28,10 +29,13 @@ impl Clearances {
     /// Adds one `--clearance` argument: `METRES` or `NAME=METRES`.
     pub fn add_arg(&mut self, arg: &str) -> Result<(), String> {
         let parse = |v: &str| -> Result<f64, String> {
-            let c: f64 = v
-                .trim()
-                .parse()
-                .map_err(|_| format!("--clearance {arg}: {v:?} is not a number of metres"))?;
+            let c: f64 = v.trim().parse().map_err(|_| {
+                format!(
+                    "--clearance {}: {} is not a number of metres",
+                    clip(arg),
+                    quote(v)
+                )
+            })?;
             if c.is_finite() && c > 0.0 {
                 Ok(c)
             } else {
@@ -257,8 +261,9 @@ fn layout(src: &LogSource, opts: &AnalyzeOptions) -> Result<Layout, LogError> {
         Some(name) => {
             let i = header.find(name).ok_or_else(|| {
                 header_err(format!(
-                    "no time column named {name:?} (columns: {})",
-                    header.names.join(", ")
+                    "no time column named {} (columns: {})",
+                    quote(name),
+                    list(header.names.iter().map(String::as_str))
                 ))
             })?;
             Some((i, time_scale(&header.names[i])))
@@ -283,7 +288,7 @@ fn layout(src: &LogSource, opts: &AnalyzeOptions) -> Result<Layout, LogError> {
             return Err(header_err(format!(
                 "no bearing columns found: expected pairs <name>_x, <name>_y (optionally with _m, _mm \
                  or _um), or name them with --bearing NAME=XCOL,YCOL (columns: {})",
-                header.names.join(", ")
+                list(header.names.iter().map(String::as_str))
             )));
         }
         (b, notes)
@@ -301,8 +306,9 @@ fn layout(src: &LogSource, opts: &AnalyzeOptions) -> Result<Layout, LogError> {
     for b in &bearings {
         if b.x == b.y {
             return Err(header_err(format!(
-                "bearing {}: x and y are the same column {:?}",
-                b.name, header.names[b.x]
+                "bearing {}: x and y are the same column {}",
+                clip(&b.name),
+                quote(&header.names[b.x])
             )));
         }
         used.push((b.x, "a position column"));
@@ -311,8 +317,8 @@ fn layout(src: &LogSource, opts: &AnalyzeOptions) -> Result<Layout, LogError> {
     for (i, (c, what)) in used.iter().enumerate() {
         if let Some((_, other)) = used[..i].iter().find(|(d, _)| d == c) {
             return Err(header_err(format!(
-                "column {:?} would be both {other} and {what}",
-                header.names[*c]
+                "column {} would be both {other} and {what}",
+                quote(&header.names[*c])
             )));
         }
     }
@@ -327,7 +333,8 @@ fn layout(src: &LogSource, opts: &AnalyzeOptions) -> Result<Layout, LogError> {
             .collect();
         if same.len() > 1 {
             return Err(header_err(format!(
-                "{what}, {name:?}, is ambiguous: columns {} have that name",
+                "{what}, {}, is ambiguous: columns {} have that name",
+                quote(name),
                 same.iter()
                     .map(usize::to_string)
                     .collect::<Vec<_>>()
@@ -338,12 +345,10 @@ fn layout(src: &LogSource, opts: &AnalyzeOptions) -> Result<Layout, LogError> {
     for (name, _) in &opts.clearances.per_bearing_m {
         if !bearings.iter().any(|b| b.name.eq_ignore_ascii_case(name)) {
             return Err(LogError::Options(format!(
-                "--clearance {name}=...: the log has no bearing {name:?} (bearings: {})",
-                bearings
-                    .iter()
-                    .map(|b| b.name.as_str())
-                    .collect::<Vec<_>>()
-                    .join(", ")
+                "--clearance {}=...: the log has no bearing {} (bearings: {})",
+                clip(name),
+                quote(name),
+                list(bearings.iter().map(|b| b.name.as_str()))
             )));
         }
     }
@@ -352,8 +357,9 @@ fn layout(src: &LogSource, opts: &AnalyzeOptions) -> Result<Layout, LogError> {
         .map(|b| {
             opts.clearances.for_bearing(&b.name).ok_or_else(|| {
                 LogError::Options(format!(
-                    "no clearance for bearing {:?}: give --clearance {}=METRES or --clearance METRES",
-                    b.name, b.name
+                    "no clearance for bearing {}: give --clearance {}=METRES or --clearance METRES",
+                    quote(&b.name),
+                    clip(&b.name)
                 ))
             })
         })
@@ -361,8 +367,9 @@ fn layout(src: &LogSource, opts: &AnalyzeOptions) -> Result<Layout, LogError> {
     let amb_col = match &opts.amb_column {
         Some(name) => Some(header.find(name).ok_or_else(|| {
             header_err(format!(
-                "no AMB-state column named {name:?} (columns: {})",
-                header.names.join(", ")
+                "no AMB-state column named {} (columns: {})",
+                quote(name),
+                list(header.names.iter().map(String::as_str))
             ))
         })?),
         None => header.find("amb_on"),

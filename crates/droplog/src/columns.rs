@@ -4,6 +4,7 @@ use crate::error::LogError;
 use std::fmt;
 use std::path::Path;
 use std::str::FromStr;
+use touchdown_severity::quote::{clip, list, quote};
 
 /// Unit of a length column.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -46,7 +47,7 @@ impl FromStr for LengthUnit {
     type Err = String;
     fn from_str(s: &str) -> Result<Self, String> {
         LengthUnit::from_suffix(s)
-            .ok_or_else(|| format!("unknown length unit {s:?}: use m, mm or um"))
+            .ok_or_else(|| format!("unknown length unit {}: use m, mm or um", quote(s)))
     }
 }
 
@@ -130,7 +131,7 @@ pub struct BearingSpec {
 impl FromStr for BearingSpec {
     type Err = String;
     fn from_str(s: &str) -> Result<Self, String> {
-        let bad = || format!("bearing {s:?} is not NAME=XCOL,YCOL");
+        let bad = || format!("bearing {} is not NAME=XCOL,YCOL", quote(s));
         let (name, cols) = s.split_once('=').ok_or_else(bad)?;
         let (x, y) = cols.split_once(',').ok_or_else(bad)?;
         let (name, x, y) = (name.trim(), x.trim(), y.trim());
@@ -185,8 +186,9 @@ pub fn detect_bearings(
                 }
             }
             None => notes.push(format!(
-                "column {:?} has no matching {base}_y column; not taken as a bearing",
-                header.names[i]
+                "column {} has no matching {}_y column; not taken as a bearing",
+                quote(&header.names[i]),
+                clip(base)
             )),
         }
     }
@@ -194,8 +196,9 @@ pub fn detect_bearings(
         if let Some((base, 'y', _)) = p {
             if !bearings.iter().any(|b| &b.name == base) {
                 notes.push(format!(
-                    "column {:?} has no matching {base}_x column; not taken as a bearing",
-                    header.names[j]
+                    "column {} has no matching {}_x column; not taken as a bearing",
+                    quote(&header.names[j]),
+                    clip(base)
                 ));
             }
         }
@@ -215,8 +218,10 @@ pub fn resolve_bearings(
             path: path.to_path_buf(),
             line: header.line,
             message: format!(
-                "bearing {bearing}: no column named {col:?} (columns: {})",
-                header.names.join(", ")
+                "bearing {}: no column named {} (columns: {})",
+                clip(bearing),
+                quote(col),
+                list(header.names.iter().map(String::as_str))
             ),
         })?;
         Ok((i, split_unit(&header.names[i]).1.unwrap_or(default_unit)))

@@ -3,6 +3,7 @@
 
 use std::fmt;
 use std::path::PathBuf;
+use touchdown_severity::quote::{clip, quote};
 
 /// What is wrong with one data row.
 #[derive(Debug, Clone, PartialEq)]
@@ -45,7 +46,7 @@ impl fmt::Display for RowProblem {
                 write!(f, "expected {expected} fields as in the header, found {found}")
             }
             RowProblem::NotANumber { column, name, text } => {
-                write!(f, "column {column} ({name}): {text:?} is not a number")
+                write!(f, "column {column} ({}): {} is not a number", clip(name), quote(text))
             }
             RowProblem::OutOfRange {
                 column,
@@ -54,7 +55,8 @@ impl fmt::Display for RowProblem {
                 limit_m,
             } => write!(
                 f,
-                "column {column} ({name}): {value_m:e} m is beyond {limit_m:e} m (1e6 clearances), not a rotor position"
+                "column {column} ({}): {value_m:e} m is beyond {limit_m:e} m (1e6 clearances), not a rotor position",
+                clip(name)
             ),
             RowProblem::TimeNotIncreasing { t_s, previous_s } => {
                 write!(f, "t = {t_s} s does not follow the previous row's {previous_s} s")
@@ -65,7 +67,7 @@ impl fmt::Display for RowProblem {
                 t_s - previous_s
             ),
             RowProblem::NonFinite { column, name, text } => {
-                write!(f, "column {column} ({name}): {text:?} is not a finite number")
+                write!(f, "column {column} ({}): {} is not a finite number", clip(name), quote(text))
             }
         }
     }

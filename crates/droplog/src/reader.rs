@@ -464,14 +464,17 @@ fn read_blocks(
         block.raw.clear();
         block.raw.append(&mut carry);
         // Read until the block holds BLOCK_BYTES and at least one newline.
+        // Only the bytes just read are searched (a line of 50 MB must not be
+        // searched again after every read: that was quadratic), and a long
+        // line grows the block geometrically.
+        let mut has_newline = memchr::memchr(b'\n', &block.raw).is_some();
         loop {
             let len = block.raw.len();
-            if len >= BLOCK_BYTES && memchr::memrchr(b'\n', &block.raw).is_some() {
+            if len >= BLOCK_BYTES && has_newline {
                 break;
             }
-            block
-                .raw
-                .resize(len + (1 << 16).max(BLOCK_BYTES.saturating_sub(len)), 0);
+            let grow = (1 << 16).max(BLOCK_BYTES.saturating_sub(len)).max(len / 2);
+            block.raw.resize(len + grow, 0);
             let n = loop {
                 match input.read(&mut block.raw[len..]) {
                     Ok(n) => break n,
@@ -484,6 +487,7 @@ fn read_blocks(
                 eof = true;
                 break;
             }
+            has_newline |= memchr::memchr(b'\n', &block.raw[len..]).is_some();
         }
         if !eof {
             if let Some(pos) = memchr::memrchr(b'\n', &block.raw) {

@@ -13,8 +13,13 @@ use std::fmt;
 /// The most characters of input an error message quotes.
 pub const QUOTE_MAX_CHARS: usize = 80;
 
-/// The characters of a foreign message [`clip`] keeps from its end.
-const CLIP_TAIL_CHARS: usize = 40;
+/// A foreign message up to this many characters is kept whole by [`clip`].
+const CLIP_MAX_CHARS: usize = 160;
+
+/// The characters of a foreign message [`clip`] keeps from its start and
+/// its end.
+const CLIP_HEAD_CHARS: usize = 100;
+const CLIP_TAIL_CHARS: usize = 50;
 
 /// `text` quoted (escaped as Rust's `{:?}`), at most [`QUOTE_MAX_CHARS`]
 /// characters of it, then `…(N bytes)` with the whole length.
@@ -35,18 +40,40 @@ impl fmt::Display for Quoted<'_> {
     }
 }
 
-/// `message` unchanged if it has at most `QUOTE_MAX_CHARS + 40`
-/// characters; else its first [`QUOTE_MAX_CHARS`] characters, `…(N
-/// bytes)…` and its last 40 (a parser's message quoting a huge value keeps
-/// what it expected, which comes last).
+/// `message` unchanged if it has at most 160 characters; else its first
+/// 100 characters, `…(N bytes)…` and its last 50 (a parser's message
+/// quoting a huge value keeps what it expected, which comes last). For a
+/// name or a message from elsewhere; input quoted by this workspace's own
+/// messages goes through [`quote`].
 pub fn clip(message: &str) -> String {
     let n = message.chars().count();
-    if n <= QUOTE_MAX_CHARS + CLIP_TAIL_CHARS {
+    if n <= CLIP_MAX_CHARS {
         return message.to_string();
     }
-    let start: String = message.chars().take(QUOTE_MAX_CHARS).collect();
+    let start: String = message.chars().take(CLIP_HEAD_CHARS).collect();
     let end: String = message.chars().skip(n - CLIP_TAIL_CHARS).collect();
     format!("{start}…({} bytes)…{end}", message.len())
+}
+
+/// The most items [`list`] names.
+pub const LIST_MAX_ITEMS: usize = 20;
+
+/// Names for a message (`columns: t, a_x, a_y`): each [`clip`]ped, at most
+/// [`LIST_MAX_ITEMS`] of them, then `… (N in all)`.
+pub fn list<'a>(items: impl IntoIterator<Item = &'a str>) -> String {
+    let mut out = Vec::new();
+    let mut n = 0usize;
+    for item in items {
+        if n < LIST_MAX_ITEMS {
+            out.push(clip(item));
+        }
+        n += 1;
+    }
+    let mut text = out.join(", ");
+    if n > LIST_MAX_ITEMS {
+        text += &format!(", … ({n} in all)");
+    }
+    text
 }
 
 /// The first `max` characters of `text`, if it has more.
@@ -66,6 +93,17 @@ mod tests {
     }
 
     #[test]
+    fn lists_are_cut_after_twenty() {
+        assert_eq!(list(["t", "a_x"]), "t, a_x");
+        let names: Vec<String> = (0..1000).map(|i| format!("c{i}")).collect();
+        let l = list(names.iter().map(String::as_str));
+        assert!(
+            l.starts_with("c0, c1, ") && l.ends_with("c19, … (1000 in all)"),
+            "{l}"
+        );
+    }
+
+    #[test]
     fn long_input_is_cut_with_its_length() {
         let cell = "9".repeat(50 << 20);
         let q = quote(&cell).to_string();
@@ -77,7 +115,7 @@ mod tests {
         assert!(q.ends_with("(200 bytes)"), "{q}");
         let message = format!("invalid type: string \"{cell}\", expected f64");
         let m = clip(&message);
-        assert!(m.len() < 200, "{}", m.len());
+        assert!(m.len() < 250, "{}", m.len());
         assert!(m.starts_with("invalid type: string \"999"), "{m}");
         assert!(m.ends_with("\", expected f64"), "{m}");
         assert!(m.contains(&format!("…({} bytes)…", message.len())), "{m}");

@@ -152,7 +152,7 @@ impl DropSpec {
     pub fn from_table(table: &toml::Table) -> Result<DropSpec, String> {
         let spec: DropSpec = toml::Value::Table(table.clone())
             .try_into()
-            .map_err(|e: toml::de::Error| e.message().to_string())?;
+            .map_err(|e: toml::de::Error| touchdown_severity::quote::clip(e.message()))?;
         spec.check()?;
         Ok(spec)
     }

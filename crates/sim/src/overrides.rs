@@ -25,13 +25,14 @@
 
 use crate::rig::{Rig, RigError};
 use toml::{Table, Value};
+use touchdown_severity::quote::{clip, list, quote};
 
 /// A key path that cannot be applied, or a `KEY=VALUE` that is not one.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum OverrideError {
-    #[error("--set {0:?}: expected KEY=VALUE")]
+    #[error("--set {}: expected KEY=VALUE", touchdown_severity::quote::quote(.0))]
     NotKeyValue(String),
-    #[error("{path}: {reason}")]
+    #[error("{}: {reason}", clip(path))]
     Path { path: String, reason: String },
 }
 
@@ -142,13 +143,14 @@ fn set_in(
     }
     if !table.contains_key(key) {
         return Err(err(format!(
-            "no key {key:?} here (keys: {})",
+            "no key {} here (keys: {})",
+            quote(key),
             keys_of(table)
         )));
     }
     let child = table
         .get_mut(key)
-        .ok_or_else(|| err(format!("no key {key:?}")))?;
+        .ok_or_else(|| err(format!("no key {}", quote(key))))?;
     match (child, sel) {
         (Value::Table(t), Selector::None) => set_in(t, rest, value, err),
         (Value::Table(_), _) => Err(err(format!("{key} is a table, not an array: no selector"))),
@@ -171,7 +173,9 @@ fn set_in(
                         .iter_mut()
                         .filter_map(Value::as_table_mut)
                         .find(|t| t.get("name").and_then(Value::as_str) == Some(name.as_str()))
-                        .ok_or_else(|| err(format!("{key}: no entry named {name:?}")))?;
+                        .ok_or_else(|| {
+                            err(format!("{}: no entry named {}", clip(key), quote(name)))
+                        })?;
                     targets.push(t);
                 }
             }
@@ -192,7 +196,7 @@ fn set_in(
 }
 
 fn keys_of(t: &Table) -> String {
-    t.keys().map(String::as_str).collect::<Vec<_>>().join(", ")
+    list(t.keys().map(String::as_str))
 }
 
 /// Parses rig TOML, applies `overrides` in order, then parses and validates
@@ -201,10 +205,9 @@ pub fn rig_with_overrides(text: &str, overrides: &[(String, Value)]) -> Result<R
     if overrides.is_empty() {
         return Rig::from_toml_str(text);
     }
-    let mut doc: Table = text.parse().map_err(|e: toml::de::Error| RigError::Shape {
-        key: String::new(),
-        reason: e.to_string(),
-    })?;
+    let mut doc: Table = text
+        .parse()
+        .map_err(|e: toml::de::Error| RigError::Toml(crate::rig::toml_error_text(text, &e)))?;
     for (path, value) in overrides {
         apply(&mut doc, path, value).map_err(|e| match e {
             OverrideError::Path { path, reason } => RigError::Shape { key: path, reason },

@@ -24,6 +24,7 @@ use std::path::{Path, PathBuf};
 use serde::Deserialize;
 
 use crate::limits::{count_text, drop_log_row_bytes, human_bytes, MAX_FS_HZ};
+use touchdown_severity::quote::{clip, quote};
 
 /// Why a rig file could not be used.
 #[derive(Debug, thiserror::Error)]
@@ -36,10 +37,10 @@ pub enum RigError {
         /// The underlying error (in the message, not repeated as a cause).
         error: std::io::Error,
     },
-    /// The text is not TOML (the parser's message, not repeated as a
-    /// source).
+    /// The text is not TOML: where and the parser's message
+    /// ([`toml_error_text`]).
     #[error("rig file is not valid TOML: {0}")]
-    Toml(toml::de::Error),
+    Toml(String),
     /// The TOML does not have the shape of a rig: a missing key, an unknown
     /// key, a wrong type. `key` is the path where it went wrong.
     #[error("{key}: {reason}")]
@@ -60,9 +61,24 @@ pub enum RigError {
     },
 }
 
-impl From<toml::de::Error> for RigError {
-    fn from(e: toml::de::Error) -> Self {
-        RigError::Toml(e)
+/// A TOML parser's error as `line L, column C: message`, bounded: the
+/// parser's own rendering repeats the whole offending line (and pads a
+/// caret under it), which for a line of 50 MB is a message of 100 MB.
+pub fn toml_error_text(text: &str, e: &toml::de::Error) -> String {
+    let message = clip(e.message().trim());
+    match e.span() {
+        Some(span) => {
+            let at = span.start.min(text.len());
+            let at = (0..=at)
+                .rev()
+                .find(|&i| text.is_char_boundary(i))
+                .unwrap_or(0);
+            let before = &text[..at];
+            let line = before.matches('\n').count() + 1;
+            let column = before.rsplit('\n').next().map_or(0, |l| l.chars().count()) + 1;
+            format!("line {line}, column {column}: {message}")
+        }
+        None => message,
     }
 }
 
@@ -786,10 +802,11 @@ pub struct UnbalancePlane {
 impl Rig {
     /// Parses a rig from TOML text and validates it.
     pub fn from_toml_str(text: &str) -> Result<Rig, RigError> {
-        let de = toml::Deserializer::parse(text)?;
+        let de = toml::Deserializer::parse(text)
+            .map_err(|e| RigError::Toml(toml_error_text(text, &e)))?;
         let rig: Rig = serde_path_to_error::deserialize(de).map_err(|e| RigError::Shape {
-            key: e.path().to_string(),
-            reason: e.inner().message().to_string(),
+            key: clip(&e.path().to_string()),
+            reason: clip(e.inner().message()),
         })?;
         rig.validate()?;
         Ok(rig)
@@ -857,7 +874,7 @@ impl Rig {
         non_negative("material_damping.beta_s", self.material_damping.beta_s)?;
 
         for (name, m) in &self.materials {
-            let key = format!("materials.{name}");
+            let key = format!("materials.{}", clip(name));
             positive(&format!("{key}.density_kg_m3"), m.density_kg_m3)?;
             positive(&format!("{key}.youngs_modulus_pa"), m.youngs_modulus_pa)?;
             match (m.shear_modulus_pa, m.poissons_ratio) {
@@ -925,7 +942,7 @@ impl Rig {
             if !self.materials.contains_key(&s.material) {
                 return Err(RigError::invalid(
                     format!("{key}.material"),
-                    format!("unknown material {:?}", s.material),
+                    format!("unknown material {}", quote(&s.material)),
                 ));
             }
             if i > 0 {
@@ -952,7 +969,7 @@ impl Rig {
             if !names.insert(name.to_string()) {
                 return Err(RigError::invalid(
                     key,
-                    format!("plane name {name:?} is used twice"),
+                    format!("plane name {} is used twice", quote(name)),
                 ));
             }
             Ok(())
@@ -979,7 +996,7 @@ impl Rig {
             if !self.sensors.iter().any(|s| s.name == a.sensor) {
                 return Err(RigError::invalid(
                     format!("{key}.sensor"),
-                    format!("no sensor plane named {:?}", a.sensor),
+                    format!("no sensor plane named {}", quote(&a.sensor)),
                 ));
             }
             positive(&format!("{key}.air_gap_m"), a.air_gap_m)?;

@@ -8,6 +8,7 @@ use crate::results::{read_results, Manifest, ResultsError, RunRecord, RunStatus}
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use touchdown_plot::{heatmap_plot, line_plot, HeatmapAxes, HeatmapPanel, PlotError, StudyLine};
+use touchdown_severity::quote::{clip, list, quote};
 
 /// Why a study cannot be plotted.
 #[derive(Debug, thiserror::Error)]
@@ -54,7 +55,9 @@ fn numeric_values(
                     v.parse::<f64>().map(OrdF64).map_err(|_| FigureError::Data {
                         dir: dir.to_path_buf(),
                         message: format!(
-                            "axis {axis} has the value {v:?}, not a number: it cannot be plotted"
+                            "axis {} has the value {}, not a number: it cannot be plotted",
+                            clip(axis),
+                            quote(v)
                         ),
                     })
                 })
@@ -157,7 +160,11 @@ pub fn plot_study(dir: &Path, out: &Path, metrics: &[String]) -> Result<Vec<Path
                     .position(|x| x == name)
                     .ok_or_else(|| FigureError::Data {
                         dir: dir.to_path_buf(),
-                        message: format!("no metric {name:?} (metrics: {})", m.metrics.join(", ")),
+                        message: format!(
+                            "no metric {} (metrics: {})",
+                            quote(name),
+                            list(m.metrics.iter().map(String::as_str))
+                        ),
                     })
             })
             .collect::<Result<_, _>>()?

@@ -13,6 +13,7 @@ use std::fs::{File, OpenOptions};
 use std::io::{Read, Seek, SeekFrom, Write};
 use std::path::{Path, PathBuf};
 use toml::Value;
+use touchdown_severity::quote::{clip, quote};
 
 /// Why a results folder cannot be used.
 #[derive(Debug, thiserror::Error)]
@@ -209,7 +210,10 @@ fn read_table(path: &Path, repair: bool) -> Result<(Vec<String>, Vec<RunRecord>)
                     Ok(f64::NAN)
                 } else {
                     s.parse::<f64>().map_err(|_| {
-                        bad(line, format!("column {}: {s:?} is not a number", head[i]))
+                        bad(
+                            line,
+                            format!("column {}: {} is not a number", clip(&head[i]), quote(s)),
+                        )
                     })
                 }
             })
@@ -228,7 +232,10 @@ fn read_table(path: &Path, repair: bool) -> Result<(Vec<String>, Vec<RunRecord>)
                 other => {
                     return Err(bad(
                         line,
-                        format!("status {other:?} is neither ok nor failed"),
+                        format!(
+                            "status {} is neither ok nor failed",
+                            quote(other.unwrap_or(""))
+                        ),
                     ))
                 }
             },

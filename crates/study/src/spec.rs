@@ -23,9 +23,10 @@
 use serde::Deserialize;
 use std::path::{Path, PathBuf};
 use toml::{Table, Value};
-use touchdown_severity::quote::quote;
+use touchdown_severity::quote::{clip, quote};
 use touchdown_sim::limits::{count_text, human_bytes, MAX_STUDY_RUNS};
 use touchdown_sim::overrides::{apply, rig_with_overrides};
+use touchdown_sim::rig::toml_error_text;
 
 /// A study file that cannot run, with what is wrong.
 #[derive(Debug, thiserror::Error)]
@@ -142,18 +143,24 @@ impl Axis {
         if given != 1 {
             return Err(format!(
                 "axis {}: give exactly one of values = [...], linear = {{...}}, log = {{...}}",
-                a.path
+                clip(&a.path)
             ));
         }
         let range = |r: &Range, log: bool| -> Result<Vec<Value>, String> {
             if r.count == 0 {
-                return Err(format!("axis {}: count must be >= 1", a.path));
+                return Err(format!("axis {}: count must be >= 1", clip(&a.path)));
             }
             if !(r.from.is_finite() && r.to.is_finite()) {
-                return Err(format!("axis {}: range bounds must be finite", a.path));
+                return Err(format!(
+                    "axis {}: range bounds must be finite",
+                    clip(&a.path)
+                ));
             }
             if log && !(r.from > 0.0 && r.to > 0.0) {
-                return Err(format!("axis {}: a log range needs bounds > 0", a.path));
+                return Err(format!(
+                    "axis {}: a log range needs bounds > 0",
+                    clip(&a.path)
+                ));
             }
             let n = r.count;
             Ok((0..n)
@@ -187,7 +194,7 @@ impl Axis {
             _ => unreachable!("checked above"),
         };
         if values.is_empty() {
-            return Err(format!("axis {}: no values", a.path));
+            return Err(format!("axis {}: no values", clip(&a.path)));
         }
         Ok(Axis {
             path: a.path.clone(),
@@ -278,10 +285,10 @@ impl StudySpec {
         base_dir: &Path,
         check_scenario: &dyn Fn(&Table) -> Result<(), String>,
     ) -> Result<StudySpec, String> {
-        let de = toml::Deserializer::parse(text).map_err(|e| e.to_string())?;
+        let de = toml::Deserializer::parse(text).map_err(|e| toml_error_text(text, &e))?;
         let file: StudyFile = serde_path_to_error::deserialize(de).map_err(|e| {
             let path = e.path().to_string();
-            format!("{path}: {}", e.inner().message())
+            format!("{}: {}", clip(&path), clip(e.inner().message()))
         })?;
         let rig_path = if file.rig.is_absolute() {
             file.rig.clone()
@@ -290,8 +297,8 @@ impl StudySpec {
         };
         let rig_text = std::fs::read_to_string(&rig_path).map_err(|e| {
             format!(
-                "rig = {:?}: cannot read {}: {e}",
-                file.rig,
+                "rig = {}: cannot read {}: {e}",
+                quote(&file.rig.to_string_lossy()),
                 rig_path.display()
             )
         })?;
@@ -312,7 +319,7 @@ impl StudySpec {
             .collect::<Result<Vec<_>, _>>()?;
         for (i, a) in axes.iter().enumerate() {
             if axes[..i].iter().any(|b| b.path == a.path) {
-                return Err(format!("axis {} is given twice", a.path));
+                return Err(format!("axis {} is given twice", clip(&a.path)));
             }
         }
         if file.combine == Combine::Zip {
@@ -320,8 +327,8 @@ impl StudySpec {
             if let Some(b) = axes.iter().find(|a| a.values.len() != n) {
                 return Err(format!(
                     "zipped axes must be of equal length: {} has {n} values, {} has {}",
-                    axes[0].path,
-                    b.path,
+                    clip(&axes[0].path),
+                    clip(&b.path),
                     b.values.len()
                 ));
             }
@@ -331,11 +338,14 @@ impl StudySpec {
             for v in &a.values {
                 if let Some(key) = a.path.strip_prefix(SCENARIO_PREFIX) {
                     let mut sc = file.scenario.clone();
-                    apply(&mut sc, key, v).map_err(|e| format!("axis {}: {e}", a.path))?;
-                    check_scenario(&sc).map_err(|e| format!("axis {} = {v}: {e}", a.path))?;
+                    apply(&mut sc, key, v).map_err(|e| format!("axis {}: {e}", clip(&a.path)))?;
+                    check_scenario(&sc).map_err(|e| {
+                        format!("axis {} = {}: {e}", clip(&a.path), clip(&v.to_string()))
+                    })?;
                 } else {
-                    rig_with_overrides(&rig_text, &[(a.path.clone(), v.clone())])
-                        .map_err(|e| format!("axis {} = {v}: {e}", a.path))?;
+                    rig_with_overrides(&rig_text, &[(a.path.clone(), v.clone())]).map_err(|e| {
+                        format!("axis {} = {}: {e}", clip(&a.path), clip(&v.to_string()))
+                    })?;
                 }
             }
         }
