@@ -156,7 +156,9 @@ pub fn detect_bearings(
 ) -> (Vec<BearingColumns>, Vec<String>) {
     let axis_of = |name: &str| -> Option<(String, char, LengthUnit)> {
         let (stem, unit) = split_unit(name);
-        let (base, axis) = stem.split_at(stem.len().checked_sub(2)?);
+        // (A name ending in a multi-byte character has no `_x` suffix, and
+        // must not be split inside that character.)
+        let (base, axis) = stem.split_at_checked(stem.len().checked_sub(2)?)?;
         let axis = match axis {
             "_x" | "_X" => 'x',
             "_y" | "_Y" => 'y',

@@ -299,11 +299,11 @@ impl StudySpec {
             format!(
                 "rig = {}: cannot read {}: {e}",
                 quote(&file.rig.to_string_lossy()),
-                rig_path.display()
+                clip(&rig_path.display().to_string())
             )
         })?;
         rig_with_overrides(&rig_text, &[])
-            .map_err(|e| format!("rig {}: {e}", rig_path.display()))?;
+            .map_err(|e| format!("rig {}: {e}", clip(&rig_path.display().to_string())))?;
         check_scenario(&file.scenario).map_err(|e| format!("[scenario]: {e}"))?;
         if file.axes.is_empty() {
             return Err("a study needs at least one [[axes]]".into());
