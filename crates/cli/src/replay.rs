@@ -143,7 +143,12 @@ pub fn run(args: &ReplayArgs) -> Result<(), Failure> {
         paced: !args.unpaced,
         looped: args.looped,
         wait_for: args.wait_for,
-        wait_timeout: Duration::from_secs_f64(args.wait_timeout),
+        wait_timeout: Duration::try_from_secs_f64(args.wait_timeout).map_err(|_| {
+            bad(format!(
+                "--wait-timeout {:e}: too long a wait",
+                args.wait_timeout
+            ))
+        })?,
         max_samples: args.max_samples,
         amb_off_at_s: args.amb_off_at,
     };

@@ -16,6 +16,7 @@ use anyhow::anyhow;
 use clap::{Args, Subcommand};
 use serde_json::{json, Value};
 use touchdown_sim::closed_loop::OVERDAMPED_ZETA;
+use touchdown_sim::limits::MAX_SPEED_RPM;
 use touchdown_sim::rosenbrock::Method;
 use touchdown_sim::{
     ClosedLoop, DampedOptions, Machine, MachineOptions, Rig, RigError, RigSummary, RotorModel,
@@ -153,10 +154,14 @@ pub fn parse_speeds(text: &str) -> Result<Vec<f64>, Failure> {
             .trim()
             .parse()
             .map_err(|_| bad(format!("--speeds-rpm: {s:?} is not a number")))?;
-        if v.is_finite() {
-            Ok(v)
-        } else {
+        if !v.is_finite() {
             Err(bad(format!("--speeds-rpm: {s:?} is not finite")))
+        } else if v.abs() > MAX_SPEED_RPM {
+            Err(bad(format!(
+                "--speeds-rpm: {v:e} rpm is faster than the {MAX_SPEED_RPM:e} rpm of any rotor"
+            )))
+        } else {
+            Ok(v)
         }
     };
     let speeds = if text.contains(':') {

@@ -541,3 +541,38 @@ fn analyze_warns_about_every_sample_beyond_the_monitors_range() {
     assert!(w.contains("the first at a (line 1002, t = 0.1 s)"), "{w}");
     assert!(w.contains("the farthest 4 clearances at a"), "{w}");
 }
+
+// Found by injecting more faults: a panic and a hang.
+
+#[test]
+fn an_endless_wait_or_an_impossible_speed_is_refused() {
+    // `Duration::from_secs_f64(1e300)` panicked.
+    let prefix = format!("tderr-wait-{}", std::process::id());
+    fails(
+        &[
+            "replay",
+            "--log",
+            SHIPPED_LOG,
+            "--rig",
+            DEFAULT_RIG,
+            "--wait-timeout",
+            "1e300",
+            "--wait-for",
+            "0",
+            "--prefix",
+            &prefix,
+        ],
+        &["--wait-timeout 1e300: too long a wait"],
+    );
+    // The modal analysis at 5e299 rpm never returned.
+    let t0 = std::time::Instant::now();
+    fails(
+        &["rig", "modes", DEFAULT_RIG, "--speeds-rpm", "0:1e300:3"],
+        &["--speeds-rpm: 1e300 rpm is faster than the 1e6 rpm of any rotor"],
+    );
+    fails(
+        &["simulate", "--rig", DEFAULT_RIG, "--speed-rpm", "2e6"],
+        &["speed_rpm = 2e6 rpm: faster than the 1e6 rpm of any rotor"],
+    );
+    assert!(t0.elapsed().as_secs_f64() < 5.0);
+}

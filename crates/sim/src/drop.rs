@@ -167,6 +167,13 @@ impl DropSpec {
             }
         };
         finite("speed_rpm", self.speed_rpm)?;
+        if self.speed_rpm.abs() > crate::limits::MAX_SPEED_RPM {
+            return Err(format!(
+                "speed_rpm = {:e} rpm: faster than the {:e} rpm of any rotor",
+                self.speed_rpm,
+                crate::limits::MAX_SPEED_RPM
+            ));
+        }
         if !(self.delevitation_s >= 0.0 && self.delevitation_s.is_finite()) {
             return Err(format!(
                 "delevitation_s must be >= 0 s, got {}",

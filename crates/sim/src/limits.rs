@@ -14,6 +14,12 @@
 /// default drop (7 s) is then 7e6 samples.
 pub const MAX_FS_HZ: f64 = 1e6;
 
+/// The fastest spin speed a scenario or an analysis takes, rpm. Rotors on
+/// magnetic bearings (turbomolecular pumps, flywheels, spindles) run at up
+/// to about 100 000 rpm; ten times that is no rotor, and far beyond it the
+/// eigenvalue solvers of the modal analysis stop converging.
+pub const MAX_SPEED_RPM: f64 = 1e6;
+
 /// The most samples one run (levitated part and drop) may have: 1e8 is
 /// 10^4 s at 10 kHz, 100 s at 1 MHz, and a drop log of that many rows is
 /// about 10 GB.

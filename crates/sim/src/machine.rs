@@ -1847,6 +1847,16 @@ impl<D: DenseStepper> Simulation<D> {
                 format!("must be finite, got {}", scenario.speed_rpm),
             );
         }
+        if scenario.speed_rpm.abs() > crate::limits::MAX_SPEED_RPM {
+            return bad(
+                "speed_rpm",
+                format!(
+                    "{:e} rpm: faster than the {:e} rpm of any rotor",
+                    scenario.speed_rpm,
+                    crate::limits::MAX_SPEED_RPM
+                ),
+            );
+        }
         if !(scenario.duration_s > 0.0 && scenario.duration_s.is_finite()) {
             return bad(
                 "duration_s",
