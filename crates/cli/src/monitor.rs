@@ -98,7 +98,7 @@ pub fn run(args: &MonitorArgs) -> Result<(), Failure> {
                 error: e.into(),
             }
         })?;
-    println!("{reply} (on {})", socket.display());
+    outln!("{reply} (on {})", socket.display())?;
     Ok(())
 }
 
@@ -167,9 +167,9 @@ fn status(names: &ServiceNames, json: bool, timeout_ms: u64) -> Result<(), Failu
         });
     }
     if json {
-        println!("{}", serde_json::to_string_pretty(&status_json(&st))?);
+        outln!("{}", serde_json::to_string_pretty(&status_json(&st))?)?;
     } else {
-        print!("{}", status_table(&st));
+        out!("{}", status_table(&st))?;
     }
     Ok(())
 }

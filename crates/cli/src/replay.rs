@@ -8,11 +8,13 @@ use clap::Args;
 use std::path::{Path, PathBuf};
 use std::time::Duration;
 use touchdown_feed::ServiceNames;
+use touchdown_replay::sim::{LOOKAHEAD_SAMPLE_BYTES, MAX_LOOKAHEAD, MAX_LOOKAHEAD_BYTES};
 use touchdown_replay::{
     LogFileSource, RelevitateListener, ReplayError, ReplayOptions, ReplayReport, SimRunReport,
     SimSource, SimSourceOptions, Source,
 };
 use touchdown_sim::drop::DEFAULT_DROP_DURATION_S;
+use touchdown_sim::limits::{count_text, human_bytes};
 use touchdown_sim::{Machine, MachineOptions, Rig, Simulation};
 
 #[derive(Args, Debug)]
@@ -141,7 +143,12 @@ pub fn run(args: &ReplayArgs) -> Result<(), Failure> {
         paced: !args.unpaced,
         looped: args.looped,
         wait_for: args.wait_for,
-        wait_timeout: Duration::from_secs_f64(args.wait_timeout),
+        wait_timeout: Duration::try_from_secs_f64(args.wait_timeout).map_err(|_| {
+            bad(format!(
+                "--wait-timeout {:e}: too long a wait",
+                args.wait_timeout
+            ))
+        })?,
         max_samples: args.max_samples,
         amb_off_at_s: args.amb_off_at,
     };
@@ -170,8 +177,19 @@ fn run_sim(args: &ReplayArgs, path: &Path, ropts: ReplayOptions) -> Result<(), F
     let duration = args.mapping.duration_s.unwrap_or(DEFAULT_DROP_DURATION_S);
     let (rig, sim) = simulation(path, f, duration)?;
     let fs = 1.0 / (sim.sample_time_s(1) - sim.sample_time_s(0));
+    let lookahead = (f.lookahead_s * fs).ceil().max(1.0);
+    if lookahead > MAX_LOOKAHEAD as f64 {
+        return Err(bad(format!(
+            "--lookahead-s {}: {} samples at {fs} Hz ({} of queue, allocated up front), more than the {MAX_LOOKAHEAD} samples ({:.0} s at this rate, {} MiB) replay keeps ahead",
+            f.lookahead_s,
+            count_text(lookahead),
+            human_bytes(lookahead * LOOKAHEAD_SAMPLE_BYTES as f64),
+            MAX_LOOKAHEAD as f64 / fs,
+            MAX_LOOKAHEAD_BYTES >> 20,
+        )));
+    }
     let sopts = SimSourceOptions {
-        lookahead: ((f.lookahead_s * fs).ceil() as usize).max(1),
+        lookahead: lookahead as usize,
         relevitate: f.relevitate_on_alert,
         checkpoint_every: f.checkpoint_every,
     };
@@ -186,7 +204,7 @@ fn run_sim(args: &ReplayArgs, path: &Path, ropts: ReplayOptions) -> Result<(), F
     let queued = source.prefill(Duration::from_secs_f64(f.lookahead_s * 100.0 + 10.0));
     let pre = source.report();
     if !args.json {
-        eprintln!(
+        errln!(
             "replay: simulating {} at {} rpm, drop at {} s, {} s after it; {} samples ({:.2} s) prefilled at {:.1}x real time{}",
             path.display(),
             f.speed_rpm.unwrap_or(f64::NAN),
@@ -200,14 +218,14 @@ fn run_sim(args: &ReplayArgs, path: &Path, ropts: ReplayOptions) -> Result<(), F
             } else {
                 ""
             }
-        );
+        )?;
         if pre.prefill_speed < 1.0 {
-            eprintln!(
+            errln!(
                 "replay: the simulator runs slower than real time ({:.2}x): the prefilled {:.2} s of samples carry the feed for about {:.2} s, then samples come late (counted; the clock is not slowed)",
                 pre.prefill_speed,
                 queued as f64 / fs,
                 queued as f64 / fs / (1.0 - pre.prefill_speed)
-            );
+            )?;
         }
     }
     let report = touchdown_replay::replay(&mut source, &ropts).map_err(failure)?;
@@ -218,10 +236,10 @@ fn run_sim(args: &ReplayArgs, path: &Path, ropts: ReplayOptions) -> Result<(), F
     if args.json {
         let mut v = to_json(&report, fs);
         v["sim"] = sim_json(&sim_report, &names, &clearances, notifications, fs);
-        println!("{}", serde_json::to_string_pretty(&v)?);
+        outln!("{}", serde_json::to_string_pretty(&v)?)?;
     } else {
-        eprint!("{}", text(&report, fs));
-        eprint!("{}", sim_text(&sim_report, &names, notifications));
+        err!("{}", text(&report, fs))?;
+        err!("{}", sim_text(&sim_report, &names, notifications))?;
     }
     Ok(())
 }
@@ -340,15 +358,15 @@ fn run_log(args: &ReplayArgs, log: &Path, ropts: ReplayOptions) -> Result<(), Fa
             .iter()
             .map(|(n, m, t)| serde_json::json!({"bearing": n, "vval_sliding_max": m, "vval": t}))
             .collect::<Vec<_>>());
-        println!("{}", serde_json::to_string_pretty(&v)?);
+        outln!("{}", serde_json::to_string_pretty(&v)?)?;
     } else {
-        eprint!("{}", text(&report, fs));
+        err!("{}", text(&report, fs))?;
         for (n, m, t) in &offline {
-            eprintln!(
+            errln!(
                 "replay: offline, bearing {n}: sliding Vval max {m:.3} /s, tumbling Vval {} /s (window {})",
                 t.map_or("-".into(), |t| format!("{t:.3}")),
                 args.mapping.window
-            );
+            )?;
         }
     }
     Ok(())

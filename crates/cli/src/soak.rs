@@ -500,9 +500,9 @@ fn soak(args: &SoakArgs) -> anyhow::Result<()> {
     result?;
     let report = sup.report();
     if args.json {
-        println!("{}", serde_json::to_string_pretty(&report)?);
+        outln!("{}", serde_json::to_string_pretty(&report)?)?;
     } else {
-        print!("{}", table(&report));
+        out!("{}", table(&report))?;
     }
     Ok(())
 }
@@ -766,7 +766,7 @@ impl Supervisor<'_> {
             }
             if now >= next_progress {
                 next_progress += progress_ns;
-                eprintln!("{}", self.progress(now));
+                noteln!("{}", self.progress(now));
             }
             std::thread::sleep(Duration::from_millis(1));
         }

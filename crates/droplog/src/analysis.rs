@@ -8,9 +8,11 @@ use crate::columns::{
 use crate::error::{LogError, RowProblem};
 use crate::reader::{for_each_row, Flow, LogSource, ReadPlan};
 use std::path::{Path, PathBuf};
+use touchdown_severity::quote::{clip, list, quote};
 use touchdown_severity::regime::{RegimeClassifier, RegimeParams, RegimeSummary};
 use touchdown_severity::{
     noise_floor_per_s, EventReport, EventSeverity, NoiseEstimator, SampleError,
+    PLAUSIBLE_RANGE_CLEARANCES,
 };
 
 /// Clearance radii (metres): one per bearing and/or one for all, given
@@ -27,10 +29,13 @@ impl Clearances {
     /// Adds one `--clearance` argument: `METRES` or `NAME=METRES`.
     pub fn add_arg(&mut self, arg: &str) -> Result<(), String> {
         let parse = |v: &str| -> Result<f64, String> {
-            let c: f64 = v
-                .trim()
-                .parse()
-                .map_err(|_| format!("--clearance {arg}: {v:?} is not a number of metres"))?;
+            let c: f64 = v.trim().parse().map_err(|_| {
+                format!(
+                    "--clearance {}: {} is not a number of metres",
+                    clip(arg),
+                    quote(v)
+                )
+            })?;
             if c.is_finite() && c > 0.0 {
                 Ok(c)
             } else {
@@ -256,8 +261,9 @@ fn layout(src: &LogSource, opts: &AnalyzeOptions) -> Result<Layout, LogError> {
         Some(name) => {
             let i = header.find(name).ok_or_else(|| {
                 header_err(format!(
-                    "no time column named {name:?} (columns: {})",
-                    header.names.join(", ")
+                    "no time column named {} (columns: {})",
+                    quote(name),
+                    list(header.names.iter().map(String::as_str))
                 ))
             })?;
             Some((i, time_scale(&header.names[i])))
@@ -282,7 +288,7 @@ fn layout(src: &LogSource, opts: &AnalyzeOptions) -> Result<Layout, LogError> {
             return Err(header_err(format!(
                 "no bearing columns found: expected pairs <name>_x, <name>_y (optionally with _m, _mm \
                  or _um), or name them with --bearing NAME=XCOL,YCOL (columns: {})",
-                header.names.join(", ")
+                list(header.names.iter().map(String::as_str))
             )));
         }
         (b, notes)
@@ -300,8 +306,9 @@ fn layout(src: &LogSource, opts: &AnalyzeOptions) -> Result<Layout, LogError> {
     for b in &bearings {
         if b.x == b.y {
             return Err(header_err(format!(
-                "bearing {}: x and y are the same column {:?}",
-                b.name, header.names[b.x]
+                "bearing {}: x and y are the same column {}",
+                clip(&b.name),
+                quote(&header.names[b.x])
             )));
         }
         used.push((b.x, "a position column"));
@@ -310,8 +317,8 @@ fn layout(src: &LogSource, opts: &AnalyzeOptions) -> Result<Layout, LogError> {
     for (i, (c, what)) in used.iter().enumerate() {
         if let Some((_, other)) = used[..i].iter().find(|(d, _)| d == c) {
             return Err(header_err(format!(
-                "column {:?} would be both {other} and {what}",
-                header.names[*c]
+                "column {} would be both {other} and {what}",
+                quote(&header.names[*c])
             )));
         }
     }
@@ -326,7 +333,8 @@ fn layout(src: &LogSource, opts: &AnalyzeOptions) -> Result<Layout, LogError> {
             .collect();
         if same.len() > 1 {
             return Err(header_err(format!(
-                "{what}, {name:?}, is ambiguous: columns {} have that name",
+                "{what}, {}, is ambiguous: columns {} have that name",
+                quote(name),
                 same.iter()
                     .map(usize::to_string)
                     .collect::<Vec<_>>()
@@ -337,12 +345,10 @@ fn layout(src: &LogSource, opts: &AnalyzeOptions) -> Result<Layout, LogError> {
     for (name, _) in &opts.clearances.per_bearing_m {
         if !bearings.iter().any(|b| b.name.eq_ignore_ascii_case(name)) {
             return Err(LogError::Options(format!(
-                "--clearance {name}=...: the log has no bearing {name:?} (bearings: {})",
-                bearings
-                    .iter()
-                    .map(|b| b.name.as_str())
-                    .collect::<Vec<_>>()
-                    .join(", ")
+                "--clearance {}=...: the log has no bearing {} (bearings: {})",
+                clip(name),
+                quote(name),
+                list(bearings.iter().map(|b| b.name.as_str()))
             )));
         }
     }
@@ -351,8 +357,9 @@ fn layout(src: &LogSource, opts: &AnalyzeOptions) -> Result<Layout, LogError> {
         .map(|b| {
             opts.clearances.for_bearing(&b.name).ok_or_else(|| {
                 LogError::Options(format!(
-                    "no clearance for bearing {:?}: give --clearance {}=METRES or --clearance METRES",
-                    b.name, b.name
+                    "no clearance for bearing {}: give --clearance {}=METRES or --clearance METRES",
+                    quote(&b.name),
+                    clip(&b.name)
                 ))
             })
         })
@@ -360,8 +367,9 @@ fn layout(src: &LogSource, opts: &AnalyzeOptions) -> Result<Layout, LogError> {
     let amb_col = match &opts.amb_column {
         Some(name) => Some(header.find(name).ok_or_else(|| {
             header_err(format!(
-                "no AMB-state column named {name:?} (columns: {})",
-                header.names.join(", ")
+                "no AMB-state column named {} (columns: {})",
+                quote(name),
+                list(header.names.iter().map(String::as_str))
             ))
         })?),
         None => header.find("amb_on"),
@@ -868,8 +876,10 @@ pub fn analyze(
     // the event ends on rows that could not be read.
     let mut last_good_seq: Option<u64> = None;
     let mut trailing_bad = 0u64;
-    // Largest squared eccentricity (in clearance radii): no root per sample.
-    let mut max_eccentricity2 = 0.0f64;
+    // Samples beyond the plausible range (squared, in clearance radii: no
+    // root per sample): how many, the first and the farthest.
+    let plausible2 = PLAUSIBLE_RANGE_CLEARANCES * PLAUSIBLE_RANGE_CLEARANCES;
+    let mut implausible = Implausible::default();
     let inv_c2: Vec<f64> = lay.clearances.iter().map(|c| 1.0 / (c * c)).collect();
     let mut prev_lead_in_slot: Option<u64> = None;
     let skip = opts.skip_bad_rows;
@@ -1008,7 +1018,10 @@ pub fn analyze(
                 regimes[b].gaps(missing);
             }
             regimes[b].push(x, y);
-            max_eccentricity2 = max_eccentricity2.max((x * x + y * y) * inv_c2[b]);
+            let e2 = (x * x + y * y) * inv_c2[b];
+            if e2 > plausible2 {
+                implausible.add(e2, b, row.line, t);
+            }
             observer.sample(
                 t,
                 b,
@@ -1128,12 +1141,23 @@ pub fn analyze(
             first_problem.unwrap_or_default()
         ));
     }
-    let max_eccentricity = max_eccentricity2.sqrt();
-    if max_eccentricity > 5.0 {
+    if let (Some(first), Some(far)) = (implausible.first, implausible.farthest) {
+        let name = |b: usize| lay.bearings[b].name.as_str();
         warnings.push(format!(
-            "the rotor centre reaches {} clearances from the bearing centre: check the length unit \
-             (--length-unit, column suffixes) and the clearances",
-            num(max_eccentricity)
+            "{} samples put the rotor centre more than {} clearances from the bearing centre, \
+             where no rotor in its backup bearing can be (the monitor refuses such positions as a \
+             sensor fault): the first at {} (line {}, t = {} s), the farthest {} clearances at {} \
+             (line {}, t = {} s); check the length unit (--length-unit, column suffixes) and the \
+             clearances",
+            implausible.count,
+            num(PLAUSIBLE_RANGE_CLEARANCES),
+            name(first.bearing),
+            first.line,
+            num(first.t_s),
+            num(far.e2.sqrt()),
+            name(far.bearing),
+            far.line,
+            num(far.t_s),
         ));
     }
     let mut bearings = vec![];
@@ -1184,6 +1208,41 @@ pub fn analyze(
         bad_row_lines: skipped_lines,
         warnings,
     })
+}
+
+/// One sample beyond [`PLAUSIBLE_RANGE_CLEARANCES`].
+#[derive(Debug, Clone, Copy)]
+struct FarSample {
+    /// Squared distance from the bearing centre, clearances^2.
+    e2: f64,
+    bearing: usize,
+    line: u64,
+    t_s: f64,
+}
+
+/// The samples of an event beyond [`PLAUSIBLE_RANGE_CLEARANCES`], for the
+/// warning: how many, the first and the farthest.
+#[derive(Debug, Default)]
+struct Implausible {
+    count: u64,
+    first: Option<FarSample>,
+    farthest: Option<FarSample>,
+}
+
+impl Implausible {
+    fn add(&mut self, e2: f64, bearing: usize, line: u64, t_s: f64) {
+        let s = FarSample {
+            e2,
+            bearing,
+            line,
+            t_s,
+        };
+        self.count += 1;
+        self.first.get_or_insert(s);
+        if self.farthest.is_none_or(|f| e2 > f.e2) {
+            self.farthest = Some(s);
+        }
+    }
 }
 
 #[cfg(test)]

@@ -4,6 +4,7 @@ use crate::error::LogError;
 use std::fmt;
 use std::path::Path;
 use std::str::FromStr;
+use touchdown_severity::quote::{clip, list, quote};
 
 /// Unit of a length column.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -46,7 +47,7 @@ impl FromStr for LengthUnit {
     type Err = String;
     fn from_str(s: &str) -> Result<Self, String> {
         LengthUnit::from_suffix(s)
-            .ok_or_else(|| format!("unknown length unit {s:?}: use m, mm or um"))
+            .ok_or_else(|| format!("unknown length unit {}: use m, mm or um", quote(s)))
     }
 }
 
@@ -130,7 +131,7 @@ pub struct BearingSpec {
 impl FromStr for BearingSpec {
     type Err = String;
     fn from_str(s: &str) -> Result<Self, String> {
-        let bad = || format!("bearing {s:?} is not NAME=XCOL,YCOL");
+        let bad = || format!("bearing {} is not NAME=XCOL,YCOL", quote(s));
         let (name, cols) = s.split_once('=').ok_or_else(bad)?;
         let (x, y) = cols.split_once(',').ok_or_else(bad)?;
         let (name, x, y) = (name.trim(), x.trim(), y.trim());
@@ -155,7 +156,9 @@ pub fn detect_bearings(
 ) -> (Vec<BearingColumns>, Vec<String>) {
     let axis_of = |name: &str| -> Option<(String, char, LengthUnit)> {
         let (stem, unit) = split_unit(name);
-        let (base, axis) = stem.split_at(stem.len().checked_sub(2)?);
+        // (A name ending in a multi-byte character has no `_x` suffix, and
+        // must not be split inside that character.)
+        let (base, axis) = stem.split_at_checked(stem.len().checked_sub(2)?)?;
         let axis = match axis {
             "_x" | "_X" => 'x',
             "_y" | "_Y" => 'y',
@@ -185,8 +188,9 @@ pub fn detect_bearings(
                 }
             }
             None => notes.push(format!(
-                "column {:?} has no matching {base}_y column; not taken as a bearing",
-                header.names[i]
+                "column {} has no matching {}_y column; not taken as a bearing",
+                quote(&header.names[i]),
+                clip(base)
             )),
         }
     }
@@ -194,8 +198,9 @@ pub fn detect_bearings(
         if let Some((base, 'y', _)) = p {
             if !bearings.iter().any(|b| &b.name == base) {
                 notes.push(format!(
-                    "column {:?} has no matching {base}_x column; not taken as a bearing",
-                    header.names[j]
+                    "column {} has no matching {}_x column; not taken as a bearing",
+                    quote(&header.names[j]),
+                    clip(base)
                 ));
             }
         }
@@ -215,8 +220,10 @@ pub fn resolve_bearings(
             path: path.to_path_buf(),
             line: header.line,
             message: format!(
-                "bearing {bearing}: no column named {col:?} (columns: {})",
-                header.names.join(", ")
+                "bearing {}: no column named {} (columns: {})",
+                clip(bearing),
+                quote(col),
+                list(header.names.iter().map(String::as_str))
             ),
         })?;
         Ok((i, split_unit(&header.names[i]).1.unwrap_or(default_unit)))

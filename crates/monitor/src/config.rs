@@ -264,7 +264,7 @@ pub struct ChannelFile {
 }
 
 fn default_range() -> f64 {
-    3.0
+    touchdown_severity::PLAUSIBLE_RANGE_CLEARANCES
 }
 fn default_spike() -> f64 {
     0.5
@@ -418,14 +418,30 @@ impl MonitorConfig {
 
     /// Parses and checks `text` (`path` names it in errors).
     pub fn from_toml(text: &str, path: &Path) -> Result<Self, ConfigError> {
+        // Where, and the parser's message clipped: never the whole line,
+        // which may be megabytes long.
+        let at = |e: &toml::de::Error| {
+            let message = touchdown_severity::quote::clip(e.message().trim());
+            match e.span() {
+                Some(span) => {
+                    let (line, column) = touchdown_severity::quote::line_column(text, span.start);
+                    format!("line {line}, column {column}: {message}")
+                }
+                None => message,
+            }
+        };
         let de = toml::Deserializer::parse(text).map_err(|e| ConfigError::Parse {
             path: path.to_path_buf(),
-            message: e.to_string(),
+            message: at(&e),
         })?;
         let file: MonitorFile =
             serde_path_to_error::deserialize(de).map_err(|e| ConfigError::Parse {
                 path: path.to_path_buf(),
-                message: format!("{}: {}", e.path(), e.inner()),
+                message: format!(
+                    "{}: {}",
+                    touchdown_severity::quote::clip(&e.path().to_string()),
+                    at(e.inner())
+                ),
             })?;
         Self::check(file, path)
     }
@@ -468,8 +484,8 @@ impl MonitorConfig {
                     .all(|c| c.is_ascii_alphanumeric() || c == '-' || c == '_')
             {
                 return Err(bad(format!(
-                    "bearing name {:?}: 1..=16 characters of A-Z a-z 0-9 - _",
-                    b.name
+                    "bearing name {}: 1..=16 characters of A-Z a-z 0-9 - _",
+                    touchdown_severity::quote::quote(&b.name)
                 )));
             }
             if bearings.iter().any(|o: &Bearing| o.name == b.name) {

@@ -152,7 +152,7 @@ impl DropSpec {
     pub fn from_table(table: &toml::Table) -> Result<DropSpec, String> {
         let spec: DropSpec = toml::Value::Table(table.clone())
             .try_into()
-            .map_err(|e: toml::de::Error| e.message().to_string())?;
+            .map_err(|e: toml::de::Error| touchdown_severity::quote::clip(e.message()))?;
         spec.check()?;
         Ok(spec)
     }
@@ -167,6 +167,13 @@ impl DropSpec {
             }
         };
         finite("speed_rpm", self.speed_rpm)?;
+        if self.speed_rpm.abs() > crate::limits::MAX_SPEED_RPM {
+            return Err(format!(
+                "speed_rpm = {:e} rpm: faster than the {:e} rpm of any rotor",
+                self.speed_rpm,
+                crate::limits::MAX_SPEED_RPM
+            ));
+        }
         if !(self.delevitation_s >= 0.0 && self.delevitation_s.is_finite()) {
             return Err(format!(
                 "delevitation_s must be >= 0 s, got {}",
@@ -205,6 +212,26 @@ impl DropSpec {
         let j = self.delevitation_jitter_s;
         if !(j >= 0.0 && j.is_finite()) {
             return Err(format!("delevitation_jitter_s must be >= 0 s, got {j}"));
+        }
+        Ok(())
+    }
+
+    /// Checks the drop against the rig it runs on: the run's samples
+    /// ([`crate::limits::check_run_samples`]) and a Vval window that fits in
+    /// the drop (a longer one leaves no complete window: no Vval, in every
+    /// run). The message names the key.
+    pub fn check_on(&self, rig: &Rig) -> Result<(), String> {
+        self.check()?;
+        let fs = rig.fs_hz;
+        let run_s = self.delevitation_s + self.duration_s;
+        crate::limits::check_run_samples(run_s, fs, rig.backup_bearings.len())
+            .map_err(|e| format!("delevitation_s + duration_s = {e}"))?;
+        let segments = (self.duration_s * fs).floor();
+        if self.window as f64 > segments {
+            return Err(format!(
+                "window = {} samples is longer than the drop: duration_s = {} s at the rig's fs_hz = {fs} Hz is {segments} segments, so no tumbling window would be complete and no run would have a Vval",
+                self.window, self.duration_s
+            ));
         }
         Ok(())
     }

@@ -1847,11 +1847,35 @@ impl<D: DenseStepper> Simulation<D> {
                 format!("must be finite, got {}", scenario.speed_rpm),
             );
         }
+        if scenario.speed_rpm.abs() > crate::limits::MAX_SPEED_RPM {
+            return bad(
+                "speed_rpm",
+                format!(
+                    "{:e} rpm: faster than the {:e} rpm of any rotor",
+                    scenario.speed_rpm,
+                    crate::limits::MAX_SPEED_RPM
+                ),
+            );
+        }
         if !(scenario.duration_s > 0.0 && scenario.duration_s.is_finite()) {
             return bad(
                 "duration_s",
                 format!("must be > 0, got {}", scenario.duration_s),
             );
+        }
+        if fs > crate::limits::MAX_FS_HZ {
+            return bad(
+                "fs_hz",
+                format!(
+                    "{fs:e} Hz: the simulator takes at most {:e} Hz",
+                    crate::limits::MAX_FS_HZ
+                ),
+            );
+        }
+        if let Err(reason) =
+            crate::limits::check_run_samples(scenario.duration_s, fs, machine.backups.len())
+        {
+            return bad("duration_s", reason);
         }
         for (key, v) in [
             ("amb_off_s", scenario.amb_off_s),

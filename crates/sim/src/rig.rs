@@ -23,6 +23,9 @@ use std::path::{Path, PathBuf};
 
 use serde::Deserialize;
 
+use crate::limits::{count_text, drop_log_row_bytes, human_bytes, MAX_FS_HZ};
+use touchdown_severity::quote::{clip, quote};
+
 /// Why a rig file could not be used.
 #[derive(Debug, thiserror::Error)]
 pub enum RigError {
@@ -34,10 +37,10 @@ pub enum RigError {
         /// The underlying error (in the message, not repeated as a cause).
         error: std::io::Error,
     },
-    /// The text is not TOML (the parser's message, not repeated as a
-    /// source).
+    /// The text is not TOML: where and the parser's message
+    /// ([`toml_error_text`]).
     #[error("rig file is not valid TOML: {0}")]
-    Toml(toml::de::Error),
+    Toml(String),
     /// The TOML does not have the shape of a rig: a missing key, an unknown
     /// key, a wrong type. `key` is the path where it went wrong.
     #[error("{key}: {reason}")]
@@ -58,9 +61,17 @@ pub enum RigError {
     },
 }
 
-impl From<toml::de::Error> for RigError {
-    fn from(e: toml::de::Error) -> Self {
-        RigError::Toml(e)
+/// A TOML parser's error as `line L, column C: message`, bounded: the
+/// parser's own rendering repeats the whole offending line (and pads a
+/// caret under it), which for a line of 50 MB is a message of 100 MB.
+pub fn toml_error_text(text: &str, e: &toml::de::Error) -> String {
+    let message = clip(e.message().trim());
+    match e.span() {
+        Some(span) => {
+            let (line, column) = touchdown_severity::quote::line_column(text, span.start);
+            format!("line {line}, column {column}: {message}")
+        }
+        None => message,
     }
 }
 
@@ -363,13 +374,15 @@ pub struct AmbPlane {
     /// Name of the sensor plane the controller reads (may be away from the
     /// actuator: non-collocated).
     pub sensor: String,
-    /// Nominal air gap `s0`, m.
+    /// Nominal air gap `s0`, m; wider than every backup bearing's
+    /// `radial_clearance_m`, so the rotor lands there before it touches an
+    /// AMB.
     pub air_gap_m: f64,
     /// Bias current `i0`, A.
     pub bias_current_a: f64,
     /// Pole face area `A_a` of one pole, m^2.
     pub pole_area_m2: f64,
-    /// Coil turns `N` of one magnet.
+    /// Coil turns `N` of one magnet (a whole number).
     pub turns: f64,
     /// Pole half-angle `alpha` (angle between a pole and the magnet's axis), deg.
     pub pole_half_angle_deg: f64,
@@ -782,10 +795,11 @@ pub struct UnbalancePlane {
 impl Rig {
     /// Parses a rig from TOML text and validates it.
     pub fn from_toml_str(text: &str) -> Result<Rig, RigError> {
-        let de = toml::Deserializer::parse(text)?;
+        let de = toml::Deserializer::parse(text)
+            .map_err(|e| RigError::Toml(toml_error_text(text, &e)))?;
         let rig: Rig = serde_path_to_error::deserialize(de).map_err(|e| RigError::Shape {
-            key: e.path().to_string(),
-            reason: e.inner().message().to_string(),
+            key: clip(&e.path().to_string()),
+            reason: clip(e.inner().message()),
         })?;
         rig.validate()?;
         Ok(rig)
@@ -829,6 +843,19 @@ impl Rig {
     /// Refuses impossible values. The error names the key path.
     pub fn validate(&self) -> Result<(), RigError> {
         positive("fs_hz", self.fs_hz)?;
+        if self.fs_hz > MAX_FS_HZ {
+            let run_s = crate::drop::DEFAULT_DELEVITATION_S + crate::drop::DEFAULT_DROP_DURATION_S;
+            let samples = run_s * self.fs_hz;
+            return Err(RigError::invalid(
+                "fs_hz",
+                format!(
+                    "{:e} Hz: a default drop ({run_s} s) would be {} samples ({} of drop log); the simulator takes at most {MAX_FS_HZ:e} Hz",
+                    self.fs_hz,
+                    count_text(samples),
+                    human_bytes(samples * drop_log_row_bytes(self.backup_bearings.len())),
+                ),
+            ));
+        }
         for (i, g) in self.gravity_m_s2.iter().enumerate() {
             finite(&format!("gravity_m_s2[{i}]"), *g)?;
         }
@@ -840,7 +867,7 @@ impl Rig {
         non_negative("material_damping.beta_s", self.material_damping.beta_s)?;
 
         for (name, m) in &self.materials {
-            let key = format!("materials.{name}");
+            let key = format!("materials.{}", clip(name));
             positive(&format!("{key}.density_kg_m3"), m.density_kg_m3)?;
             positive(&format!("{key}.youngs_modulus_pa"), m.youngs_modulus_pa)?;
             match (m.shear_modulus_pa, m.poissons_ratio) {
@@ -908,7 +935,7 @@ impl Rig {
             if !self.materials.contains_key(&s.material) {
                 return Err(RigError::invalid(
                     format!("{key}.material"),
-                    format!("unknown material {:?}", s.material),
+                    format!("unknown material {}", quote(&s.material)),
                 ));
             }
             if i > 0 {
@@ -935,7 +962,7 @@ impl Rig {
             if !names.insert(name.to_string()) {
                 return Err(RigError::invalid(
                     key,
-                    format!("plane name {name:?} is used twice"),
+                    format!("plane name {} is used twice", quote(name)),
                 ));
             }
             Ok(())
@@ -962,13 +989,19 @@ impl Rig {
             if !self.sensors.iter().any(|s| s.name == a.sensor) {
                 return Err(RigError::invalid(
                     format!("{key}.sensor"),
-                    format!("no sensor plane named {:?}", a.sensor),
+                    format!("no sensor plane named {}", quote(&a.sensor)),
                 ));
             }
             positive(&format!("{key}.air_gap_m"), a.air_gap_m)?;
             positive(&format!("{key}.bias_current_a"), a.bias_current_a)?;
             positive(&format!("{key}.pole_area_m2"), a.pole_area_m2)?;
             positive(&format!("{key}.turns"), a.turns)?;
+            if a.turns.fract() != 0.0 {
+                return Err(RigError::invalid(
+                    format!("{key}.turns"),
+                    format!("must be a whole number of coil turns, got {}", a.turns),
+                ));
+            }
             let k = format!("{key}.pole_half_angle_deg");
             finite(&k, a.pole_half_angle_deg)?;
             if !(a.pole_half_angle_deg >= 0.0 && a.pole_half_angle_deg < 90.0) {
@@ -1117,6 +1150,22 @@ impl Rig {
                 }
             }
         }
+        // The backup bearings must catch the rotor before it touches an AMB:
+        // every air gap wider than every backup-bearing clearance (the usual
+        // rule makes the clearance half the air gap).
+        for (i, a) in self.ambs.iter().enumerate() {
+            for (j, b) in self.backup_bearings.iter().enumerate() {
+                if a.air_gap_m <= b.radial_clearance_m {
+                    return Err(RigError::invalid(
+                        format!("ambs[{i}].air_gap_m"),
+                        format!(
+                            "{} m is not wider than backup_bearings[{j}].radial_clearance_m = {} m ({}): the rotor would touch the AMB before it lands in the backup bearing",
+                            a.air_gap_m, b.radial_clearance_m, b.name
+                        ),
+                    ));
+                }
+            }
+        }
         for (i, b) in self.bearings.iter().enumerate() {
             let key = format!("bearings[{i}]");
             name_check(format!("{key}.name"), &b.name)?;
@@ -1144,6 +1193,13 @@ impl Rig {
             non_negative(&format!("{key}.magnitude_kg_m"), u.magnitude_kg_m)?;
             finite(&format!("{key}.phase_deg"), u.phase_deg)?;
         }
+        // The mesh's size, counted before a node is made.
+        crate::mesh::Mesh::of_rig(self).map_err(|e| match e {
+            e @ crate::mesh::MeshError::TooManyElements { .. } => {
+                RigError::invalid("mesh.max_element_length_m", e.to_string())
+            }
+            e => RigError::invalid("shaft", e.to_string()),
+        })?;
         Ok(())
     }
 }

@@ -200,7 +200,7 @@ pub fn run(args: &FeedArgs) -> anyhow::Result<()> {
             }
             episode.1 = episode.1.max(late);
         } else if was_late {
-            eprintln!(
+            noteln!(
                 "soak feed: late by up to {:.1} ms at slots {}..{} (t = {:.3} s)",
                 episode.1 as f64 * 1e-6,
                 episode.0,
