@@ -239,7 +239,9 @@ pub struct ChannelFile {
     /// `window_samples` samples were refused (default 0.5).
     #[serde(default = "default_bad_fraction")]
     pub bad_fraction: f64,
-    /// ... or when this many samples in a row were refused (default 20).
+    /// ... or when this many samples in a row were refused (default 20; at
+    /// most the window: a longer run would empty the window unnoticed, so
+    /// it is cut to `window_samples`).
     #[serde(default = "default_bad_run")]
     pub bad_run_samples: u32,
     /// Identical consecutive positions (within `flatline_tolerance_m`) for
@@ -574,12 +576,10 @@ impl MonitorConfig {
                 c.bad_fraction
             )));
         }
-        if c.bad_run_samples == 0 || u64::from(c.bad_run_samples) > f.window_samples {
-            return Err(bad(format!(
-                "channel.bad_run_samples = {}: must be 1..=window_samples ({}): a longer run \
-                 of refused samples would empty the window unnoticed",
-                c.bad_run_samples, f.window_samples
-            )));
+        if c.bad_run_samples == 0 {
+            return Err(bad(
+                "channel.bad_run_samples = 0: must be at least 1".to_string()
+            ));
         }
         if !(c.rate_tolerance.is_finite() && c.rate_tolerance > 0.0 && c.rate_tolerance < 0.5) {
             return Err(bad(format!(
@@ -687,6 +687,8 @@ mod tests {
             .unwrap_err()
             .to_string();
         assert!(e.contains("alert_per_s"), "{e}");
+        // A short window with the default run of refused samples is valid.
+        assert!(MonitorConfig::from_toml(&format!("window_samples = 10\n{base}"), p).is_ok());
         let e = MonitorConfig::from_toml(&base.replace("1e-3", "-1"), p)
             .unwrap_err()
             .to_string();

@@ -95,7 +95,9 @@ impl ChannelHealth {
             range_m2: range * range,
             spike_m: if spike > 0.0 { spike } else { f64::INFINITY },
             bad_max: (c.bad_fraction * window as f64).floor() as u32,
-            bad_run_max: c.bad_run_samples,
+            bad_run_max: c
+                .bad_run_samples
+                .min(u32::try_from(window).unwrap_or(u32::MAX)),
             ok_after: c.ok_after_samples,
             flat_n: c.flatline_samples,
             flat_tol_m: c.flatline_tolerance_m,
@@ -259,6 +261,15 @@ mod tests {
             ch.accepted(2000 + i, [0.0, i as f64 * 1e-7]);
         }
         assert_eq!(ch.glitch(), 0);
+    }
+
+    #[test]
+    fn a_run_longer_than_the_window_is_cut_to_it() {
+        // The default run of 20 in a window of 10 would never count.
+        let ch = ChannelHealth::new(&ChannelFile::default(), 1e-3, 10);
+        assert_eq!(ch.bad_run_max, 10);
+        let ch = ChannelHealth::new(&ChannelFile::default(), 1e-3, 1000);
+        assert_eq!(ch.bad_run_max, 20);
     }
 
     #[test]
