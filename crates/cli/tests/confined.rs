@@ -372,6 +372,7 @@ fn only_the_rig_feeds_and_commands_the_monitor() {
              [[bearing]]\nname = \"nde\"\nplane = 1\nclearance_m = 250e-6\n\
              [setpoints.vval]\ndanger_per_s = 40\n\
              [capture]\non = \"never\"\n\
+             [runtime]\nunconfined = \"refuse\"\n\
              [commands]\nsocket = {:?}\n",
             site.prefix,
             site.socket()
@@ -398,8 +399,8 @@ fn only_the_rig_feeds_and_commands_the_monitor() {
     let mut blind_args = replay_args.clone();
     blind_args.extend(["--wait-for", "0"]);
 
-    // 1. Outside the confinement the monitor refuses to start (the default
-    // runtime.unconfined = "refuse"), naming what is open.
+    // 1. Outside the confinement the monitor refuses to start (as a rig's
+    // config has it: runtime.unconfined = "refuse"), naming what is open.
     let out = run(&mut site.outside(
         mon,
         &group,

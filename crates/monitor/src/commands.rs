@@ -67,14 +67,27 @@ pub const DEFAULT_SOCKET_DIR: &str = "/run/touchdown/monitor";
 pub const QUEUE: usize = 16;
 
 /// The default socket of the monitor on service prefix `prefix`:
-/// `/run/touchdown/monitor/<prefix>.sock` (a `/` in the prefix becomes `-`).
+/// `/run/touchdown/monitor/<prefix>.sock` (a `/` in the prefix becomes `-`)
+/// on a machine with the rig's directories (the shipped tmpfiles.d entry);
+/// elsewhere (a development machine) `/tmp/touchdown-<uid>/<prefix>.sock`,
+/// in a directory the monitor makes for its user alone (0750, and checked
+/// like any other: one that another user made first is refused). Both the
+/// monitor and `touchdown monitor reset` ... find it the same way.
 pub fn default_socket(prefix: &str) -> PathBuf {
     let name: String = prefix
         .trim_end_matches('/')
         .chars()
         .map(|c| if c == '/' { '-' } else { c })
         .collect();
-    Path::new(DEFAULT_SOCKET_DIR).join(format!("{name}.sock"))
+    let rig = Path::new(DEFAULT_SOCKET_DIR);
+    let dir = if rig.is_dir() {
+        rig.to_path_buf()
+    } else {
+        // SAFETY: getuid has no preconditions.
+        let uid = unsafe { libc::getuid() };
+        std::env::temp_dir().join(format!("touchdown-{uid}"))
+    };
+    dir.join(format!("{name}.sock"))
 }
 
 /// A user or group in the config: a name or a numeric id.
@@ -806,10 +819,16 @@ mod tests {
 
     #[test]
     fn names_and_defaults() {
-        assert_eq!(
-            default_socket("rig7/a/"),
-            Path::new("/run/touchdown/monitor/rig7-a.sock")
-        );
+        // The rig's directory where the tmpfiles.d entry made it, else one
+        // of this user's own.
+        let want = if Path::new(DEFAULT_SOCKET_DIR).is_dir() {
+            PathBuf::from("/run/touchdown/monitor/rig7-a.sock")
+        } else {
+            // SAFETY: getuid has no preconditions.
+            let uid = unsafe { libc::getuid() };
+            std::env::temp_dir().join(format!("touchdown-{uid}/rig7-a.sock"))
+        };
+        assert_eq!(default_socket("rig7/a/"), want);
         let f = CommandsFile {
             socket: None,
             allowed_users: Some(vec![Id::Name("root".into()), Id::Num(4242)]),

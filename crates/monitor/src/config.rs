@@ -96,11 +96,15 @@ pub struct RuntimeFile {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Default)]
 #[serde(rename_all = "kebab-case")]
 pub enum Unconfined {
-    /// Refuse to start, naming what is open (default: fail towards
-    /// protection; a monitor anyone can feed is not one).
-    #[default]
+    /// Refuse to start, naming what is open: for a rig whose confinement
+    /// is in place (deploy/OPERATIONS.md), where an open shared state means
+    /// something is wrong.
     Refuse,
-    /// Start, and log a warning naming what is open (development, tests).
+    /// Start, and log a warning naming what is open (the default). A
+    /// monitor that refuses to start protects the rotor from nothing: the
+    /// drop it exists for is the larger hazard, so where the two disagree
+    /// it runs, and says loudly that any local user could feed it.
+    #[default]
     Warn,
 }
 
