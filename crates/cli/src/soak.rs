@@ -25,6 +25,7 @@
 //! exact across SIGKILLs) against what each monitor counted between its
 //! first and last status.
 
+mod account;
 pub(crate) mod feed;
 mod plan;
 
@@ -295,6 +296,27 @@ impl Epoch {
             self.end.unwrap_or_else(|| self.counters.get(counter::DONE)),
         ))
     }
+
+    /// The slots sent so far, as [`account::Span`].
+    fn sent_span(&self) -> Option<account::Span> {
+        let (first, end) = self.range()?;
+        Some(account::Span {
+            first,
+            end,
+            offset: self.offset,
+        })
+    }
+
+    /// The slots it may have sent: a running feed's one being sent counts
+    /// (the monitor may have it before DONE says so).
+    fn reach_span(&self) -> Option<account::Span> {
+        let s = self.sent_span()?;
+        let end = match self.end {
+            Some(end) => end,
+            None => s.end.max(self.counters.get(counter::IN_FLIGHT)),
+        };
+        Some(account::Span { end, ..s })
+    }
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
@@ -319,6 +341,34 @@ struct TripSeen {
     slot: Option<u64>,
     seq: u64,
     at_s: f64,
+    /// The trip's cause as its alert gives it.
+    bearing: u32,
+    figure: u32,
+    fault: u32,
+    value: f64,
+}
+
+impl TripSeen {
+    /// What tripped, when it was not a bearing's Vval on a sound feed: a
+    /// feed or channel fault the soak injected votes danger (fail-safe, or
+    /// whatever the fault action for a wrong time base or a sequence
+    /// storm), which protects and is not a missed or spurious trip.
+    fn protective_cause(&self) -> Option<&'static str> {
+        use touchdown_feed::{bearing_flags as bf, figure};
+        Some(if self.fault & bf::FAULT_SEQUENCE != 0 {
+            "sequence restarting again within 1 s"
+        } else if self.fault & bf::FAULT_RATE != 0 {
+            "feed rate off"
+        } else if self.fault & bf::FAULT_FEED != 0 {
+            "feed lost"
+        } else if self.fault & bf::FAULT_MASK != 0 {
+            "channel not OK"
+        } else if self.figure != figure::VVAL {
+            figure::name(self.figure)
+        } else {
+            return None;
+        })
+    }
 }
 
 struct Reset {
@@ -387,6 +437,10 @@ struct Supervisor<'a> {
     watchdog_ms: f64,
     /// A stall is over and the feed is catching up on it.
     stall_catching_up: bool,
+    /// Statuses whose last sample was the one a feed was sending (stopped
+    /// between its send and its DONE counter): placed against DONE they
+    /// would have fallen to an older feed's slots.
+    statuses_on_the_slot_being_sent: u64,
 }
 
 fn soak(args: &SoakArgs) -> anyhow::Result<()> {
@@ -488,6 +542,7 @@ fn soak(args: &SoakArgs) -> anyhow::Result<()> {
         feed_lost_slots: vec![],
         watchdog_ms: cfg.channel.watchdog_ms,
         stall_catching_up: false,
+        statuses_on_the_slot_being_sent: 0,
     };
     // SAFETY: the handler only stores to an atomic (async-signal-safe).
     unsafe {
@@ -513,13 +568,10 @@ impl Supervisor<'_> {
     }
 
     /// The slot a sequence number seen now belongs to: that of the newest
-    /// feed that sent it.
+    /// feed that sent it (or is sending it).
     fn slot_of(&self, seq: u64) -> Option<u64> {
-        self.epochs.iter().rev().find_map(|e| {
-            let (first, end) = e.range()?;
-            let slot = seq + e.offset;
-            (first..end).contains(&slot).then_some(slot)
-        })
+        let spans: Vec<_> = self.epochs.iter().filter_map(Epoch::reach_span).collect();
+        account::slot_of(&spans, seq)
     }
 
     /// The last slot any monitor reported.
@@ -819,6 +871,10 @@ impl Supervisor<'_> {
             let Some(slot) = self.slot_of(st.last_seq) else {
                 continue;
             };
+            let sent: Vec<_> = self.epochs.iter().filter_map(Epoch::sent_span).collect();
+            if account::slot_of(&sent, st.last_seq) != Some(slot) {
+                self.statuses_on_the_slot_being_sent += 1;
+            }
             let Some(li) = self.lives.iter().rposition(|l| l.pid == st.pid) else {
                 continue;
             };
@@ -898,6 +954,10 @@ impl Supervisor<'_> {
                 slot,
                 seq: a.seq,
                 at_s: now.saturating_sub(self.plan.t0_ns) as f64 * 1e-9,
+                bearing: a.bearing,
+                figure: a.figure,
+                fault: a.fault,
+                value: a.value,
             });
             let s = slot.unwrap_or_else(|| self.slot_at(now));
             self.open(OutageKind::Tripped, s);
@@ -1131,9 +1191,20 @@ impl Supervisor<'_> {
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 enum Verdict {
     Caught,
+    /// Tripped on the bearing's Vval during the drop, more than
+    /// [`CAUGHT_WITHIN`] samples before the expected trip, with samples of
+    /// that bearing refused (glitched) in the window before the trip: with
+    /// holes in a full window the monitor decides on the larger of the
+    /// exact sum and the intact segments' estimate, which may cross before
+    /// the clean samples' exact sum does. Caught, counted apart.
+    CaughtOnEstimate,
+    /// Tripped during the drop before the expected trip on a feed or
+    /// channel fault (see [`TripSeen::protective_cause`]): it protected.
+    Protective(&'static str),
     /// Tripped during the drop, more than [`CAUGHT_WITHIN`] samples before
-    /// the expected trip: relevitate came early, which protects (a
-    /// fail-safe channel fault, say); counted apart, not as missed.
+    /// the expected trip, on the bearing's Vval with no sample of it
+    /// refused in its window: not what the clean samples predict; counted
+    /// apart, not as missed.
     Early,
     Missed,
     NotScoreable(&'static str),
@@ -1194,24 +1265,58 @@ impl Supervisor<'_> {
             .iter()
             .any(|g| g.start <= hi && g.end() > lo);
         let window_end = start + self.plan.drop_samples + self.rule.window;
-        s.delay = self
+        let trip = self
             .trips
             .iter()
-            .filter_map(|t| t.slot)
-            .find(|&t| t >= start && t <= window_end)
-            .map(|t| t as i64 - c as i64);
+            .find(|t| t.slot.is_some_and(|t| t >= start && t <= window_end));
+        s.delay = trip.and_then(|t| t.slot).map(|t| t as i64 - c as i64);
         s.verdict = match reasons.first() {
             Some(OutageKind::MonitorDown) => Verdict::NotScoreable("monitor down"),
             Some(OutageKind::PublisherDown) => Verdict::NotScoreable("publisher down"),
             Some(OutageKind::FeedStalled) => Verdict::NotScoreable("feed stalled"),
             Some(OutageKind::Tripped) => Verdict::NotScoreable("still tripped"),
-            None => match s.delay {
-                Some(d) if d.unsigned_abs() <= CAUGHT_WITHIN => Verdict::Caught,
-                Some(d) if d < 0 => Verdict::Early,
+            None => match (s.delay, trip) {
+                (Some(d), _) if d.unsigned_abs() <= CAUGHT_WITHIN => Verdict::Caught,
+                (Some(d), Some(t)) if d < 0 => self.early_verdict(t),
                 _ => Verdict::Missed,
             },
         };
         Some(s)
+    }
+
+    /// The verdict on a trip before a drop's expected one.
+    fn early_verdict(&self, t: &TripSeen) -> Verdict {
+        match t.protective_cause() {
+            Some(cause) => Verdict::Protective(cause),
+            None if t.slot.is_some_and(|s| self.refused_before(s, t.bearing)) => {
+                Verdict::CaughtOnEstimate
+            }
+            None => Verdict::Early,
+        }
+    }
+
+    /// Whether samples of `bearing` were glitched (refused by its channel)
+    /// in the window that ends at `slot`.
+    fn refused_before(&self, slot: u64, bearing: u32) -> bool {
+        let from = slot.saturating_sub(self.rule.window);
+        self.plan.glitches.iter().any(|g| {
+            g.start <= slot && g.end() > from && (bearing >= 32 || g.bearings & (1 << bearing) != 0)
+        })
+    }
+
+    /// The last fault injected at or before `slot`, if within 2 s of it.
+    fn fault_before(&self, slot: u64) -> Option<serde_json::Value> {
+        let f = self.faults[..self.next_fault]
+            .iter()
+            .rev()
+            .find(|f| f.at_slot <= slot)?;
+        let fs = self.plan.fs_hz;
+        (slot - f.at_slot <= (2.0 * fs) as u64).then(|| {
+            serde_json::json!({
+                "kind": fault_name(&f.kind),
+                "at_s": f.at_slot as f64 / fs,
+            })
+        })
     }
 
     fn seq_of(&self, slot: u64) -> Option<u64> {
@@ -1233,6 +1338,8 @@ impl Supervisor<'_> {
             .count();
         let (mut received, mut missing, mut feed_losses, mut status_trips) = (0, 0, 0, 0);
         let (mut observed_sent, mut observed_received) = (0u64, 0u64);
+        let sent_spans: Vec<_> = self.epochs.iter().filter_map(Epoch::sent_span).collect();
+        let mut lives = vec![];
         for l in &self.lives {
             let (Some(a), Some(b)) = (l.first, l.last) else {
                 continue;
@@ -1241,14 +1348,23 @@ impl Supervisor<'_> {
             missing += b.missing;
             feed_losses += b.feed_losses;
             status_trips += b.trips;
-            observed_received += b.received - a.received;
-            for e in &self.epochs {
-                if let Some((first, end)) = e.range() {
-                    let from = first.max(a.slot + 1);
-                    let to = end.min(b.slot + 1);
-                    observed_sent += to.saturating_sub(from);
-                }
-            }
+            let watched = account::Watched {
+                first_slot: a.slot,
+                first_received: a.received,
+                last_slot: b.slot,
+                last_received: b.received,
+            };
+            let o = account::observed(&watched, &sent_spans);
+            observed_sent += o.sent;
+            observed_received += o.received;
+            lives.push(json!({
+                "pid": l.pid,
+                "first_status_t_s": a.slot as f64 / fs,
+                "last_status_t_s": b.slot as f64 / fs,
+                "sent": o.sent,
+                "received": o.received,
+                "lost": o.lost(),
+            }));
         }
         let upto = self.seen_slot() + 1;
         let scores: Vec<DropScore> = (0..self.plan.drops.len())
@@ -1291,28 +1407,55 @@ impl Supervisor<'_> {
                     slot >= **d && slot <= **d + self.plan.drop_samples + self.rule.window
                 })
         };
-        let (mut on_time, mut late, mut early, mut spurious) = (0, 0, 0, 0);
+        // Each trip's class; those not on time listed with their cause.
+        let mut classes: BTreeMap<&str, u64> = [
+            "on_time",
+            "late",
+            "early_on_estimate",
+            "early",
+            "protective",
+            "spurious",
+        ]
+        .into_iter()
+        .map(|c| (c, 0))
+        .collect();
+        let mut not_on_time = vec![];
         for t in &self.trips {
-            match t.slot.and_then(on_drop) {
+            let class = match t.slot.and_then(on_drop) {
                 Some((_, Some(c))) => {
                     let d = t.slot.unwrap_or(0) as i64 - *c as i64;
                     if d.unsigned_abs() <= CAUGHT_WITHIN {
-                        on_time += 1;
+                        "on_time"
                     } else if d > 0 {
-                        late += 1;
+                        "late"
                     } else {
-                        early += 1;
+                        match self.early_verdict(t) {
+                            Verdict::Protective(_) => "protective",
+                            Verdict::CaughtOnEstimate => "early_on_estimate",
+                            _ => "early",
+                        }
                     }
                 }
-                _ => spurious += 1,
+                _ if t.protective_cause().is_some() => "protective",
+                _ => "spurious",
+            };
+            *classes.entry(class).or_default() += 1;
+            if class != "on_time" {
+                not_on_time.push(json!({
+                    "class": class,
+                    "seq": t.seq,
+                    "slot": t.slot,
+                    "t_s": t.slot.map(|s| s as f64 / fs),
+                    "seen_at_s": t.at_s,
+                    "cause": t.protective_cause().unwrap_or("vval"),
+                    "bearing": (t.bearing < 32).then_some(t.bearing),
+                    "value": t.value,
+                    "fault_bits": format!("{:#x}", t.fault),
+                    "refused_samples_in_window": t.slot.is_some_and(|s| self.refused_before(s, t.bearing)),
+                    "fault_injected_before": t.slot.and_then(|s| self.fault_before(s)),
+                }));
             }
         }
-        let spurious_list: Vec<_> = self
-            .trips
-            .iter()
-            .filter(|t| t.slot.and_then(on_drop).is_none())
-            .map(|t| json!({"seq": t.seq, "slot": t.slot, "seen_at_s": t.at_s}))
-            .collect();
         let glitches: Vec<_> = self
             .plan
             .glitches
@@ -1342,10 +1485,12 @@ impl Supervisor<'_> {
                     "start_t_s": s.start as f64 / fs,
                     "expected_trip_seq": s.expected.and_then(|c| self.seq_of(c)),
                     "verdict": match s.verdict {
-                        Verdict::Caught => "caught",
-                        Verdict::Early => "early",
-                        Verdict::Missed => "missed",
-                        Verdict::NotScoreable(r) => r,
+                        Verdict::Caught => "caught".to_string(),
+                        Verdict::CaughtOnEstimate => "caught early on the intact-segment estimate".to_string(),
+                        Verdict::Protective(cause) => format!("protective: {cause}"),
+                        Verdict::Early => "early".to_string(),
+                        Verdict::Missed => "missed".to_string(),
+                        Verdict::NotScoreable(r) => r.to_string(),
                     },
                     "trip_delay_samples": s.delay,
                     "glitch_burst": s.glitched,
@@ -1381,12 +1526,16 @@ impl Supervisor<'_> {
                 "lost_outside_injected": observed_sent as i64 - observed_received as i64,
                 "sent_not_observed": sent.saturating_sub(observed_sent),
                 "feed_count_mismatches": epoch_mismatch,
+                "by_monitor": lives,
+                "statuses_on_the_slot_being_sent": self.statuses_on_the_slot_being_sent,
             },
             "drops": {
                 "total": scores.len(),
-                "scoreable": count(Verdict::Caught) + count(Verdict::Early) + count(Verdict::Missed),
+                "scoreable": scores.iter().filter(|s| !matches!(s.verdict, Verdict::NotScoreable(_))).count(),
                 "tripped_early": count(Verdict::Early),
                 "caught": count(Verdict::Caught),
+                "caught_on_estimate": count(Verdict::CaughtOnEstimate),
+                "protective": scores.iter().filter(|s| matches!(s.verdict, Verdict::Protective(_))).count(),
                 "caught_on_the_expected_sample": scores.iter().filter(|s| s.verdict == Verdict::Caught && s.delay == Some(0)).count(),
                 "missed": count(Verdict::Missed),
                 "missed_with_glitch_burst": scores.iter().filter(|s| s.verdict == Verdict::Missed && s.glitched).count(),
@@ -1396,11 +1545,13 @@ impl Supervisor<'_> {
             },
             "trips": {
                 "total": self.trips.len(),
-                "on_time": on_time,
-                "late": late,
-                "early": early,
-                "spurious": spurious,
-                "spurious_trips": spurious_list,
+                "on_time": classes["on_time"],
+                "late": classes["late"],
+                "early_on_estimate": classes["early_on_estimate"],
+                "early": classes["early"],
+                "protective": classes["protective"],
+                "spurious": classes["spurious"],
+                "not_on_time": not_on_time,
                 "monitor_status_trips": status_trips,
             },
             "faults": {
@@ -1419,12 +1570,7 @@ impl Supervisor<'_> {
                 "skipped_overlapping": f.skipped_overlapping,
                 "list": self.faults[..self.next_fault].iter().map(|f| json!({
                     "at_s": f.at_slot as f64 / fs,
-                    "kind": match f.kind {
-                        FaultKind::PublisherKill { restart_seq: true, .. } => "publisher-kill, seq restarting",
-                        FaultKind::PublisherKill { .. } => "publisher-kill, seq continuing",
-                        FaultKind::MonitorKill => "monitor-kill",
-                        FaultKind::Stall { .. } => "stall",
-                    },
+                    "kind": fault_name(&f.kind),
                 })).collect::<Vec<_>>(),
             },
             "monitor_restarts": self.monitor_restarts,
@@ -1437,6 +1583,17 @@ impl Supervisor<'_> {
             "alerts": self.alert_counts,
             "rss": rss_summary(&self.rss),
         })
+    }
+}
+
+fn fault_name(k: &FaultKind) -> &'static str {
+    match k {
+        FaultKind::PublisherKill {
+            restart_seq: true, ..
+        } => "publisher-kill, seq restarting",
+        FaultKind::PublisherKill { .. } => "publisher-kill, seq continuing",
+        FaultKind::MonitorKill => "monitor-kill",
+        FaultKind::Stall { .. } => "stall",
     }
 }
 
@@ -1553,11 +1710,13 @@ fn table(r: &serde_json::Value) -> String {
         .unwrap_or_default();
     let _ = writeln!(
         s,
-        "drops        {}: {} scoreable, caught {} ({} on the expected sample), tripped early {}, MISSED {} ({} with a glitch burst); not scoreable {}",
+        "drops        {}: {} scoreable, caught {} ({} on the expected sample), caught early on the intact-segment estimate {}, protective {}, tripped early {}, MISSED {} ({} with a glitch burst); not scoreable {}",
         d["total"],
         d["scoreable"],
         d["caught"],
         d["caught_on_the_expected_sample"],
+        d["caught_on_estimate"],
+        d["protective"],
         d["tripped_early"],
         d["missed"],
         d["missed_with_glitch_burst"],
@@ -1589,9 +1748,38 @@ fn table(r: &serde_json::Value) -> String {
     }
     let _ = writeln!(
         s,
-        "trips        {}: on time {}, late {}, early {}, spurious {}; the monitors' own count {}",
-        t["total"], t["on_time"], t["late"], t["early"], t["spurious"], t["monitor_status_trips"]
+        "trips        {}: on time {}, late {}, early on the intact-segment estimate {}, protective {}, early {}, spurious {}; the monitors' own count {}",
+        t["total"], t["on_time"], t["late"], t["early_on_estimate"], t["protective"], t["early"], t["spurious"], t["monitor_status_trips"]
     );
+    for x in t["not_on_time"].as_array().into_iter().flatten() {
+        if x["class"] == "on_time" || x["class"] == "late" {
+            continue;
+        }
+        let fault = x["fault_injected_before"]
+            .as_object()
+            .map_or(String::new(), |f| {
+                format!(
+                    "; {} injected at {:.3} s",
+                    f["kind"].as_str().unwrap_or("?"),
+                    f["at_s"].as_f64().unwrap_or(0.0)
+                )
+            });
+        let _ = writeln!(
+            s,
+            "  {:<10} at {}: {}{}{}",
+            x["class"].as_str().unwrap_or("?").replace('_', " "),
+            x["t_s"]
+                .as_f64()
+                .map_or("?".to_string(), |t| format!("{t:.4} s")),
+            x["cause"].as_str().unwrap_or("?"),
+            if x["refused_samples_in_window"] == true {
+                "; samples refused in its window"
+            } else {
+                ""
+            },
+            fault
+        );
+    }
     let _ = writeln!(
         s,
         "faults       glitch bursts {} ({} one-in-8, {} runs; {} on drops; {} samples), publisher kills {} (seq continuing {}, restarting {}), monitor kills {}, feed stalls {} ({} ms in all); {} skipped (overlapping)",

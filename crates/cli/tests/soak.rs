@@ -58,7 +58,11 @@ fn a_quarter_minute_soak_injects_every_fault_and_its_report_adds_up() {
         .sum();
     assert_eq!(u(&d["scoreable"]) + not_scoreable, u(&d["total"]), "{d}");
     assert_eq!(
-        u(&d["caught"]) + u(&d["tripped_early"]) + u(&d["missed"]),
+        u(&d["caught"])
+            + u(&d["caught_on_estimate"])
+            + u(&d["protective"])
+            + u(&d["tripped_early"])
+            + u(&d["missed"]),
         u(&d["scoreable"]),
         "{d}"
     );
@@ -73,16 +77,40 @@ fn a_quarter_minute_soak_injects_every_fault_and_its_report_adds_up() {
     assert_eq!(verdicts("caught"), u(&d["caught"]));
     assert_eq!(verdicts("missed"), u(&d["missed"]));
     assert_eq!(verdicts("early"), u(&d["tripped_early"]));
+    assert_eq!(
+        verdicts("caught early on the intact-segment estimate"),
+        u(&d["caught_on_estimate"])
+    );
+    let protective = list
+        .iter()
+        .filter(|x| x["verdict"].as_str().unwrap().starts_with("protective: "))
+        .count() as u64;
+    assert_eq!(protective, u(&d["protective"]));
     for x in list.iter().filter(|x| x["verdict"] == "caught") {
         assert!(x["trip_delay_samples"].as_i64().unwrap().abs() <= 50, "{x}");
     }
     // Trips: each is on time, late, early or spurious; the monitors count
     // no more than the alerts showed (a killed one's last status may lag).
     assert_eq!(
-        u(&t["on_time"]) + u(&t["late"]) + u(&t["early"]) + u(&t["spurious"]),
+        u(&t["on_time"])
+            + u(&t["late"])
+            + u(&t["early_on_estimate"])
+            + u(&t["protective"])
+            + u(&t["early"])
+            + u(&t["spurious"]),
         u(&t["total"]),
         "{t}"
     );
+    let not_on_time = t["not_on_time"].as_array().unwrap();
+    assert_eq!(
+        not_on_time.len() as u64 + u(&t["on_time"]),
+        u(&t["total"]),
+        "{t}"
+    );
+    // A protective trip names a feed or channel fault as its cause.
+    for x in not_on_time.iter().filter(|x| x["class"] == "protective") {
+        assert_ne!(x["cause"], "vval", "{x}");
+    }
     assert!(u(&t["monitor_status_trips"]) <= u(&t["total"]), "{t}");
     assert_eq!(u(&r["alerts"]["relevitate"]), u(&t["total"]));
     // A caught drop is a trip on time.
@@ -99,6 +127,22 @@ fn a_quarter_minute_soak_injects_every_fault_and_its_report_adds_up() {
         s["lost_outside_injected"].as_i64().unwrap(),
         u(&s["sent_while_observed"]) as i64 - u(&s["received_while_observed"]) as i64
     );
+    // A monitor cannot receive more than was sent while it watched: each
+    // monitor's figure, and their sum, add up and are not negative.
+    let by_monitor = s["by_monitor"].as_array().unwrap();
+    assert!(by_monitor.len() >= 2, "{s}");
+    let (mut sent, mut received) = (0, 0);
+    for m in by_monitor {
+        assert!(m["lost"].as_i64().unwrap() >= 0, "{m}");
+        assert_eq!(
+            m["lost"].as_i64().unwrap(),
+            u(&m["sent"]) as i64 - u(&m["received"]) as i64
+        );
+        sent += u(&m["sent"]);
+        received += u(&m["received"]);
+    }
+    assert_eq!(sent, u(&s["sent_while_observed"]));
+    assert_eq!(received, u(&s["received_while_observed"]));
     assert!(u(&s["received_by_monitor"]) >= u(&s["received_while_observed"]));
     assert!(u(&s["received_by_monitor"]) <= u(&s["sent"]));
     assert_eq!(u(&s["feed_count_mismatches"]), 0, "{s}");
