@@ -1192,8 +1192,9 @@ impl Supervisor<'_> {
 enum Verdict {
     Caught,
     /// Tripped on the bearing's Vval during the drop, more than
-    /// [`CAUGHT_WITHIN`] samples before the expected trip, with samples of
-    /// that bearing refused (glitched) in the window before the trip: with
+    /// [`CAUGHT_WITHIN`] samples but at most a window before the expected
+    /// trip, with samples of that bearing refused (glitched) in the window
+    /// before the trip: with
     /// holes in a full window the monitor decides on the larger of the
     /// exact sum and the intact segments' estimate, which may cross before
     /// the clean samples' exact sum does. Caught, counted apart.
@@ -1277,18 +1278,24 @@ impl Supervisor<'_> {
             Some(OutageKind::Tripped) => Verdict::NotScoreable("still tripped"),
             None => match (s.delay, trip) {
                 (Some(d), _) if d.unsigned_abs() <= CAUGHT_WITHIN => Verdict::Caught,
-                (Some(d), Some(t)) if d < 0 => self.early_verdict(t),
+                (Some(d), Some(t)) if d < 0 => self.early_verdict(t, d),
                 _ => Verdict::Missed,
             },
         };
         Some(s)
     }
 
-    /// The verdict on a trip before a drop's expected one.
-    fn early_verdict(&self, t: &TripSeen) -> Verdict {
+    /// The verdict on a trip `early` samples (negative) before a drop's
+    /// expected one. The intact-segment estimate counts when samples of
+    /// the tripping bearing were refused in the window before the trip and
+    /// it came at most a window early (the estimate scales the window's
+    /// intact part; it cannot see a crossing more than a window ahead).
+    fn early_verdict(&self, t: &TripSeen, early: i64) -> Verdict {
         match t.protective_cause() {
             Some(cause) => Verdict::Protective(cause),
-            None if t.slot.is_some_and(|s| self.refused_before(s, t.bearing)) => {
+            None if early.unsigned_abs() <= self.rule.window
+                && t.slot.is_some_and(|s| self.refused_before(s, t.bearing)) =>
+            {
                 Verdict::CaughtOnEstimate
             }
             None => Verdict::Early,
@@ -1429,7 +1436,7 @@ impl Supervisor<'_> {
                     } else if d > 0 {
                         "late"
                     } else {
-                        match self.early_verdict(t) {
+                        match self.early_verdict(t, d) {
                             Verdict::Protective(_) => "protective",
                             Verdict::CaughtOnEstimate => "early_on_estimate",
                             _ => "early",
@@ -1483,6 +1490,7 @@ impl Supervisor<'_> {
                 json!({
                     "drop": s.index,
                     "start_t_s": s.start as f64 / fs,
+                    "expected_trip_t_s": s.expected.map(|c| c as f64 / fs),
                     "expected_trip_seq": s.expected.and_then(|c| self.seq_of(c)),
                     "verdict": match s.verdict {
                         Verdict::Caught => "caught".to_string(),
@@ -1744,6 +1752,24 @@ fn table(r: &serde_json::Value) -> String {
             } else {
                 ""
             }
+        );
+    }
+    // The scoreable drops not caught on time, with why.
+    for x in d["list"].as_array().into_iter().flatten() {
+        let v = x["verdict"].as_str().unwrap_or("?");
+        if !(v == "early" || v.starts_with("protective") || v.starts_with("caught early")) {
+            continue;
+        }
+        let fs = r["fs_hz"].as_f64().unwrap_or(f64::NAN);
+        let n = x["trip_delay_samples"].as_i64().unwrap_or(0);
+        let _ = writeln!(
+            s,
+            "  early      drop {} at {:.3} s: expected trip {:.4} s, tripped {} samples ({:.1} ms) before it: {v}",
+            x["drop"],
+            x["start_t_s"].as_f64().unwrap_or(0.0),
+            x["expected_trip_t_s"].as_f64().unwrap_or(0.0),
+            -n,
+            -n as f64 * 1e3 / fs,
         );
     }
     let _ = writeln!(
