@@ -15,9 +15,11 @@
 //! monitor reset` once the drop is over, and samples the monitor's VmRSS.
 //!
 //! A drop is **caught** when a relevitate alert names a sample within
-//! [`CAUGHT_WITHIN`] samples of its expected trip, **tripped early** when
-//! one came during the drop before that (it protected), **missed**
-//! otherwise;
+//! [`CAUGHT_WITHIN`] samples of its expected trip; when one came during the
+//! drop before that it is **caught early, samples refused in its window**
+//! (the Vval, with samples of that bearing refused in the window),
+//! **protective** (a feed or channel fault, named by the alert's fault
+//! bits) or **tripped early** (neither); **missed** otherwise;
 //! one whose decisive window (the window before the expected trip and the
 //! 50 samples after it) met a monitor outage, a dead or stalled feed or a
 //! monitor still tripped from before is **not scoreable**. Samples are
@@ -1194,11 +1196,15 @@ enum Verdict {
     /// Tripped on the bearing's Vval during the drop, more than
     /// [`CAUGHT_WITHIN`] samples but at most a window before the expected
     /// trip, with samples of that bearing refused (glitched) in the window
-    /// before the trip: with
-    /// holes in a full window the monitor decides on the larger of the
-    /// exact sum and the intact segments' estimate, which may cross before
-    /// the clean samples' exact sum does. Caught, counted apart.
-    CaughtOnEstimate,
+    /// before the trip. The prediction runs on the clean samples; the
+    /// monitor's window has holes where it refused samples, and its figure
+    /// can cross sooner: a refused run is bridged by one segment, counted
+    /// whole while its end is in the window (so a bridge at the window's
+    /// old edge adds the path before the edge), and a full window with
+    /// holes is decided on the larger of its exact sum and its intact
+    /// segments' estimate. Both err towards tripping. Caught, counted
+    /// apart.
+    CaughtEarlyRefused,
     /// Tripped during the drop before the expected trip on a feed or
     /// channel fault (see [`TripSeen::protective_cause`]): it protected.
     Protective(&'static str),
@@ -1286,17 +1292,17 @@ impl Supervisor<'_> {
     }
 
     /// The verdict on a trip `early` samples (negative) before a drop's
-    /// expected one. The intact-segment estimate counts when samples of
-    /// the tripping bearing were refused in the window before the trip and
-    /// it came at most a window early (the estimate scales the window's
-    /// intact part; it cannot see a crossing more than a window ahead).
+    /// expected one. Refused samples explain it when samples of the
+    /// tripping bearing were refused in the window before the trip and it
+    /// came at most a window early (the holes change the window's figure
+    /// by its own path, not by more than a window's worth).
     fn early_verdict(&self, t: &TripSeen, early: i64) -> Verdict {
         match t.protective_cause() {
             Some(cause) => Verdict::Protective(cause),
             None if early.unsigned_abs() <= self.rule.window
                 && t.slot.is_some_and(|s| self.refused_before(s, t.bearing)) =>
             {
-                Verdict::CaughtOnEstimate
+                Verdict::CaughtEarlyRefused
             }
             None => Verdict::Early,
         }
@@ -1418,7 +1424,7 @@ impl Supervisor<'_> {
         let mut classes: BTreeMap<&str, u64> = [
             "on_time",
             "late",
-            "early_on_estimate",
+            "early_refused",
             "early",
             "protective",
             "spurious",
@@ -1438,7 +1444,7 @@ impl Supervisor<'_> {
                     } else {
                         match self.early_verdict(t, d) {
                             Verdict::Protective(_) => "protective",
-                            Verdict::CaughtOnEstimate => "early_on_estimate",
+                            Verdict::CaughtEarlyRefused => "early_refused",
                             _ => "early",
                         }
                     }
@@ -1494,7 +1500,7 @@ impl Supervisor<'_> {
                     "expected_trip_seq": s.expected.and_then(|c| self.seq_of(c)),
                     "verdict": match s.verdict {
                         Verdict::Caught => "caught".to_string(),
-                        Verdict::CaughtOnEstimate => "caught early on the intact-segment estimate".to_string(),
+                        Verdict::CaughtEarlyRefused => "caught early, samples refused in its window".to_string(),
                         Verdict::Protective(cause) => format!("protective: {cause}"),
                         Verdict::Early => "early".to_string(),
                         Verdict::Missed => "missed".to_string(),
@@ -1542,7 +1548,7 @@ impl Supervisor<'_> {
                 "scoreable": scores.iter().filter(|s| !matches!(s.verdict, Verdict::NotScoreable(_))).count(),
                 "tripped_early": count(Verdict::Early),
                 "caught": count(Verdict::Caught),
-                "caught_on_estimate": count(Verdict::CaughtOnEstimate),
+                "caught_early_refused": count(Verdict::CaughtEarlyRefused),
                 "protective": scores.iter().filter(|s| matches!(s.verdict, Verdict::Protective(_))).count(),
                 "caught_on_the_expected_sample": scores.iter().filter(|s| s.verdict == Verdict::Caught && s.delay == Some(0)).count(),
                 "missed": count(Verdict::Missed),
@@ -1555,7 +1561,7 @@ impl Supervisor<'_> {
                 "total": self.trips.len(),
                 "on_time": classes["on_time"],
                 "late": classes["late"],
-                "early_on_estimate": classes["early_on_estimate"],
+                "early_refused": classes["early_refused"],
                 "early": classes["early"],
                 "protective": classes["protective"],
                 "spurious": classes["spurious"],
@@ -1718,12 +1724,12 @@ fn table(r: &serde_json::Value) -> String {
         .unwrap_or_default();
     let _ = writeln!(
         s,
-        "drops        {}: {} scoreable, caught {} ({} on the expected sample), caught early on the intact-segment estimate {}, protective {}, tripped early {}, MISSED {} ({} with a glitch burst); not scoreable {}",
+        "drops        {}: {} scoreable, caught {} ({} on the expected sample), caught early, samples refused in its window {}, protective {}, tripped early {}, MISSED {} ({} with a glitch burst); not scoreable {}",
         d["total"],
         d["scoreable"],
         d["caught"],
         d["caught_on_the_expected_sample"],
-        d["caught_on_estimate"],
+        d["caught_early_refused"],
         d["protective"],
         d["tripped_early"],
         d["missed"],
@@ -1774,8 +1780,8 @@ fn table(r: &serde_json::Value) -> String {
     }
     let _ = writeln!(
         s,
-        "trips        {}: on time {}, late {}, early on the intact-segment estimate {}, protective {}, early {}, spurious {}; the monitors' own count {}",
-        t["total"], t["on_time"], t["late"], t["early_on_estimate"], t["protective"], t["early"], t["spurious"], t["monitor_status_trips"]
+        "trips        {}: on time {}, late {}, early with samples refused in the window {}, protective {}, early {}, spurious {}; the monitors' own count {}",
+        t["total"], t["on_time"], t["late"], t["early_refused"], t["protective"], t["early"], t["spurious"], t["monitor_status_trips"]
     );
     for x in t["not_on_time"].as_array().into_iter().flatten() {
         if x["class"] == "on_time" || x["class"] == "late" {

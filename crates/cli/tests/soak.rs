@@ -59,7 +59,7 @@ fn a_quarter_minute_soak_injects_every_fault_and_its_report_adds_up() {
     assert_eq!(u(&d["scoreable"]) + not_scoreable, u(&d["total"]), "{d}");
     assert_eq!(
         u(&d["caught"])
-            + u(&d["caught_on_estimate"])
+            + u(&d["caught_early_refused"])
             + u(&d["protective"])
             + u(&d["tripped_early"])
             + u(&d["missed"]),
@@ -78,8 +78,8 @@ fn a_quarter_minute_soak_injects_every_fault_and_its_report_adds_up() {
     assert_eq!(verdicts("missed"), u(&d["missed"]));
     assert_eq!(verdicts("early"), u(&d["tripped_early"]));
     assert_eq!(
-        verdicts("caught early on the intact-segment estimate"),
-        u(&d["caught_on_estimate"])
+        verdicts("caught early, samples refused in its window"),
+        u(&d["caught_early_refused"])
     );
     let protective = list
         .iter()
@@ -94,7 +94,7 @@ fn a_quarter_minute_soak_injects_every_fault_and_its_report_adds_up() {
     assert_eq!(
         u(&t["on_time"])
             + u(&t["late"])
-            + u(&t["early_on_estimate"])
+            + u(&t["early_refused"])
             + u(&t["protective"])
             + u(&t["early"])
             + u(&t["spurious"]),
