@@ -1035,29 +1035,42 @@ fn recorded_rows() -> Vec<(f64, f64, [[f64; 2]; 2], bool)> {
         .collect()
 }
 
-/// This process as the DAQ: the shipped drop, sample `seq` at time
-/// `t(seq)`, with positions changed by `alter(seq, xy)`; lossless.
+/// This process as the DAQ: the shipped drop, every row of it, sample `seq`
+/// at time `t(seq)`, with positions changed by `alter(seq, xy)`; lossless.
 fn publish_recorded(
     rig: &Rig,
     t: impl Fn(u64) -> f64,
     alter: impl Fn(u64, [[f64; 2]; 2]) -> [[f64; 2]; 2],
 ) -> u64 {
+    let rows = recorded_rows().len() as u64;
+    publish_rows(rig, rows, |k| k, t, alter)
+}
+
+/// This process as the DAQ: the first `n` rows of the shipped drop, row `k`
+/// sent as sequence number `seq(k)` at time `t(k)`, its positions changed
+/// by `alter(k, xy)`; lossless. Returns `n`.
+fn publish_rows(
+    rig: &Rig,
+    n: u64,
+    seq: impl Fn(u64) -> u64,
+    t: impl Fn(u64) -> f64,
+    alter: impl Fn(u64, [[f64; 2]; 2]) -> [[f64; 2]; 2],
+) -> u64 {
     let publisher = daq_publisher(rig);
     let rows = recorded_rows();
-    for (i, (_, speed, xy, amb)) in rows.iter().enumerate() {
-        let seq = i as u64;
-        let mut s = Sample::new(seq, t(seq), *speed, *amb, 2);
-        let xy = alter(seq, *xy);
+    for (k, (_, speed, xy, amb)) in (0..n).zip(rows.iter()) {
+        let mut s = Sample::new(seq(k), t(k), *speed, *amb, 2);
+        let xy = alter(k, *xy);
         s.xy_m[0] = xy[0];
         s.xy_m[1] = xy[1];
         // A burst of 64, then a wake-up: fast and well inside the buffer.
         publisher.send_quiet(s).expect("send");
-        if seq % 64 == 63 {
+        if k % 64 == 63 {
             publisher.wake().expect("wake");
         }
     }
     publisher.wake().expect("wake");
-    rows.len() as u64
+    n
 }
 
 /// The shipped configuration's setpoints (configs/monitor.toml).
@@ -1307,20 +1320,13 @@ fn a_sequence_storm_is_one_fault_not_a_flood_and_trips() {
     let mut ctl = rig.controller();
     // Two counters through one publisher (a DAQ with two acquisition
     // threads): the sequence goes back on every other sample.
-    let publisher = daq_publisher(&rig);
-    let rows = recorded_rows();
-    for k in 0..20_000u64 {
-        let seq = if k % 2 == 0 { 1_000_000 + k } else { k };
-        let (_, speed, xy, amb) = rows[k as usize];
-        let mut s = Sample::new(seq, k as f64 / FS, speed, amb, 2);
-        s.xy_m[0] = xy[0];
-        s.xy_m[1] = xy[1];
-        publisher.send_quiet(s).expect("send");
-        if k % 64 == 63 {
-            publisher.wake().expect("wake");
-        }
-    }
-    publisher.wake().expect("wake");
+    publish_rows(
+        &rig,
+        20_000,
+        |k| if k % 2 == 0 { 1_000_000 + k } else { k },
+        |k| k as f64 / FS,
+        |_, xy| xy,
+    );
     let st = rig.wait_status(|s| s.received == 20_000, Duration::from_secs(10));
     ctl.until(Duration::from_millis(300), |_| false);
     assert!(st.sequence_restarts >= 9_000, "{}", st.sequence_restarts);
