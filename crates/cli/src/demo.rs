@@ -279,6 +279,7 @@ fn demo(args: &DemoArgs) -> anyhow::Result<()> {
             listen: args.listen,
             monitors: monitors.clone(),
             token_file: out.join("view.token"),
+            allowed_hosts: Vec::new(),
         })?;
         crate::view::announce(&view, &monitors)?;
         errln!(

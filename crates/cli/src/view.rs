@@ -31,6 +31,12 @@ pub struct ViewArgs {
     /// current folder.
     #[arg(long, value_name = "FILE")]
     pub token_file: Option<PathBuf>,
+    /// A DNS name the page may be opened by (repeatable). IP addresses,
+    /// localhost and this machine's host name always work; any other name
+    /// in a request's Host header is refused (421), so a page of another
+    /// site cannot reach the view through DNS rebinding.
+    #[arg(long, value_name = "NAME")]
+    pub allow_host: Vec<String>,
 }
 
 static STOP: AtomicBool = AtomicBool::new(false);
@@ -109,6 +115,15 @@ pub fn announce(view: &View, monitors: &[MonitorSpec]) -> anyhow::Result<()> {
 pub fn run(args: &ViewArgs) -> Result<(), Failure> {
     touchdown_feed::quiet_iceoryx2_logs();
     let monitors = monitors(&args.config, &args.prefix)?;
+    for name in &args.allow_host {
+        if name.is_empty() || name.contains([':', '/', ' ', '[', ']']) {
+            return Err(anyhow!(
+                "--allow-host {name:?}: give a DNS name without scheme or port \
+                 (e.g. rig-view.plant.local)"
+            )
+            .into());
+        }
+    }
     let token_file = args
         .token_file
         .clone()
@@ -117,6 +132,7 @@ pub fn run(args: &ViewArgs) -> Result<(), Failure> {
         listen: args.listen,
         monitors: monitors.clone(),
         token_file,
+        allowed_hosts: args.allow_host.clone(),
     })
     .map_err(|e| Failure {
         status: 1,

@@ -30,9 +30,12 @@ fn http(
     let mut s = TcpStream::connect(addr).expect("connect to the view");
     s.set_read_timeout(Some(Duration::from_secs(10))).unwrap();
     let mut req = format!(
-        "{method} {path} HTTP/1.1\r\nhost: {addr}\r\nconnection: close\r\ncontent-length: {}\r\n",
+        "{method} {path} HTTP/1.1\r\nconnection: close\r\ncontent-length: {}\r\n",
         body.len()
     );
+    if !headers.iter().any(|(k, _)| k.eq_ignore_ascii_case("host")) {
+        req += &format!("host: {addr}\r\n");
+    }
     for (k, v) in headers {
         req += &format!("{k}: {v}\r\n");
     }
@@ -81,6 +84,14 @@ fn a_taken_port_and_a_bad_config_are_refused_with_their_names() {
     assert_eq!(out.status.code(), Some(2));
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(err.contains("/nonexistent/monitor.toml"), "{err}");
+
+    let out = Command::new(BIN)
+        .args(["view", "--allow-host", "http://rig:8080"])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("--allow-host \"http://rig:8080\""), "{err}");
 }
 
 #[test]
@@ -194,6 +205,26 @@ fn the_state_is_the_monitors_and_commands_need_the_token() {
     );
     assert_eq!(code, 200, "{body}");
     assert!(body.contains("accepted reset pid"), "{body}");
+    // DNS rebinding: a name the view does not know is refused, on every
+    // route; localhost and the address itself pass.
+    let port = addr.rsplit_once(':').unwrap().1;
+    for path in ["/api/state", "/", "/api/events"] {
+        let (code, body) = http(&addr, "GET", path, &[("host", "evil.example")], "");
+        assert_eq!(code, 421, "{path}: {body}");
+        assert!(body.contains("--allow-host"), "{body}");
+    }
+    let evil = format!("evil.example:{port}");
+    let (code, _) = http(
+        &addr,
+        "POST",
+        "/api/command",
+        &[json, ("x-touchdown-token", &token), ("host", &evil)],
+        cmd,
+    );
+    assert_eq!(code, 421);
+    let local = format!("localhost:{port}");
+    let (code, body) = http(&addr, "GET", "/api/state", &[("host", &local)], "");
+    assert_eq!(code, 200, "{body}");
     // A capture of no trip is not served.
     let (code, _) = http(&addr, "GET", "/captures/0/..%2Fmonitor.toml", &[], "");
     assert_eq!(code, 404);

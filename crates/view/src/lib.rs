@@ -45,6 +45,7 @@
 
 #![warn(missing_docs)]
 
+pub mod host;
 pub mod server;
 pub mod source;
 pub mod token;
@@ -192,6 +193,9 @@ pub struct ViewOptions {
     pub monitors: Vec<MonitorSpec>,
     /// Where the command token is written (mode 0600).
     pub token_file: PathBuf,
+    /// Names besides IP literals, `localhost` and this machine's host name
+    /// that a request may give as its `Host` (see [`host`]).
+    pub allowed_hosts: Vec<String>,
 }
 
 /// A running view: its sources' threads and the HTTP server's.
@@ -255,6 +259,7 @@ impl View {
             monitors: opts.monitors.clone(),
             snapshots: sources.iter().map(|s| s.subscribe()).collect(),
             token: token.to_string(),
+            hosts: host::AllowedHosts::new(&opts.allowed_hosts),
         };
         match server::Server::start(opts.listen, hub) {
             Ok(server) => Ok((server, sources)),

@@ -7,11 +7,18 @@
 //! | `GET /api/events` | Server-Sent Events: `frame` (~40/s per monitor), `alerts`, `transient` |
 //! | `POST /api/command` | `{"monitor": i, "command": "reset"}` with the token header |
 //! | `GET /captures/{monitor}/{file}` | a drop log the monitor captured at the last trip |
+//!
+//! Every route first checks the request's `Host` header
+//! ([`AllowedHosts`](crate::host::AllowedHosts)): a name the view does not
+//! know gets `421 Misdirected Request`, so a page of another site cannot
+//! read or command the view through DNS rebinding.
 
+use crate::host::AllowedHosts;
 use crate::source::Snapshot;
 use crate::{token, MonitorSpec, ViewError};
-use axum::extract::{Path, State};
+use axum::extract::{Path, Request, State};
 use axum::http::{header, HeaderMap, StatusCode};
+use axum::middleware::{self, Next};
 use axum::response::sse::{Event, KeepAlive, Sse};
 use axum::response::{IntoResponse, Response};
 use axum::routing::{get, post};
@@ -33,6 +40,8 @@ pub struct Hub {
     pub snapshots: Vec<watch::Receiver<Arc<Snapshot>>>,
     /// The command token a request must carry to send a command.
     pub token: String,
+    /// The `Host` names a request may give.
+    pub hosts: AllowedHosts,
 }
 
 struct App {
@@ -175,7 +184,30 @@ fn router(app: Arc<App>) -> Router {
         .route("/api/events", get(events))
         .route("/api/command", post(command))
         .route("/captures/{monitor}/{file}", get(capture))
+        .layer(middleware::from_fn_with_state(app.clone(), check_host))
         .with_state(app)
+}
+
+/// Answers only requests whose `Host` the view knows (DNS rebinding).
+async fn check_host(State(app): State<Arc<App>>, req: Request, next: Next) -> Response {
+    let host = req
+        .headers()
+        .get(header::HOST)
+        .and_then(|v| v.to_str().ok());
+    match host {
+        Some(h) if app.hub.hosts.allows(h) => next.run(req).await,
+        Some(h) => refuse(
+            StatusCode::MISDIRECTED_REQUEST,
+            format!(
+                "host {h:?} is not this view's: open it by its IP address, as localhost, \
+                 or by a name given with `touchdown view --allow-host NAME`"
+            ),
+        ),
+        None => refuse(
+            StatusCode::BAD_REQUEST,
+            "the request has no Host header".into(),
+        ),
+    }
 }
 
 fn asset(content_type: &'static str, body: &'static str) -> Response {
