@@ -28,8 +28,8 @@
 //! contacts' Jacobian from [`OdeSystem::stiff_jacobian`].
 
 use super::{
-    check_step_limit, check_tolerances, DenseStepper, InitialStep, IntegratorError, Landing,
-    OdeSystem, StepStats, Tolerances,
+    check_step_limit, check_tolerances, step_after_accept, Attempts, DenseStepper, InitialStep,
+    IntegratorError, Landing, OdeSystem, StepStats, Tolerances,
 };
 
 // Dormand-Prince 5(4) coefficients (Hairer, Norsett & Wanner 1993, table II.5.2).
@@ -201,13 +201,9 @@ impl DenseStepper for Dopri5 {
             let y = self.y.clone();
             self.restart(system, self.t, &y);
         }
-        let mut rejected_last = false;
-        let mut attempts = 0u64;
+        let mut attempts = Attempts::new(self.max_steps);
         loop {
-            attempts += 1;
-            if attempts > self.max_steps {
-                return Err(IntegratorError::TooManySteps(self.max_steps));
-            }
+            attempts.next()?;
             let Some(Landing { h, last }) = Landing::of(self.t, t_max, self.h, self.h_max)? else {
                 return Ok(self.t);
             };
@@ -269,22 +265,14 @@ impl DenseStepper for Dopri5 {
             if !finite || !err.is_finite() {
                 // Retry with a much smaller step; a state that is infinite
                 // at every step size is reported.
-                self.stats.rejected += 1;
-                self.h = h * 0.1;
-                if self.h <= 8.0 * f64::EPSILON * self.t.abs().max(1e-300) {
-                    return Err(IntegratorError::NotFinite { t: self.t });
-                }
-                rejected_last = true;
+                self.h = attempts.retry_not_finite(&mut self.stats, self.t, h)?;
                 continue;
             }
             let fac11 = err.powf(EXPO1);
             if err <= 1.0 {
                 // Accept: the PI controller picks the next step.
                 let fac = (fac11 / self.err_old.powf(BETA) / 0.9).clamp(0.1, 5.0);
-                let mut h_next = h / fac;
-                if rejected_last {
-                    h_next = h_next.min(h);
-                }
+                let h_next = attempts.limit_growth(h / fac, h);
                 self.err_old = err.max(1e-4);
                 // Dense output coefficients for [t, t_new].
                 for i in 0..n {
@@ -306,16 +294,12 @@ impl DenseStepper for Dopri5 {
                 std::mem::swap(&mut self.y, &mut self.y_new);
                 self.t_old = t;
                 self.t = t_new;
-                // Keep the step the controller chose even when this step
-                // was shortened to land on t_max.
-                self.h = if last { h_next.max(self.h) } else { h_next };
-                self.h = self.h.min(self.h_max);
+                self.h = step_after_accept(last, h_next, self.h, self.h_max);
                 self.stats.accepted += 1;
                 return Ok(self.t);
             }
-            self.stats.rejected += 1;
+            attempts.reject(&mut self.stats);
             self.h = h / (fac11 / 0.9).min(5.0);
-            rejected_last = true;
         }
     }
 

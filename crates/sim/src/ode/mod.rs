@@ -3,9 +3,11 @@
 //! `dopri5.rs`), the Rosenbrock-W method ROS34PW2 for the stiff drop
 //! ([`RosenbrockW`], `ros34pw2.rs`, with the low-rank Jacobian [`LowRank`]
 //! of `low_rank.rs`), and the [`Stepper`] that runs the first while the
-//! system is not stiff and the second once it is (`auto.rs`). The starting
-//! step and the landing of a step on a requested time are shared
-//! (`step_control.rs`); each method keeps its own error controller.
+//! system is not stiff and the second once it is (`auto.rs`). The step
+//! control is shared (`step_control.rs`): the starting step, the landing
+//! of a step on a requested time, the attempt limit, the retry after a
+//! non-finite state, no growth after a rejection, and the step kept after a
+//! landing; only the error controller's formula is each method's own.
 //!
 //! # The API
 //!
@@ -43,4 +45,4 @@ pub use dopri5::Dopri5;
 pub use low_rank::LowRank;
 pub use ros34pw2::{JacobianKind, RosenbrockW, DEFAULT_JACOBIAN_REUSE_STEPS};
 pub use sampler::Sampler;
-use step_control::{InitialStep, Landing};
+use step_control::{step_after_accept, Attempts, InitialStep, Landing};

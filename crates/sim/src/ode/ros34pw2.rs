@@ -67,8 +67,8 @@
 //! stability depends on it).
 
 use super::{
-    check_step_limit, check_tolerances, DenseStepper, InitialStep, IntegratorError, Landing,
-    LowRank, OdeSystem, StepStats, Tolerances,
+    check_step_limit, check_tolerances, step_after_accept, Attempts, DenseStepper, InitialStep,
+    IntegratorError, Landing, LowRank, OdeSystem, StepStats, Tolerances,
 };
 
 /// ROS34PW2's `gamma` (Rang & Angermann 2005, table 4.1).
@@ -804,13 +804,9 @@ impl DenseStepper for RosenbrockW {
         if self.steps_since_jacobian >= self.jacobian_reuse_steps.max(1) {
             self.jac_fresh = false;
         }
-        let mut rejected_last = false;
-        let mut attempts = 0u64;
+        let mut attempts = Attempts::new(self.max_steps);
         loop {
-            attempts += 1;
-            if attempts > self.max_steps {
-                return Err(IntegratorError::TooManySteps(self.max_steps));
-            }
+            attempts.next()?;
             let Some(Landing { h, last }) = Landing::of(self.t, t_max, self.h, self.h_max)? else {
                 return Ok(self.t);
             };
@@ -820,18 +816,12 @@ impl DenseStepper for RosenbrockW {
             let Some(err) = self.attempt(system, h) else {
                 // Singular iteration matrix: a smaller step moves 1/(h gamma)
                 // away from A's spectrum.
-                self.stats.rejected += 1;
+                attempts.reject(&mut self.stats);
                 self.h = 0.5 * h;
-                rejected_last = true;
                 continue;
             };
             if !err.is_finite() {
-                self.stats.rejected += 1;
-                self.h = h * 0.1;
-                if self.h <= 8.0 * f64::EPSILON * self.t.abs().max(1e-300) {
-                    return Err(IntegratorError::NotFinite { t: self.t });
-                }
-                rejected_last = true;
+                self.h = attempts.retry_not_finite(&mut self.stats, self.t, h)?;
                 if self.steps_since_jacobian > 0 {
                     self.jac_fresh = false;
                 }
@@ -840,20 +830,15 @@ impl DenseStepper for RosenbrockW {
             if err <= 1.0 {
                 let fac = (0.9 * err.max(1e-10).powf(-0.7 / K) * self.err_old.powf(0.4 / K))
                     .clamp(0.2, 5.0);
-                let mut h_next = h * fac;
-                if rejected_last {
-                    h_next = h_next.min(h);
-                }
+                let h_next = attempts.limit_growth(h * fac, h);
                 self.err_old = err.max(1e-4);
                 let t_new = if last { t_max } else { self.t + h };
                 self.accept(system, t_new);
-                self.h = if last { h_next.max(self.h) } else { h_next };
-                self.h = self.h.min(self.h_max);
+                self.h = step_after_accept(last, h_next, self.h, self.h_max);
                 return Ok(self.t);
             }
-            self.stats.rejected += 1;
+            attempts.reject(&mut self.stats);
             self.h = h * (0.9 * err.powf(-1.0 / K)).clamp(0.2, 1.0);
-            rejected_last = true;
             if self.steps_since_jacobian > 0 {
                 // An approximation from an earlier state: rebuild it here.
                 self.jac_fresh = false;

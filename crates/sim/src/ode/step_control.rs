@@ -92,3 +92,77 @@ impl Landing {
         Ok(Some(Landing { h, last }))
     }
 }
+
+/// The bookkeeping of one call to a method's `step`: the attempts made
+/// (at most `max_steps`), whether the last attempt was rejected (after a
+/// rejection the next step may not grow: Hairer, Norsett & Wanner 1993,
+/// sec. II.4), and the rejected-step count. The error controllers
+/// themselves differ by method (each method's file gives its own).
+pub(crate) struct Attempts {
+    made: u64,
+    max: u64,
+    rejected_last: bool,
+}
+
+impl Attempts {
+    /// No attempt made yet, at most `max` of them.
+    pub fn new(max: u64) -> Self {
+        Attempts {
+            made: 0,
+            max,
+            rejected_last: false,
+        }
+    }
+
+    /// Counts one more attempt; an error past the limit.
+    pub fn next(&mut self) -> Result<(), IntegratorError> {
+        self.made += 1;
+        if self.made > self.max {
+            return Err(IntegratorError::TooManySteps(self.max));
+        }
+        Ok(())
+    }
+
+    /// Records a rejected attempt.
+    pub fn reject(&mut self, stats: &mut StepStats) {
+        stats.rejected += 1;
+        self.rejected_last = true;
+    }
+
+    /// The retry after an attempt of size `h` from `t` that gave a state or
+    /// error that is not finite: a rejection and a tenth of the step; an
+    /// error when that step is below the resolution of `t` (the state is
+    /// infinite at every step size).
+    pub fn retry_not_finite(
+        &mut self,
+        stats: &mut StepStats,
+        t: f64,
+        h: f64,
+    ) -> Result<f64, IntegratorError> {
+        self.reject(stats);
+        let h = h * 0.1;
+        if h <= 8.0 * f64::EPSILON * t.abs().max(1e-300) {
+            return Err(IntegratorError::NotFinite { t });
+        }
+        Ok(h)
+    }
+
+    /// The controller's proposal `h_next` after an accepted step of size
+    /// `h`: not larger than `h` when the attempt before was rejected.
+    pub fn limit_growth(&self, h_next: f64, h: f64) -> f64 {
+        if self.rejected_last {
+            h_next.min(h)
+        } else {
+            h_next
+        }
+    }
+}
+
+/// The step size kept after an accepted step: the controller's `h_next`,
+/// except that a step shortened to land on `t_max` (`last`) keeps the
+/// larger of it and the step size before (`h_before`), so that landing on
+/// an output time does not shrink the steps after it; at most `h_max`.
+pub(crate) fn step_after_accept(last: bool, h_next: f64, h_before: f64, h_max: f64) -> f64 {
+    let h = if last { h_next.max(h_before) } else { h_next };
+    h.min(h_max)
+}
