@@ -91,6 +91,7 @@ mod harmonic;
 mod layout;
 mod rhs;
 mod scenario;
+mod spin;
 mod stiff;
 mod tolerances;
 

@@ -1,6 +1,6 @@
 //! The right-hand side `y' = f(t, y)` of the machine (see the module docs of
 //! [`crate::Machine`]): the modal rotor, AMB loops, spin, drive and drag, and
-//! the backup-bearing contacts.
+//! the backup-bearing contacts (the spin's torques: `spin.rs`).
 
 use crate::amb::AmbAxis;
 use crate::bearing::{ContactForces, ContactKinematics};
@@ -26,11 +26,6 @@ impl Machine {
         self.circulatory
             .as_ref()
             .map_or(0.0, |n| n[i * self.layout.modes + j])
-    }
-
-    /// The drag torque at `w`, N*m.
-    pub(super) fn drag_torque(&self, w: f64) -> f64 {
-        self.drag.c1_n_m_s * w + self.drag.c2_n_m_s2 * w * w.abs()
     }
 }
 
@@ -126,27 +121,8 @@ impl OdeSystem for Machine {
         // Spin.
         let w = y[l.spin()];
         let phi = y[l.angle()];
-        let (torque, dxw) = if self.drive_on {
-            let ew = self.speed_set - w;
-            let u = self.drive.speed_kp_n_m_s * ew + y[l.drive_integral()];
-            let tmax = self.drive.torque_limit_n_m;
-            let winding = (u > tmax && ew > 0.0) || (u < -tmax && ew < 0.0);
-            (
-                u.clamp(-tmax, tmax),
-                if winding {
-                    0.0
-                } else {
-                    self.drive.speed_ki_n_m * ew
-                },
-            )
-        } else {
-            (0.0, 0.0)
-        };
-        let brake = if self.brake_on {
-            self.brake.torque_on_rotor(t, w)
-        } else {
-            0.0
-        };
+        let (torque, dxw) = self.drive_torque(w, y[l.drive_integral()]);
+        let brake = self.brake_torque(t, w);
         let dw = (torque - self.drag_torque(w) + contact_torque + brake) / self.polar_inertia;
         dy[l.spin()] = dw;
         dy[l.angle()] = w;
