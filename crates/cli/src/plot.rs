@@ -1,12 +1,22 @@
-//! `touchdown plot orbit|vval`: figures of a drop log.
+//! `touchdown plot orbit|vval|drop`: figures of a drop log.
+//!
+//! The instants a log records are marked on its figures: delevitation and
+//! re-levitation where the AMB-state column (`amb_on`) goes from 1 to 0 and
+//! from 0 to 1, and, on a monitor's capture (`drop-seq<N>-<bearing>-<level>`,
+//! with a `seq` column), the trip on the row of sample `N`.
 
 use crate::logargs::{LogArgs, LogColumnsArgs};
 use crate::Failure;
+use anyhow::anyhow;
 use clap::{Args, Subcommand, ValueEnum};
-use std::path::PathBuf;
-use touchdown_droplog::{analyze, SampleObserver};
+use std::path::{Path, PathBuf};
+use touchdown_droplog::SampleObserver;
+use touchdown_droplog::{analyze, for_each_row, AnalyzeOptions, Flow, LogSource, ReadPlan};
 use touchdown_plot::decimate::{PeakDecimator, StrideDecimator};
-use touchdown_plot::{OrbitTrace, OrbitUnits, TumblingWindow, VvalTrace};
+use touchdown_plot::{
+    DropEvent, DropEventKind, DropTrace, OrbitOptions, OrbitTrace, OrbitUnits, TumblingWindow,
+    VvalTrace,
+};
 
 /// Points kept per bearing and trace, however long the log.
 const MAX_POINTS: usize = 200_000;
@@ -17,6 +27,25 @@ pub enum PlotCommand {
     Orbit(OrbitArgs),
     /// Sliding Vval over time per bearing, with the tumbling windows.
     Vval(VvalArgs),
+    /// Contact force, inner-race speed and rotor speed over time per
+    /// bearing, from a simulated drop's log (`<bearing>_normal_force_n`,
+    /// `<bearing>_race_speed_rpm`, `speed_rpm`).
+    Drop(DropArgs),
+}
+
+#[derive(Args, Debug)]
+pub struct DropArgs {
+    /// The drop log (`touchdown simulate --out`; CSV, .csv.gz, .csv.zst,
+    /// .parquet, ...): `t`, `speed_rpm`, the bearings' `<name>_x`,
+    /// `<name>_y`, `<name>_normal_force_n`, `<name>_race_speed_rpm`, and
+    /// `amb_on`.
+    pub log: PathBuf,
+    /// Output file, .png or .svg.
+    #[arg(long, value_name = "FILE")]
+    pub out: PathBuf,
+    /// Figure title (default: the log's file name).
+    #[arg(long)]
+    pub title: Option<String>,
 }
 
 #[derive(Args, Debug)]
@@ -102,16 +131,204 @@ fn title(given: &Option<String>, log: &std::path::Path, what: &str) -> String {
     })
 }
 
+/// The capture of a monitor's trip: the sample's sequence number, the
+/// bearing and the level, from the capture's name
+/// (`drop-seq16102-bb_right-danger.csv`, `-2` ... added to a name in use).
+fn capture_trip(log: &Path) -> Option<(u64, String, String)> {
+    let name = log.file_name()?.to_str()?;
+    let rest = name.strip_prefix("drop-seq")?;
+    let digits = rest.chars().take_while(char::is_ascii_digit).count();
+    let seq = rest[..digits].parse().ok()?;
+    let rest = rest[digits..].strip_prefix('-')?;
+    let stem = rest.split_once('.').map_or(rest, |(s, _)| s);
+    // A trailing `-2` keeps a name unique; it is not part of the level.
+    let stem = match stem.rsplit_once('-') {
+        Some((head, n)) if !n.is_empty() && n.chars().all(|c| c.is_ascii_digit()) => head,
+        _ => stem,
+    };
+    let (bearing, level) = stem.rsplit_once('-')?;
+    Some((seq, bearing.to_string(), level.to_string()))
+}
+
+/// A bearing's drop-plot samples while they stream past, decimated:
+/// (t s, rotor rpm, normal force N, inner-race rpm).
+pub(crate) type DropPoints = StrideDecimator<(f64, f64, f64, f64)>;
+
+/// The drop-plot traces of the bearings `names` from their samples; rows
+/// with a value that is not a number are left out.
+pub(crate) fn drop_traces<'a>(
+    names: impl Iterator<Item = &'a str>,
+    points: Vec<DropPoints>,
+) -> Vec<DropTrace> {
+    names
+        .zip(points)
+        .map(|(name, d)| {
+            let pts: Vec<(f64, f64, f64, f64)> = d
+                .into_vec()
+                .into_iter()
+                .filter(|p| p.1.is_finite() && p.2.is_finite() && p.3.is_finite())
+                .collect();
+            DropTrace {
+                bearing: name.to_string(),
+                t_s: pts.iter().map(|p| p.0).collect(),
+                rotor_speed_rpm: pts.iter().map(|p| p.1).collect(),
+                normal_force_n: pts.iter().map(|p| p.2).collect(),
+                race_speed_rpm: pts.iter().map(|p| p.3).collect(),
+            }
+        })
+        .collect()
+}
+
+/// What a second pass over a log gives the figures: its instants, and the
+/// time series of `plot drop` (decimated).
+#[derive(Default)]
+struct LogExtras {
+    events: Vec<DropEvent>,
+    /// Per bearing, for `plot drop`.
+    drop: Vec<DropPoints>,
+}
+
+/// Reads `log` once more for the instants it records (see the module
+/// documentation) and, with `drop`, each bearing's normal force and
+/// inner-race speed and the rotor speed. A log on standard input cannot be
+/// read twice: no instants.
+fn log_extras(log: &Path, opts: &AnalyzeOptions, drop: bool) -> Result<LogExtras, Failure> {
+    let mut extras = LogExtras::default();
+    if log == Path::new("-") {
+        return Ok(extras);
+    }
+    let src = LogSource::open(log, opts.delimiter)?;
+    let mut opts = opts.clone();
+    if opts.clearances.all_m.is_none() {
+        // The mapping's checks want a clearance; nothing here uses it.
+        opts.clearances.all_m = Some(1.0);
+    }
+    let lay = touchdown_droplog::layout(&src, &opts)?;
+    let header = src.header.clone();
+    let mut columns = Vec::new();
+    let mut lenient = Vec::new();
+    let mut slot = |c: Option<usize>, soft: bool| {
+        c.map(|c| {
+            columns.push(c);
+            if soft {
+                lenient.push(c);
+            }
+            columns.len() - 1
+        })
+    };
+    let t_slot = slot(lay.t_col.map(|(c, _)| c), false);
+    let t_scale = lay.t_col.map_or(1.0, |(_, k)| k);
+    let amb_slot = slot(lay.amb_col, true);
+    let trip = capture_trip(log);
+    let seq_slot = slot(trip.as_ref().and_then(|_| header.find("seq")), true);
+    let mut drop_slots = Vec::new();
+    if drop {
+        let speed = lay.speed_col.ok_or_else(|| {
+            anyhow!(
+                "{}: plot drop needs the rotor speed (a speed_rpm column)",
+                log.display()
+            )
+        })?;
+        let speed_slot = slot(Some(speed), true);
+        for b in &lay.bearings {
+            let find = |what: &str| {
+                let name = format!("{}_{what}", b.name);
+                header.find(&name).ok_or_else(|| {
+                    anyhow!(
+                        "{}: plot drop needs the column {name} (touchdown simulate --out writes it)",
+                        log.display()
+                    )
+                })
+            };
+            let force = slot(Some(find("normal_force_n")?), true);
+            let race = slot(Some(find("race_speed_rpm")?), true);
+            drop_slots.push((speed_slot, force, race));
+            extras.drop.push(StrideDecimator::new(MAX_POINTS));
+        }
+    }
+    let (Some(t_slot), true) = (t_slot, amb_slot.is_some() || seq_slot.is_some() || drop) else {
+        return Ok(extras);
+    };
+    let plan = ReadPlan::with_lenient(&header, src.delimiter, &columns, &lenient);
+    let mut amb_prev: Option<bool> = None;
+    for_each_row(src, &plan, 0, |row| {
+        let Ok(v) = row.values else {
+            return Ok(Flow::Continue);
+        };
+        let t = v[t_slot] * t_scale;
+        if let Some(k) = amb_slot {
+            let a = v[k];
+            if a.is_finite() {
+                let on = a >= 0.5;
+                match amb_prev {
+                    Some(true) if !on => extras.events.push(DropEvent {
+                        kind: DropEventKind::Delevitation,
+                        t_s: t,
+                        detail: String::new(),
+                    }),
+                    Some(false) if on => extras.events.push(DropEvent {
+                        kind: DropEventKind::Relevitation,
+                        t_s: t,
+                        detail: String::new(),
+                    }),
+                    _ => {}
+                }
+                amb_prev = Some(on);
+            }
+        }
+        if let (Some(k), Some((seq, bearing, level))) = (seq_slot, &trip) {
+            if v[k] == *seq as f64 {
+                extras.events.push(DropEvent {
+                    kind: DropEventKind::Trip,
+                    t_s: t,
+                    detail: format!("{bearing}, {level}"),
+                });
+            }
+        }
+        for ((speed, force, race), d) in drop_slots.iter().zip(&mut extras.drop) {
+            let get = |k: &Option<usize>| k.map_or(f64::NAN, |k| v[k]);
+            d.push((t, get(speed), get(force), get(race)));
+        }
+        Ok(Flow::Continue)
+    })?;
+    Ok(extras)
+}
+
+/// `plot drop`.
+fn run_drop(a: &DropArgs) -> Result<(), Failure> {
+    touchdown_plot::OutputFormat::from_path(&a.out)?;
+    if a.log == Path::new("-") {
+        return Err(anyhow!("plot drop reads a log file, not standard input").into());
+    }
+    let opts = AnalyzeOptions::default();
+    let extras = log_extras(&a.log, &opts, true)?;
+    let src = LogSource::open(&a.log, opts.delimiter)?;
+    let mut lay_opts = opts.clone();
+    lay_opts.clearances.all_m = Some(1.0);
+    let lay = touchdown_droplog::layout(&src, &lay_opts)?;
+    let traces = drop_traces(lay.bearings.iter().map(|b| b.name.as_str()), extras.drop);
+    touchdown_plot::drop_plot(
+        &a.out,
+        &title(&a.title, &a.log, "contact force and speeds"),
+        &traces,
+        &extras.events,
+    )?;
+    errln!("touchdown: wrote {}", a.out.display())?;
+    Ok(())
+}
+
 pub fn run(cmd: &PlotCommand) -> Result<(), Failure> {
     let (log, out, want_orbit, json) = match cmd {
         PlotCommand::Orbit(a) => (&a.log.log, &a.out, true, a.json),
         PlotCommand::Vval(a) => (&a.log.log, &a.out, false, a.json),
+        PlotCommand::Drop(a) => return run_drop(a),
     };
     // Refuse a bad output name before reading a long log.
     touchdown_plot::OutputFormat::from_path(out)?;
     let opts = match cmd {
         PlotCommand::Orbit(a) => a.log.columns.options()?,
         PlotCommand::Vval(a) => a.log.options()?,
+        PlotCommand::Drop(_) => AnalyzeOptions::default(),
     };
     let mut traces = Traces {
         want_orbit,
@@ -122,7 +339,9 @@ pub fn run(cmd: &PlotCommand) -> Result<(), Failure> {
         errln!("touchdown: warning: {w}")?;
     }
     let fs = report.fs_hz;
+    let events = log_extras(log, &opts, false)?.events;
     match cmd {
+        PlotCommand::Drop(_) => {}
         PlotCommand::Orbit(a) => {
             let traces: Vec<OrbitTrace> = report
                 .bearings
@@ -143,11 +362,15 @@ pub fn run(cmd: &PlotCommand) -> Result<(), Failure> {
                 Units::Um => OrbitUnits::Micrometres,
                 Units::Clearance => OrbitUnits::Clearance,
             };
-            touchdown_plot::orbit_plot(
+            touchdown_plot::orbit_plot_with(
                 out,
                 &title(&a.title, log, "rotor-centre orbits"),
                 &traces,
-                units,
+                &OrbitOptions {
+                    units,
+                    events,
+                    relative_to_housing: false,
+                },
             )?;
         }
         PlotCommand::Vval(a) => {
@@ -182,7 +405,13 @@ pub fn run(cmd: &PlotCommand) -> Result<(), Failure> {
                 report.bearings.first().map_or(0, |b| b.severity.window),
                 fs
             );
-            touchdown_plot::vval_plot(out, &title(&a.title, log, &what), &traces, a.setpoint)?;
+            touchdown_plot::vval_plot_with(
+                out,
+                &title(&a.title, log, &what),
+                &traces,
+                a.setpoint,
+                &events,
+            )?;
         }
     }
     errln!("touchdown: wrote {}", out.display())?;

@@ -12,12 +12,14 @@ use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
+use crate::plot::{drop_traces, DropPoints};
 use crate::Failure;
 use anyhow::{anyhow, Context};
 use clap::Args;
 use serde_json::{json, Value};
 use touchdown_droplog::{LogWriter, WriteFormat};
-use touchdown_plot::{OrbitTrace, OrbitUnits};
+use touchdown_plot::decimate::StrideDecimator;
+use touchdown_plot::{DropEvent, DropEventKind, OrbitOptions, OrbitTrace, OrbitUnits};
 use touchdown_severity::regime::Regime;
 use touchdown_sim::{parse_set, rig_with_overrides};
 use touchdown_sim::{run_drop, DropError, DropSpec, DropSummary, Rig, RigError, Sample};
@@ -193,9 +195,19 @@ pub struct SimulateArgs {
     /// Format of the --out log: csv or parquet (default: by its extension).
     #[arg(long, value_name = "csv|parquet", requires = "out")]
     pub format: Option<WriteFormat>,
-    /// Draw the orbit at every backup bearing from delevitation (.png/.svg).
+    /// Draw the orbit at every backup bearing from delevitation (.png/.svg),
+    /// the delevitation marked.
     #[arg(long, value_name = "FIG")]
     pub plot: Option<PathBuf>,
+    /// Draw the --plot orbits relative to each bearing's housing (the
+    /// housing's own motion on its support taken out), so that an orbit
+    /// outside the clearance circle is penetration.
+    #[arg(long, requires = "plot")]
+    pub relative_to_housing: bool,
+    /// Draw each backup bearing's contact force, inner-race speed and the
+    /// rotor speed against time (.png/.svg), the delevitation marked.
+    #[arg(long, value_name = "FIG")]
+    pub plot_drop: Option<PathBuf>,
     /// Print the summary as one JSON object.
     #[arg(long)]
     pub json: bool,
@@ -397,10 +409,17 @@ fn print_summary(
     outln!("final speed {:.1} rpm", s.final_speed_rpm)
 }
 
-/// Collects what the drop log and the orbit plot need.
+/// Points kept per bearing of the drop plot, however long the drop.
+const DROP_PLOT_POINTS: usize = 200_000;
+
+/// Collects what the drop log and the plots need.
 struct Recorder {
     log: Option<(PathBuf, LogWriter<BufWriter<File>>)>,
     orbits: Option<Vec<OrbitTrace>>,
+    /// The orbits relative to the housings.
+    relative: bool,
+    /// Per bearing, for the drop plot.
+    drop: Option<Vec<DropPoints>>,
     values: Vec<f64>,
     error: Option<anyhow::Error>,
 }
@@ -410,7 +429,7 @@ impl Recorder {
         rig: &Rig,
         out: Option<&Path>,
         format: Option<WriteFormat>,
-        plot: bool,
+        (plot, relative, plot_drop): (bool, bool, bool),
     ) -> Result<Recorder, Failure> {
         let names: Vec<&str> = rig
             .backup_bearings
@@ -448,9 +467,17 @@ impl Recorder {
                 })
                 .collect()
         });
+        let drop = plot_drop.then(|| {
+            rig.backup_bearings
+                .iter()
+                .map(|_| StrideDecimator::new(DROP_PLOT_POINTS))
+                .collect()
+        });
         Ok(Recorder {
             log,
             orbits,
+            relative,
+            drop,
             values: Vec::new(),
             error: None,
         })
@@ -475,11 +502,29 @@ impl Recorder {
         }
         if let Some(orbits) = &mut self.orbits {
             if !s.amb_on {
-                for (o, p) in orbits.iter_mut().zip(&s.measured_backup_bearings) {
+                for (b, (o, p)) in orbits
+                    .iter_mut()
+                    .zip(&s.measured_backup_bearings)
+                    .enumerate()
+                {
+                    let h = match (self.relative, s.housings.get(b)) {
+                        (true, Some(h)) => *h,
+                        _ => [0.0, 0.0],
+                    };
                     o.t_s.push(s.t_s);
-                    o.x_m.push(p[0]);
-                    o.y_m.push(p[1]);
+                    o.x_m.push(p[0] - h[0]);
+                    o.y_m.push(p[1] - h[1]);
                 }
+            }
+        }
+        if let Some(drop) = &mut self.drop {
+            for (b, d) in drop.iter_mut().enumerate() {
+                d.push((
+                    s.t_s,
+                    s.speed_rad_s * to_rpm,
+                    s.normal_force_n[b],
+                    s.race_speed_rad_s[b] * to_rpm,
+                ));
             }
         }
     }
@@ -492,14 +537,27 @@ pub fn run(a: &SimulateArgs) -> Result<(), Failure> {
         .clone()
         .unwrap_or_else(|| a.rig.display().to_string());
     if let Some(n) = a.ensemble {
-        if a.out.is_some() || a.plot.is_some() {
+        if a.out.is_some() || a.plot.is_some() || a.plot_drop.is_some() {
             return Err(bad(
-                "--ensemble reports figures only; --out and --plot are for one drop (run it with its --seed and --delevitation-jitter-s)",
+                "--ensemble reports figures only; --out, --plot and --plot-drop are for one drop (run it with its --seed and --delevitation-jitter-s)",
             ));
         }
         return ensemble(a, &rig, &rig_name, &spec, n);
     }
-    let mut rec = Recorder::new(&rig, a.out.as_deref(), a.format, a.plot.is_some())?;
+    // Refuse a bad figure name before simulating.
+    for p in a.plot.iter().chain(&a.plot_drop) {
+        touchdown_plot::OutputFormat::from_path(p)?;
+    }
+    let mut rec = Recorder::new(
+        &rig,
+        a.out.as_deref(),
+        a.format,
+        (
+            a.plot.is_some(),
+            a.relative_to_housing,
+            a.plot_drop.is_some(),
+        ),
+    )?;
     let mut clock = SimClock::new(a, &spec);
     let start = Instant::now();
     let summary = run_drop(&rig, &spec, |s| {
@@ -524,12 +582,40 @@ pub fn run(a: &SimulateArgs) -> Result<(), Failure> {
             errln!("touchdown: wrote {}", path.display())?;
         }
     }
+    // The delevitation: the AMBs' switch-off instant.
+    let events = [DropEvent {
+        kind: DropEventKind::Delevitation,
+        t_s: summary
+            .switch_off
+            .as_ref()
+            .map_or(summary.delevitation_s, |o| o.t_s),
+        detail: String::new(),
+    }];
     if let (Some(path), Some(orbits)) = (&a.plot, &rec.orbits) {
         let title = format!(
-            "{rig_name}: drop at {:.0} rpm, orbit from delevitation",
+            "{rig_name}: drop at {:.0} rpm, orbit from delevitation{}",
+            spec.speed_rpm,
+            if a.relative_to_housing {
+                ", relative to the housings"
+            } else {
+                ""
+            }
+        );
+        let options = OrbitOptions {
+            units: OrbitUnits::Micrometres,
+            events: events.to_vec(),
+            relative_to_housing: a.relative_to_housing,
+        };
+        touchdown_plot::orbit_plot_with(path, &title, orbits, &options)?;
+        errln!("touchdown: wrote {}", path.display())?;
+    }
+    if let (Some(path), Some(drop)) = (&a.plot_drop, rec.drop) {
+        let traces = drop_traces(rig.backup_bearings.iter().map(|b| b.name.as_str()), drop);
+        let title = format!(
+            "{rig_name}: drop at {:.0} rpm, contact force and speeds",
             spec.speed_rpm
         );
-        touchdown_plot::orbit_plot(path, &title, orbits, OrbitUnits::Micrometres)?;
+        touchdown_plot::drop_plot(path, &title, &traces, &events)?;
         errln!("touchdown: wrote {}", path.display())?;
     }
     if a.json {

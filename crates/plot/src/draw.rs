@@ -6,13 +6,14 @@ use std::path::Path;
 
 use plotters::chart::MeshStyle;
 use plotters::coord::ranged1d::ValueFormatter;
+use plotters::coord::types::RangedCoordf64;
 use plotters::coord::Shift;
 use plotters::element::DashedPathElement;
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
 
 use crate::glyphs::TextFix;
-use crate::{register_embedded_font, OutputFormat, PlotError};
+use crate::{register_embedded_font, DropEvent, DropEventKind, OutputFormat, PlotError};
 
 /// A drawing failure, carried as the backend's message until it is turned
 /// into [`PlotError::Draw`] with the path.
@@ -158,6 +159,16 @@ pub(crate) enum Swatch {
     Dot(RGBColor),
     /// A cross.
     Cross(RGBColor),
+    /// A short vertical line (an instant on a time axis).
+    Vertical(RGBColor),
+    /// A filled triangle pointing down with a dark outline.
+    Triangle(RGBColor),
+    /// A filled triangle pointing up with a dark outline.
+    TriangleUp(RGBColor),
+    /// Nothing (a second row of the entry above).
+    Blank,
+    /// A filled square with a dark outline.
+    Square(RGBColor),
 }
 
 /// The legend font size in pixels.
@@ -165,6 +176,20 @@ pub(crate) const LEGEND_FONT: f64 = 15.0;
 const LEGEND_ROW: i32 = 24;
 const LEGEND_PAD: i32 = 8;
 const SWATCH_W: i32 = 28;
+
+/// The width in pixels of the legend [`draw_legend`] draws of `entries`.
+pub(crate) fn legend_width<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    entries: &[(Swatch, String)],
+) -> DrawResult<i32> {
+    let style = text(LEGEND_FONT, INK);
+    let mut text_w = 0;
+    for (_, label) in entries {
+        let (w, _) = area.estimate_text_size(label, &style)?;
+        text_w = text_w.max(w as i32);
+    }
+    Ok(LEGEND_PAD * 3 + SWATCH_W + text_w)
+}
 
 /// Draws a framed legend with its top-left corner at `(x, y)` of `area` and
 /// returns its height in pixels.
@@ -177,12 +202,7 @@ pub(crate) fn draw_legend<DB: DrawingBackend>(
         return Ok(0);
     }
     let style = text(LEGEND_FONT, INK);
-    let mut text_w = 0;
-    for (_, label) in entries {
-        let (w, _) = area.estimate_text_size(label, &style)?;
-        text_w = text_w.max(w as i32);
-    }
-    let width = LEGEND_PAD * 3 + SWATCH_W + text_w;
+    let width = legend_width(area, entries)?;
     let height = LEGEND_PAD * 2 + LEGEND_ROW * entries.len() as i32;
     area.draw(&Rectangle::new(
         [(x, y), (x + width, y + height)],
@@ -236,6 +256,92 @@ fn draw_swatch<DB: DrawingBackend>(
             area.draw(&Circle::new((cx, cy), 6, INK.stroke_width(1)))?;
         }
         Swatch::Cross(c) => area.draw(&Cross::new((cx, cy), 6, c.stroke_width(3)))?,
+        Swatch::Vertical(c) => area.draw(&PathElement::new(
+            vec![(cx, cy - 9), (cx, cy + 9)],
+            c.stroke_width(3),
+        ))?,
+        Swatch::Triangle(c) => draw_event_marker(area, DropEventKind::Delevitation, c, (cx, cy))?,
+        Swatch::TriangleUp(c) => draw_event_marker(area, DropEventKind::Relevitation, c, (cx, cy))?,
+        Swatch::Square(c) => draw_event_marker(area, DropEventKind::Trip, c, (cx, cy))?,
+        Swatch::Blank => {}
+    }
+    Ok(())
+}
+
+/// Colour of a drop event's line and marker.
+pub(crate) fn event_colour(kind: DropEventKind) -> RGBColor {
+    match kind {
+        DropEventKind::Delevitation => RGBColor(148, 103, 189),
+        DropEventKind::Trip => RGBColor(197, 27, 125),
+        DropEventKind::Relevitation => RGBColor(23, 190, 207),
+    }
+}
+
+/// The legend entry of a drop event on a time axis (a vertical line) and
+/// its words: "monitor trip (bb_right, danger), t = 1.2345 s".
+pub(crate) fn event_entry(e: &DropEvent, span: f64) -> (Swatch, String) {
+    let swatch = Swatch::Vertical(event_colour(e.kind));
+    let detail = if e.detail.is_empty() {
+        String::new()
+    } else {
+        format!(" ({})", e.detail)
+    };
+    (
+        swatch,
+        format!(
+            "{}{detail}, t = {} s",
+            e.kind.words(),
+            fmt_time_fine(e.t_s, span)
+        ),
+    )
+}
+
+/// Draws the orbit marker of a drop event centred at `(cx, cy)` in pixels:
+/// a triangle pointing down (delevitation), a square (trip), a triangle
+/// pointing up (re-levitation), filled in `c` with a dark outline.
+pub(crate) fn draw_event_marker<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    kind: DropEventKind,
+    c: RGBColor,
+    (cx, cy): (i32, i32),
+) -> DrawResult {
+    let r = 8;
+    let points = match kind {
+        DropEventKind::Delevitation => {
+            vec![(cx - r, cy - r + 2), (cx + r, cy - r + 2), (cx, cy + r)]
+        }
+        DropEventKind::Relevitation => {
+            vec![(cx - r, cy + r - 2), (cx + r, cy + r - 2), (cx, cy - r)]
+        }
+        DropEventKind::Trip => vec![
+            (cx - r + 1, cy - r + 1),
+            (cx + r - 1, cy - r + 1),
+            (cx + r - 1, cy + r - 1),
+            (cx - r + 1, cy + r - 1),
+        ],
+    };
+    area.draw(&Polygon::new(points.clone(), c.filled()))?;
+    let mut outline = points;
+    if let Some(&first) = outline.first() {
+        outline.push(first);
+    }
+    area.draw(&PathElement::new(outline, INK.stroke_width(1)))?;
+    Ok(())
+}
+
+/// Draws each drop event inside `[t_lo, t_hi]` as a vertical line from
+/// `y_lo` to `y_hi` on `chart`.
+pub(crate) fn draw_event_lines<DB: DrawingBackend>(
+    chart: &mut ChartContext<'_, DB, Cartesian2d<RangedCoordf64, RangedCoordf64>>,
+    events: &[DropEvent],
+    (t_lo, t_hi): (f64, f64),
+    (y_lo, y_hi): (f64, f64),
+) -> DrawResult {
+    for e in events.iter().filter(|e| e.t_s >= t_lo && e.t_s <= t_hi) {
+        chart.draw_series(std::iter::once(PathElement::new(
+            vec![(e.t_s, y_lo), (e.t_s, y_hi)],
+            event_colour(e.kind).stroke_width(2),
+        )))?;
     }
     Ok(())
 }
@@ -304,6 +410,17 @@ pub(crate) fn fmt_tick(v: &f64) -> String {
     }
 }
 
+/// Formats an instant in seconds to 0.1 ms (a sample at 10 kHz), finer
+/// on a time axis shorter than 10 ms.
+pub(crate) fn fmt_time_fine(t: f64, span: f64) -> String {
+    let decimals = if span > 0.0 && span.is_finite() {
+        (2 - span.log10().floor() as i32).clamp(4, 7) as usize
+    } else {
+        4
+    };
+    format!("{t:.decimals$}")
+}
+
 /// Formats a time in seconds with a number of decimals suited to `span`.
 pub(crate) fn fmt_time(t: f64, span: f64) -> String {
     let decimals = if span > 0.0 && span.is_finite() {
@@ -340,5 +457,8 @@ mod tests {
         assert_eq!(fmt_time(0.123_456, 0.6), "0.123");
         assert_eq!(fmt_time(5.0, 6.0), "5.00");
         assert_eq!(fmt_time(1.0, 0.0), "1.000");
+        assert_eq!(fmt_time_fine(0.3125, 0.6), "0.3125");
+        assert_eq!(fmt_time_fine(1.0, 6.0), "1.0000");
+        assert_eq!(fmt_time_fine(0.001_25, 0.005), "0.00125");
     }
 }

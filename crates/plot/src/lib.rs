@@ -6,9 +6,15 @@
 //!   clearance circle, coloured by time, one square panel per bearing;
 //! * [`vval_plot`]: the sliding-window Vval over time with the tumbling
 //!   windows as bars and an optional setpoint, one panel per bearing;
+//! * [`drop_plot`]: a drop's contact force, inner-race speed and rotor
+//!   speed over time, per bearing;
+//! * the instants of a drop ([`DropEvent`]: delevitation, the monitor's
+//!   trip, re-levitation) marked on the orbit ([`orbit_plot_with`]), Vval
+//!   ([`vval_plot_with`]) and drop plots;
 //! * for parametric studies, [`heatmap_plot`] (a metric over two axes, a
 //!   panel per value of a third, log axes where the sweep is logarithmic)
-//!   and [`line_plot`] (metrics over one axis, replicate spread as bands);
+//!   and [`line_plot`] (metrics over one axis, replicate spread as bands
+//!   that the legend names, [`line_plot_with_band`]);
 //! * [`campbell_plot`]: a rig's Campbell diagram (closed-loop damped natural
 //!   frequencies over speed by whirl direction, with the synchronous line);
 //! * [`unbalance_plot`]: steady-state unbalance response amplitude and
@@ -54,6 +60,7 @@
 mod campbell;
 pub mod decimate;
 mod draw;
+mod droptime;
 mod error;
 mod font;
 mod glyphs;
@@ -65,12 +72,15 @@ mod vval;
 use std::path::Path;
 
 pub use campbell::{campbell_plot, unbalance_plot, CampbellPoint, ResponseTrace, WhirlDirection};
+pub use droptime::{drop_canvas_size, drop_plot, DropTrace};
 pub use error::PlotError;
 pub use font::register_embedded_font;
-pub use orbit::{orbit_canvas_size, orbit_plot};
+pub use orbit::{orbit_canvas_size, orbit_plot, orbit_plot_with, OrbitOptions};
 pub use sensitivity::{sensitivity_plot, SensitivityTrace};
-pub use study::{heatmap_plot, line_plot, HeatmapAxes, HeatmapPanel, StudyLine};
-pub use vval::{vval_canvas_size, vval_plot};
+pub use study::{
+    heatmap_plot, line_plot, line_plot_with_band, HeatmapAxes, HeatmapPanel, LineAxes, StudyLine,
+};
+pub use vval::{vval_canvas_size, vval_plot, vval_plot_with};
 
 /// The file format of a plot, chosen from the output path's extension.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
@@ -151,4 +161,40 @@ pub struct TumblingWindow {
     pub t_end_s: f64,
     /// Vval of the window in 1/s.
     pub vval_per_s: f64,
+}
+
+/// What happened at a marked instant of a drop.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum DropEventKind {
+    /// The AMBs switched off: the rotor starts to fall (`amb_on` 1 to 0).
+    Delevitation,
+    /// The monitor raised *relevitate* on this sample.
+    Trip,
+    /// The AMBs switched back on (`amb_on` 0 to 1).
+    Relevitation,
+}
+
+impl DropEventKind {
+    /// The words of a legend entry ("delevitation (AMBs off)").
+    pub fn words(self) -> &'static str {
+        match self {
+            Self::Delevitation => "delevitation (AMBs off)",
+            Self::Trip => "monitor trip",
+            Self::Relevitation => "re-levitation (AMBs on)",
+        }
+    }
+}
+
+/// An instant of a drop marked on its figures: a vertical line on time
+/// axes, a marker on the orbit at the sample nearest to it, each with a
+/// legend entry "<what>, t = <t_s> s".
+#[derive(Debug, Clone, PartialEq)]
+pub struct DropEvent {
+    /// What happened.
+    pub kind: DropEventKind,
+    /// When, s (the time base of the traces).
+    pub t_s: f64,
+    /// Words added to the legend entry in parentheses (the trip's bearing
+    /// and level), or empty.
+    pub detail: String,
 }

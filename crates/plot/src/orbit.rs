@@ -7,13 +7,29 @@ use plotters::coord::Shift;
 use plotters::prelude::*;
 
 use crate::draw::{
-    draw_legend, fmt_sig, fmt_time, house_mesh, render, text, title_band, viridis, DrawResult,
-    Figure, Swatch, END_RED, FONT, INK, START_GREEN, TITLE_H,
+    draw_event_marker, draw_legend, event_colour, fmt_sig, fmt_time, fmt_time_fine, house_mesh,
+    render, text, title_band, viridis, DrawResult, Figure, Swatch, END_RED, FONT, INK, START_GREEN,
+    TITLE_H,
 };
-use crate::{OrbitTrace, OrbitUnits, OutputFormat, PlotError};
+use crate::{DropEvent, DropEventKind, OrbitTrace, OrbitUnits, OutputFormat, PlotError};
+
+/// How an orbit plot is drawn beyond its traces.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct OrbitOptions {
+    /// Axis units.
+    pub units: OrbitUnits,
+    /// Instants marked on each orbit at the sample nearest to them, each
+    /// with a legend entry (left out where the orbit has no sample then).
+    pub events: Vec<DropEvent>,
+    /// The traces are the rotor centre relative to the bearing's housing
+    /// (the housing's own motion on its support taken out), so the
+    /// clearance circle is the housing's and an orbit outside it is
+    /// penetration: the headings, axis titles and legend say so.
+    pub relative_to_housing: bool,
+}
 
 /// Width of one bearing panel in pixels.
-const PANEL_W: u32 = 800;
+const PANEL_W: u32 = 860;
 /// Height of one bearing panel in pixels.
 const PANEL_H: u32 = 610;
 /// Margins and label areas inside a panel, in pixels.
@@ -21,7 +37,7 @@ const MARGIN: i32 = 10;
 const Y_LABEL_AREA: i32 = 76;
 const X_LABEL_AREA: i32 = 54;
 const STRIP_GAP: i32 = 22;
-const STRIP_W: i32 = 190;
+const STRIP_W: i32 = 250;
 
 /// Number of colours the orbit is drawn in.
 const COLOUR_BINS: usize = 128;
@@ -71,6 +87,33 @@ pub fn orbit_plot(
     traces: &[OrbitTrace],
     units: OrbitUnits,
 ) -> Result<(), PlotError> {
+    orbit_plot_with(
+        path,
+        title,
+        traces,
+        &OrbitOptions {
+            units,
+            ..OrbitOptions::default()
+        },
+    )
+}
+
+/// As [`orbit_plot`], with `options`: the units, the instants marked on
+/// the orbits (a triangle pointing down at delevitation, a square at the
+/// monitor's trip, a triangle pointing up at re-levitation, each with a
+/// legend entry giving its time) and whether the traces are relative to
+/// the housing.
+///
+/// # Errors
+/// As [`orbit_plot`]; [`PlotError::BadData`] for an event at a time that
+/// is not finite.
+pub fn orbit_plot_with(
+    path: &Path,
+    title: &str,
+    traces: &[OrbitTrace],
+    options: &OrbitOptions,
+) -> Result<(), PlotError> {
+    let units = options.units;
     let format = OutputFormat::from_path(path)?;
     if traces.is_empty() {
         return Err(PlotError::NoTraces {
@@ -81,12 +124,26 @@ pub fn orbit_plot(
         .iter()
         .map(|t| Panel::new(path, t, units))
         .collect::<Result<Vec<_>, _>>()?;
+    check_events(path, &options.events)?;
     let figure = OrbitFigure {
         title,
         units,
         panels,
+        events: &options.events,
+        relative: options.relative_to_housing,
     };
     render(path, format, orbit_canvas_size(traces.len()), &figure)
+}
+
+/// Checks that every event's time is finite.
+pub(crate) fn check_events(path: &Path, events: &[DropEvent]) -> Result<(), PlotError> {
+    match events.iter().find(|e| !e.t_s.is_finite()) {
+        None => Ok(()),
+        Some(e) => Err(PlotError::BadData {
+            path: path.to_path_buf(),
+            message: format!("the {} is at t = {} s", e.kind.words(), e.t_s),
+        }),
+    }
 }
 
 /// Checks that every value of `values` is finite.
@@ -195,6 +252,27 @@ impl<'a> Panel<'a> {
         })
     }
 
+    /// The orbit point at the sample nearest to `t`, if `t` lies within the
+    /// trace's time span widened by one mean sample interval.
+    fn point_at(&self, t: f64) -> Option<(f64, f64)> {
+        let ts = &self.trace.t_s;
+        let n = ts.len();
+        let dt = if n > 1 {
+            (self.t_max - self.t_min) / (n - 1) as f64
+        } else {
+            0.0
+        };
+        if t < self.t_min - dt || t > self.t_max + dt {
+            return None;
+        }
+        let i = ts
+            .iter()
+            .enumerate()
+            .min_by(|a, b| (a.1 - t).abs().total_cmp(&(b.1 - t).abs()))
+            .map(|(i, _)| i)?;
+        self.points.get(i).copied()
+    }
+
     /// Position of time `t` in the colour map, in [0, 1].
     fn time_fraction(&self, t: f64) -> f64 {
         let span = self.t_max - self.t_min;
@@ -249,6 +327,8 @@ struct OrbitFigure<'a> {
     title: &'a str,
     units: OrbitUnits,
     panels: Vec<Panel<'a>>,
+    events: &'a [DropEvent],
+    relative: bool,
 }
 
 impl Figure for OrbitFigure<'_> {
@@ -270,8 +350,13 @@ impl OrbitFigure<'_> {
         area: &DrawingArea<DB, Shift>,
     ) -> DrawResult {
         let heading = format!(
-            "{} \u{2014} clearance {} \u{b5}m",
+            "{}{} \u{2014} clearance {} \u{b5}m",
             panel.trace.bearing,
+            if self.relative {
+                " relative to its housing"
+            } else {
+                ""
+            },
             fmt_sig(panel.trace.clearance_m * 1e6, 3)
         );
         let area = area.margin(6, 0, 0, 0).titled(
@@ -300,9 +385,17 @@ impl OrbitFigure<'_> {
             .x_label_area_size(X_LABEL_AREA)
             .y_label_area_size(Y_LABEL_AREA)
             .build_cartesian_2d(-l..l, -l..l)?;
-        let (x_desc, y_desc) = match self.units {
-            OrbitUnits::Micrometres => ("x (\u{b5}m)", "y (\u{b5}m)"),
-            OrbitUnits::Clearance => ("x / clearance", "y / clearance"),
+        let (x_desc, y_desc) = match (self.units, self.relative) {
+            (OrbitUnits::Micrometres, false) => ("x (\u{b5}m)", "y (\u{b5}m)"),
+            (OrbitUnits::Clearance, false) => ("x / clearance", "y / clearance"),
+            (OrbitUnits::Micrometres, true) => (
+                "x \u{2212} housing x (\u{b5}m)",
+                "y \u{2212} housing y (\u{b5}m)",
+            ),
+            (OrbitUnits::Clearance, true) => (
+                "(x \u{2212} housing x) / clearance",
+                "(y \u{2212} housing y) / clearance",
+            ),
         };
         house_mesh(&mut chart)
             .x_desc(x_desc)
@@ -344,6 +437,14 @@ impl OrbitFigure<'_> {
             8,
             END_RED.stroke_width(3),
         )))?;
+        let (bx, by) = chart_area.get_base_pixel();
+        for e in self.events {
+            if let Some(p) = panel.point_at(e.t_s) {
+                let (px, py) = chart.backend_coord(&p);
+                let c = event_colour(e.kind);
+                draw_event_marker(&chart_area, e.kind, c, (px - bx, py - by))?;
+            }
+        }
 
         self.draw_strip(panel, &strip)
     }
@@ -360,8 +461,15 @@ impl OrbitFigure<'_> {
             (Some(f), Some(l)) => (*f, *l),
             _ => return Ok(()),
         };
-        let entries = [
-            (Swatch::Ring(INK), "clearance circle".to_string()),
+        let mut entries = vec![
+            (
+                Swatch::Ring(INK),
+                if self.relative {
+                    "clearance circle of the housing".to_string()
+                } else {
+                    "clearance circle".to_string()
+                },
+            ),
             (
                 Swatch::Dot(START_GREEN),
                 format!("start, t = {} s", fmt_time(t_first, span)),
@@ -371,6 +479,28 @@ impl OrbitFigure<'_> {
                 format!("end, t = {} s", fmt_time(t_last, span)),
             ),
         ];
+        // Each instant on two rows: what, then when (and the detail).
+        for e in self.events {
+            if panel.point_at(e.t_s).is_none() {
+                continue;
+            }
+            let c = event_colour(e.kind);
+            let swatch = match e.kind {
+                DropEventKind::Trip => Swatch::Square(c),
+                DropEventKind::Delevitation => Swatch::Triangle(c),
+                DropEventKind::Relevitation => Swatch::TriangleUp(c),
+            };
+            entries.push((swatch, e.kind.words().to_string()));
+            let when = format!("t = {} s", fmt_time_fine(e.t_s, span));
+            entries.push((
+                Swatch::Blank,
+                if e.detail.is_empty() {
+                    when
+                } else {
+                    format!("{}, {when}", e.detail)
+                },
+            ));
+        }
         let legend_h = draw_legend(strip, (0, 0), &entries)?;
 
         // Colour bar: time upwards, viridis from first to last sample.

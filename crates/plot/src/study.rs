@@ -29,6 +29,9 @@ pub struct HeatmapAxes {
     pub y_log: bool,
     /// Label of the colour scale (the metric and its unit).
     pub z_label: String,
+    /// Whether the colour scale is logarithmic (every finite value must
+    /// then be positive).
+    pub z_log: bool,
 }
 
 /// One panel: `z[iy][ix]` at `(x_values[ix], y_values[iy])`; NaN is a
@@ -39,6 +42,19 @@ pub struct HeatmapPanel {
     pub title: String,
     /// The metric, `z[iy][ix]`.
     pub z: Vec<Vec<f64>>,
+}
+
+/// The axes of a line plot.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LineAxes<'a> {
+    /// Label of the x axis, with its unit.
+    pub x_label: &'a str,
+    /// The x values, increasing.
+    pub x_values: &'a [f64],
+    /// Whether x is drawn on a log scale.
+    pub x_log: bool,
+    /// Label of the y axis, with its unit.
+    pub y_label: &'a str,
 }
 
 /// One line of a line plot: `y` at the x values, and optionally the spread
@@ -69,6 +85,57 @@ fn fmt_num(v: f64) -> String {
     } else {
         fmt_sig(v, 3)
     }
+}
+
+/// Round values to label a scale from `lo` to `hi`: on a linear scale 4 to
+/// 8 multiples of 1, 2 or 5 times a power of ten; on a log scale the powers
+/// of ten inside it, with 2 and 5 times them when fewer than three powers
+/// fit (`lo` > 0). A scale that is one value gets that value.
+pub(crate) fn scale_ticks(lo: f64, hi: f64, log: bool) -> Vec<f64> {
+    if hi <= lo || !lo.is_finite() || !hi.is_finite() {
+        return vec![lo];
+    }
+    let inside = |v: f64| v >= lo * (1.0 - 1e-9) - 1e-300 && v <= hi * (1.0 + 1e-9) + 1e-300;
+    if log && lo > 0.0 {
+        let (e0, e1) = (lo.log10().floor() as i32, hi.log10().ceil() as i32);
+        let decades: Vec<f64> = (e0..=e1)
+            .map(|e| 10f64.powi(e))
+            .filter(|&v| inside(v))
+            .collect();
+        if decades.len() >= 3 {
+            return decades;
+        }
+        let mut v: Vec<f64> = (e0..=e1)
+            .flat_map(|e| [1.0, 2.0, 5.0].map(|m| m * 10f64.powi(e)))
+            .filter(|&v| inside(v))
+            .collect();
+        if v.len() < 2 {
+            v = vec![lo, hi];
+        }
+        return v;
+    }
+    let raw = (hi - lo) / 5.0;
+    let mag = 10f64.powf(raw.log10().floor());
+    let step = [1.0, 2.0, 5.0, 10.0]
+        .iter()
+        .map(|m| m * mag)
+        .find(|s| (hi - lo) / s <= 8.0)
+        .unwrap_or(10.0 * mag);
+    let first = (lo / step).ceil() as i64;
+    let last = (hi / step).floor() as i64;
+    let mut v: Vec<f64> = (first..=last)
+        .map(|k| {
+            let x = k as f64 * step;
+            // Clean the rounding of k * step (0.30000000000000004).
+            let digits = (-(step.log10().floor()) as i32).clamp(0, 12);
+            let p = 10f64.powi(digits);
+            (x * p).round() / p
+        })
+        .collect();
+    if v.len() < 2 {
+        v = vec![lo, hi];
+    }
+    v
 }
 
 const PANEL_W: u32 = 620;
@@ -164,6 +231,16 @@ pub fn heatmap_plot(
             "no finite value to plot (every run failed?)".into(),
         ));
     }
+    if axes.z_log && lo <= 0.0 {
+        return Err(bad(
+            path,
+            format!(
+                "{}: a value of {} cannot be drawn on a log colour scale",
+                axes.z_label,
+                fmt_num(lo)
+            ),
+        ));
+    }
     let cols = panels.len().min(3) as u32;
     let rows = panels.len().div_ceil(3) as u32;
     let size = (cols * PANEL_W + BAR_W, TITLE_H + rows * PANEL_H);
@@ -194,12 +271,15 @@ impl HeatmapFigure<'_> {
         if !z.is_finite() {
             return MISSING;
         }
-        let span = self.hi - self.lo;
-        viridis(if span > 0.0 {
-            (z - self.lo) / span
-        } else {
-            0.5
-        })
+        viridis(self.fraction(z).unwrap_or(0.5))
+    }
+
+    /// Position of `z` on the colour scale in [0, 1] (linear or log);
+    /// `None` when the scale is a single value.
+    fn fraction(&self, z: f64) -> Option<f64> {
+        let f = |v: f64| if self.axes.z_log { v.ln() } else { v };
+        let span = f(self.hi) - f(self.lo);
+        (span > 0.0).then(|| (f(z) - f(self.lo)) / span)
     }
 
     fn panel<DB: DrawingBackend>(
@@ -271,9 +351,17 @@ impl HeatmapFigure<'_> {
             [(left, top), (right, bottom)],
             INK.stroke_width(1),
         ))?;
-        let label = fmt_num;
-        area.draw_text(&label(self.hi), &text(13.0, INK), (right + 4, top - 6))?;
-        area.draw_text(&label(self.lo), &text(13.0, INK), (right + 4, bottom - 6))?;
+        // Ticks: round values across the scale, labelled to its right.
+        let ticks = scale_ticks(self.lo, self.hi, self.axes.z_log);
+        for &v in &ticks {
+            let u = self.fraction(v).unwrap_or(0.5);
+            let y = bottom - ((bottom - top) as f64 * u).round() as i32;
+            area.draw(&PathElement::new(
+                vec![(right, y), (right + 5, y)],
+                INK.stroke_width(1),
+            ))?;
+            area.draw_text(&fmt_num(v), &text(13.0, INK), (right + 8, y))?;
+        }
         let z_style = text(14.0, INK)
             .transform(FontTransform::Rotate270)
             .pos(Pos::new(HPos::Center, VPos::Center));
@@ -300,7 +388,8 @@ impl Figure for HeatmapFigure<'_> {
     }
 }
 
-/// Lines of metrics over one axis, with bands for the spread of replicates.
+/// Lines of metrics over one axis, with bands for the spread of replicates
+/// (the legend calls a band "shaded: ± 1 standard deviation").
 pub fn line_plot(
     path: &Path,
     title: &str,
@@ -310,6 +399,36 @@ pub fn line_plot(
     y_label: &str,
     series: &[StudyLine],
 ) -> Result<(), PlotError> {
+    line_plot_with_band(
+        path,
+        title,
+        &LineAxes {
+            x_label,
+            x_values,
+            x_log,
+            y_label,
+        },
+        series,
+        "shaded: \u{b1} 1 standard deviation",
+    )
+}
+
+/// As [`line_plot`], the legend naming what a shaded band is with `band`
+/// (e.g. "shaded: ± 1 std over 4 replicates"); the entry is drawn when a
+/// series has a spread.
+pub fn line_plot_with_band(
+    path: &Path,
+    title: &str,
+    axes: &LineAxes<'_>,
+    series: &[StudyLine],
+    band: &str,
+) -> Result<(), PlotError> {
+    let LineAxes {
+        x_label,
+        x_values,
+        x_log,
+        y_label,
+    } = *axes;
     let format = OutputFormat::from_path(path)?;
     check_axis(path, x_label, x_values, x_log)?;
     if series.is_empty() {
@@ -357,6 +476,7 @@ pub fn line_plot(
         y_label,
         series,
         y: (lo - pad, hi + pad),
+        band,
     };
     render(path, format, (1000, 620), &fig)
 }
@@ -369,6 +489,7 @@ struct LineFigure<'a> {
     y_label: &'a str,
     series: &'a [StudyLine],
     y: (f64, f64),
+    band: &'a str,
 }
 
 /// A palette for lines: the first six of tab10.
@@ -442,6 +563,15 @@ impl Figure for LineFigure<'_> {
                         });
                     chart.draw_series(pts.iter().map(|&p| Circle::new(p, 3, c.filled())))?;
                 }
+                if self.series.iter().any(|s| s.spread.is_some()) {
+                    let grey = RGBColor(120, 120, 120);
+                    chart
+                        .draw_series(std::iter::empty::<Circle<(f64, f64), i32>>())?
+                        .label(self.band)
+                        .legend(move |(x, y)| {
+                            Rectangle::new([(x, y - 6), (x + 24, y + 6)], grey.mix(0.3).filled())
+                        });
+                }
                 chart
                     .configure_series_labels()
                     .background_style(WHITE.mix(0.9))
@@ -488,6 +618,7 @@ mod tests {
             y_values: vec![1.0, 2.0],
             y_log: false,
             z_label: label.into(),
+            z_log: false,
         };
         let panel = HeatmapPanel {
             title: "p".into(),
@@ -530,6 +661,7 @@ mod tests {
             y_values: ys.clone(),
             y_log: false,
             z_label: "Vval (1/s)".into(),
+            z_log: false,
         };
         let panel = |speed: f64| HeatmapPanel {
             title: format!("{speed} rpm"),

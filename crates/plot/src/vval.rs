@@ -7,11 +7,12 @@ use plotters::element::DashedPathElement;
 use plotters::prelude::*;
 
 use crate::draw::{
-    draw_legend, fmt_sig, house_mesh, render, text, title_band, DrawResult, Figure, Swatch, FONT,
-    INK, SETPOINT_RED, SLIDING_BLUE, TITLE_H, TUMBLING_ORANGE,
+    draw_event_lines, draw_legend, event_entry, fmt_sig, house_mesh, legend_width, render, text,
+    title_band, DrawResult, Figure, Swatch, FONT, INK, SETPOINT_RED, SLIDING_BLUE, TITLE_H,
+    TUMBLING_ORANGE,
 };
-use crate::orbit::{check_finite, check_len};
-use crate::{OutputFormat, PlotError, VvalTrace};
+use crate::orbit::{check_events, check_finite, check_len};
+use crate::{DropEvent, OutputFormat, PlotError, VvalTrace};
 
 /// Width of the canvas in pixels.
 const CANVAS_W: u32 = 1200;
@@ -53,6 +54,24 @@ pub fn vval_plot(
     traces: &[VvalTrace],
     setpoint_per_s: Option<f64>,
 ) -> Result<(), PlotError> {
+    vval_plot_with(path, title, traces, setpoint_per_s, &[])
+}
+
+/// As [`vval_plot`], with the instants of `events` (delevitation, the
+/// monitor's trip, re-levitation) drawn as vertical lines across every
+/// panel, each with a legend entry giving its time. An event outside the
+/// time axis is left out.
+///
+/// # Errors
+/// As [`vval_plot`]; [`PlotError::BadData`] for an event at a time that is
+/// not finite.
+pub fn vval_plot_with(
+    path: &Path,
+    title: &str,
+    traces: &[VvalTrace],
+    setpoint_per_s: Option<f64>,
+    events: &[DropEvent],
+) -> Result<(), PlotError> {
     let format = OutputFormat::from_path(path)?;
     if traces.is_empty() {
         return Err(PlotError::NoTraces {
@@ -68,11 +87,13 @@ pub fn vval_plot(
     for trace in traces {
         validate(path, trace)?;
     }
+    check_events(path, events)?;
     let (t_lo, t_hi) = time_range(traces);
     let figure = VvalFigure {
         title,
         traces,
         setpoint: setpoint_per_s,
+        events,
         t_lo,
         t_hi,
     };
@@ -149,7 +170,12 @@ fn time_range(traces: &[VvalTrace]) -> (f64, f64) {
 /// Thins a time series to what `columns` pixel columns can show: for each
 /// column, the first, minimum, maximum and last point, in time order. Series
 /// that are short or not sorted by time are returned whole.
-fn envelope(t: &[f64], v: &[f64], (lo, hi): (f64, f64), columns: usize) -> Vec<(f64, f64)> {
+pub(crate) fn envelope(
+    t: &[f64],
+    v: &[f64],
+    (lo, hi): (f64, f64),
+    columns: usize,
+) -> Vec<(f64, f64)> {
     let all = || t.iter().copied().zip(v.iter().copied()).collect();
     let sorted = t.windows(2).all(|w| w[0] <= w[1]);
     if t.len() <= 4 * columns || !sorted || columns == 0 {
@@ -192,6 +218,7 @@ struct VvalFigure<'a> {
     title: &'a str,
     traces: &'a [VvalTrace],
     setpoint: Option<f64>,
+    events: &'a [DropEvent],
     t_lo: f64,
     t_hi: f64,
 }
@@ -232,13 +259,34 @@ impl VvalFigure<'_> {
             heading = format!("{heading} \u{2014} {}", facts.join(", "));
         }
 
+        let mut entries = Vec::new();
+        if !trace.t_s.is_empty() {
+            entries.push((Swatch::Line(SLIDING_BLUE, 2), "sliding Vval".to_string()));
+        }
+        if !trace.windows.is_empty() {
+            entries.push((Swatch::Bar(TUMBLING_ORANGE), "tumbling Vval".to_string()));
+        }
+        if let Some(sp) = self.setpoint {
+            entries.push((
+                Swatch::Dashed(SETPOINT_RED),
+                format!("setpoint {} 1/s", fmt_sig(sp, 3)),
+            ));
+        }
+        for e in self
+            .events
+            .iter()
+            .filter(|e| e.t_s >= self.t_lo && e.t_s <= self.t_hi)
+        {
+            entries.push(event_entry(e, self.t_hi - self.t_lo));
+        }
+        let strip_w = legend_width(area, &entries)?.max(STRIP_W);
         let (w, h) = area.dim_in_pixel();
         let (w, h) = (w as i32, h as i32);
-        let chart_w = w - STRIP_GAP - STRIP_W - MARGIN;
+        let chart_w = w - STRIP_GAP - strip_w - MARGIN;
         let chart_area = area.clone().shrink((0, 0), (chart_w, h));
         let strip = area.clone().shrink(
             (chart_w + STRIP_GAP, 0),
-            (STRIP_W, h - MARGIN - X_LABEL_AREA),
+            (strip_w, h - MARGIN - X_LABEL_AREA),
         );
 
         // y range: zero (or the lowest value) to a little above the highest
@@ -305,6 +353,8 @@ impl VvalFigure<'_> {
             )))?;
         }
 
+        draw_event_lines(&mut chart, self.events, (t_lo, t_hi), (y_min, y_top))?;
+
         // Setpoint, labelled in the gap right of the plot.
         if let Some(sp) = self.setpoint {
             chart.draw_series(std::iter::once(DashedPathElement::new(
@@ -317,21 +367,8 @@ impl VvalFigure<'_> {
             root.draw_text("setpoint", &text(14.0, SETPOINT_RED), (x + 6, y))?;
         }
 
-        let mut entries = Vec::new();
-        if !trace.t_s.is_empty() {
-            entries.push((Swatch::Line(SLIDING_BLUE, 2), "sliding Vval".to_string()));
-        }
-        if !trace.windows.is_empty() {
-            entries.push((Swatch::Bar(TUMBLING_ORANGE), "tumbling Vval".to_string()));
-        }
-        if let Some(sp) = self.setpoint {
-            entries.push((
-                Swatch::Dashed(SETPOINT_RED),
-                format!("setpoint {} 1/s", fmt_sig(sp, 3)),
-            ));
-        }
         let (_, strip_h) = strip.dim_in_pixel();
-        let legend_top = (strip_h as i32 / 2 - 50).max(30);
+        let legend_top = (strip_h as i32 / 2 - 12 * entries.len() as i32 - 14).max(8);
         draw_legend(&strip, (0, legend_top), &entries)?;
         Ok(())
     }

@@ -7,7 +7,9 @@
 use crate::results::{read_results, Manifest, ResultsError, RunRecord, RunStatus};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
-use touchdown_plot::{heatmap_plot, line_plot, HeatmapAxes, HeatmapPanel, PlotError, StudyLine};
+use touchdown_plot::{
+    heatmap_plot, line_plot_with_band, HeatmapAxes, HeatmapPanel, LineAxes, PlotError, StudyLine,
+};
 use touchdown_severity::quote::{clip, list, quote};
 
 /// Why a study cannot be plotted.
@@ -30,8 +32,8 @@ pub enum FigureError {
 }
 
 /// Mean and standard deviation of one metric over the ok replicates of each
-/// grid point, keyed by the point's axis values.
-type PointStats = BTreeMap<Vec<OrdF64>, (f64, f64)>;
+/// grid point, and their number, keyed by the point's axis values.
+type PointStats = BTreeMap<Vec<OrdF64>, (f64, f64, usize)>;
 
 /// An `f64` that sorts (axis values are finite).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -86,7 +88,7 @@ fn stats(records: &[RunRecord], values: &[Vec<OrdF64>], metric: usize) -> PointS
     acc.into_iter()
         .map(|(k, xs)| {
             if xs.is_empty() {
-                return (k, (f64::NAN, f64::NAN));
+                return (k, (f64::NAN, f64::NAN, 0));
             }
             let n = xs.len() as f64;
             let mean = xs.iter().sum::<f64>() / n;
@@ -95,7 +97,7 @@ fn stats(records: &[RunRecord], values: &[Vec<OrdF64>], metric: usize) -> PointS
             } else {
                 0.0
             };
-            (k, (mean, var.sqrt()))
+            (k, (mean, var.sqrt(), xs.len()))
         })
         .collect()
 }
@@ -161,10 +163,23 @@ const UNIT_SUFFIXES: [(&str, &str); 24] = [
     ("_w", "W"),
 ];
 
+/// The factor from a quantity's stored unit to the unit its figures show:
+/// 1e6 for a penetration in metres (figures show micrometres, the CSV and
+/// JSON keep metres), 1 otherwise.
+pub fn figure_scale(key: &str) -> f64 {
+    let last = key.rsplit('.').next().unwrap_or(key);
+    if last.contains("penetration") && last.ends_with("_m") {
+        1e6
+    } else {
+        1.0
+    }
+}
+
 /// An axis label in words with its unit, for a study axis's key path or a
 /// metric name: `backup_bearings[*].support_damping_n_s_m` is "support
 /// damping (N s/m)", `scenario.speed_rpm` "speed (rpm)",
-/// `bb_left.max_penetration_m` "bb_left: max penetration (m)", `bb_left.vval`
+/// `bb_left.max_penetration_m` "bb_left: max penetration (µm)" (in the
+/// unit of [`figure_scale`]), `bb_left.vval`
 /// "bb_left: Vval (1/s)". A short last name (`kd_a_s_m`) keeps its section
 /// ("controller kd (A s/m)"); a name without a unit is dimensionless.
 pub fn quantity_label(key: &str) -> String {
@@ -205,6 +220,11 @@ pub fn quantity_label(key: &str) -> String {
             }
             _ => words,
         },
+    };
+    let unit = if figure_scale(key) == 1e6 {
+        Some("\u{b5}m")
+    } else {
+        unit
     };
     match unit {
         Some(u) => format!("{words} ({u})"),
@@ -277,7 +297,7 @@ pub fn plot_study(dir: &Path, out: &Path, metrics: &[String]) -> Result<Vec<Path
             .filter(|&k| {
                 stats(&records, &values, k)
                     .values()
-                    .any(|(mean, _)| mean.is_finite())
+                    .any(|(mean, _, _)| mean.is_finite())
             })
             .collect()
     } else {
@@ -301,16 +321,21 @@ pub fn plot_study(dir: &Path, out: &Path, metrics: &[String]) -> Result<Vec<Path
         let single = groups.len() == 1;
         let xs = unique(&values, 0);
         for (figure, ks) in &groups {
+            let scale = figure_scale(figure);
+            let mut replicates = (usize::MAX, 0);
             let series: Vec<StudyLine> = ks
                 .iter()
                 .map(|&k| {
                     let st = stats(&records, &values, k);
                     let mut y = vec![f64::NAN; xs.len()];
                     let mut e = vec![0.0; xs.len()];
-                    for (key, (mean, sd)) in &st {
+                    for (key, (mean, sd, n)) in &st {
                         if let Some(i) = xs.iter().position(|&x| x == key[0].0) {
-                            y[i] = *mean;
-                            e[i] = if sd.is_finite() { *sd } else { 0.0 };
+                            y[i] = *mean * scale;
+                            e[i] = if sd.is_finite() { *sd * scale } else { 0.0 };
+                            if *n > 0 {
+                                replicates = (replicates.0.min(*n), replicates.1.max(*n));
+                            }
                         }
                     }
                     let name = &m.metrics[k];
@@ -324,14 +349,23 @@ pub fn plot_study(dir: &Path, out: &Path, metrics: &[String]) -> Result<Vec<Path
                 })
                 .collect();
             let path = out_path(out, figure, single);
-            line_plot(
+            let band = match replicates {
+                (lo, hi) if lo == hi => {
+                    format!("shaded: mean \u{b1} 1 std over {hi} replicates")
+                }
+                (lo, hi) => format!("shaded: mean \u{b1} 1 std over {lo}-{hi} replicates"),
+            };
+            line_plot_with_band(
                 &path,
                 &format!("{}: {figure}", m.study),
-                &quantity_label(&m.axes[0]),
-                &xs,
-                log(0),
-                &metric_label(figure),
+                &LineAxes {
+                    x_label: &quantity_label(&m.axes[0]),
+                    x_values: &xs,
+                    x_log: log(0),
+                    y_label: &metric_label(figure),
+                },
                 &series,
+                &band,
             )?;
             written.push(path);
         }
@@ -346,15 +380,16 @@ pub fn plot_study(dir: &Path, out: &Path, metrics: &[String]) -> Result<Vec<Path
         let xs = unique(&values, 0);
         let ys = unique(&values, 1);
         // Panels: every combination of the remaining axes' values.
+        let scale = figure_scale(name);
         let mut panels: BTreeMap<Vec<OrdF64>, Vec<Vec<f64>>> = BTreeMap::new();
-        for (key, (mean, _)) in &st {
+        for (key, (mean, _, _)) in &st {
             let z = panels
                 .entry(key[2..].to_vec())
                 .or_insert_with(|| vec![vec![f64::NAN; xs.len()]; ys.len()]);
             let ix = xs.iter().position(|&x| x == key[0].0);
             let iy = ys.iter().position(|&y| y == key[1].0);
             if let (Some(ix), Some(iy)) = (ix, iy) {
-                z[iy][ix] = *mean;
+                z[iy][ix] = *mean * scale;
             }
         }
         let panels: Vec<HeatmapPanel> = panels
@@ -372,6 +407,16 @@ pub fn plot_study(dir: &Path, out: &Path, metrics: &[String]) -> Result<Vec<Path
                 z,
             })
             .collect();
+        // A metric over two decades or more, all positive, is coloured on
+        // a log scale (peak forces, times to a speed match).
+        let (lo, hi) = panels
+            .iter()
+            .flat_map(|p| p.z.iter().flatten())
+            .filter(|z| z.is_finite())
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &z| {
+                (a.min(z), b.max(z))
+            });
+        let z_log = lo > 0.0 && hi >= 100.0 * lo;
         let axes = HeatmapAxes {
             x_label: quantity_label(&m.axes[0]),
             x_values: xs,
@@ -380,6 +425,7 @@ pub fn plot_study(dir: &Path, out: &Path, metrics: &[String]) -> Result<Vec<Path
             y_values: ys,
             y_log: log(1),
             z_label: metric_label(name),
+            z_log,
         };
         heatmap_plot(&path, &title, &axes, &panels)?;
         written.push(path);
@@ -420,7 +466,10 @@ mod tests {
                 "bb_right.vval_sliding_max",
                 "bb_right: sliding Vval max (1/s)",
             ),
-            ("bb_left.max_penetration_m", "bb_left: max penetration (m)"),
+            (
+                "bb_left.max_penetration_m",
+                "bb_left: max penetration (\u{b5}m)",
+            ),
             ("final_speed_rpm", "final speed (rpm)"),
             ("disks[central_disk].mass_kg", "central_disk mass (kg)"),
             (

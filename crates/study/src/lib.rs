@@ -60,7 +60,7 @@ mod spec;
 pub use ensemble::{
     check_ensemble_size, run_ensemble, run_ensemble_with, BearingSpread, EnsembleSpread, Stats,
 };
-pub use figures::{metric_label, plot_study, FigureError};
+pub use figures::{figure_scale, metric_label, plot_study, FigureError};
 pub use plan::{Plan, Run, Shard, ShardSource, K8S_INDEX, SLURM_INDEX};
 pub use progress::{Progress, ProgressMode, PROGRESS_INTERVAL_S};
 pub use results::{
