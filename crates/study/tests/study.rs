@@ -335,4 +335,23 @@ fn figures_of_a_grid_and_of_one_axis() {
         touchdown_study::plot_study(&out1, &dir.path().join("l.png"), &["mass_kg".to_string()])
             .unwrap();
     assert!(std::fs::metadata(&files[0]).unwrap().len() > 10_000);
+    // Replicates: the seed differs between them, so its line has a band,
+    // which the legend names with the number of replicates.
+    let spec2 = study(
+        dir.path(),
+        "replicates = 2\n[[axes]]\npath = \"disks[central_disk].mass_kg\"\nvalues = [1.0, 2.0, 4.0]",
+    )
+    .unwrap();
+    let plan2 = Plan::of(&spec2);
+    let f2 = metrics(&spec2, &plan2);
+    let out2 = dir.path().join("replicated");
+    run_study(&spec2, &plan2, &out2, Shard::WHOLE, 1, &names(), false, &f2).unwrap();
+    let files =
+        touchdown_study::plot_study(&out2, &dir.path().join("r.svg"), &["seed".to_string()])
+            .unwrap();
+    let svg = std::fs::read_to_string(&files[0]).unwrap();
+    assert!(
+        svg.contains("shaded: mean \u{b1} 1 std over 2 replicates"),
+        "the band named in the legend"
+    );
 }
