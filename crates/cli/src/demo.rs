@@ -7,7 +7,8 @@
 //! dashboard: it prints the monitor's status (per-bearing sliding Vval) a
 //! few times a second, the relevitate alert when it comes, and replay's
 //! report of the re-levitation; then it leaves the monitor's capture of the
-//! transient (a drop log) and its orbit plot in the output folder. Both
+//! transient (a drop log) and its orbit and Vval plots, the delevitation,
+//! the trip and the re-levitation marked, in the output folder. Both
 //! children are stopped on any error and on Ctrl-C (guards kill them when
 //! dropped).
 
@@ -27,8 +28,8 @@ const DEFAULT_RIG: &str = include_str!("../../../configs/rigs/default.toml");
 #[derive(Args, Debug)]
 pub struct DemoArgs {
     /// Output folder: the monitor's config and event log (monitor.log),
-    /// replay's report (replay.log), the captured drop log and its orbit
-    /// plot.
+    /// replay's report (replay.log), the captured drop log, its orbit plot
+    /// and its Vval plot.
     #[arg(long, value_name = "DIR", default_value = "touchdown-demo")]
     pub out: PathBuf,
     /// Rotor speed at the drop, rpm.
@@ -59,8 +60,8 @@ pub struct DemoArgs {
     /// How long the drop waits for a page to open, s (with --view).
     #[arg(long, value_name = "S", default_value_t = 30.0, requires = "view")]
     pub view_wait_s: f64,
-    /// One JSON object on stdout at the end (capture, orbit plot, the
-    /// trip, the final monitor status); the dashboard stays on stderr.
+    /// One JSON object on stdout at the end (capture, orbit and Vval plots,
+    /// the trip, the final monitor status); the dashboard stays on stderr.
     #[arg(long)]
     pub json: bool,
 }
@@ -431,12 +432,39 @@ fn demo(args: &DemoArgs) -> anyhow::Result<()> {
             String::from_utf8_lossy(&plot.stderr)
         );
     }
+    // 5. Its Vval over time with the danger setpoint.
+    let vval_png = out.join("vval.png");
+    let plot = Command::new(&exe)
+        .args(["plot", "vval"])
+        .arg(&capture)
+        .arg("--rig")
+        .arg(&rig_path)
+        .arg("--setpoint")
+        .arg(args.danger_per_s.to_string())
+        .arg("--out")
+        .arg(&vval_png)
+        .args([
+            "--title",
+            &format!(
+                "Drop at {} rpm caught by the monitor: Vval (trip on sample {})",
+                args.speed_rpm, trip.seq
+            ),
+        ])
+        .output()
+        .context("cannot run plot")?;
+    if !plot.status.success() {
+        bail!(
+            "plot vval failed: {}",
+            String::from_utf8_lossy(&plot.stderr)
+        );
+    }
     errln!(
-        "demo: done. Captured drop log {} (touchdown analyze {} --rig {}), orbit plot {}",
+        "demo: done. Captured drop log {} (touchdown analyze {} --rig {}), orbit plot {}, Vval plot {}",
         capture.display(),
         capture.display(),
         rig_path.display(),
-        png.display()
+        png.display(),
+        vval_png.display()
     )?;
     if args.json {
         // replay's report says whether the rotor was re-levitated.
@@ -446,6 +474,7 @@ fn demo(args: &DemoArgs) -> anyhow::Result<()> {
             "out": out.display().to_string(),
             "capture": capture.display().to_string(),
             "orbit_plot": png.display().to_string(),
+            "vval_plot": vval_png.display().to_string(),
             "rig": rig_path.display().to_string(),
             "speed_rpm": args.speed_rpm,
             "danger_per_s": args.danger_per_s,

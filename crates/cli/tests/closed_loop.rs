@@ -186,6 +186,8 @@ fn the_demo_leaves_a_capture_that_analyze_reads_and_its_orbit_plot() {
         panic!("{e}: {}", String::from_utf8_lossy(&o.stdout));
     });
     assert_eq!(v["orbit_plot"], out.join("orbit.png").to_str().unwrap());
+    assert_eq!(v["vval_plot"], out.join("vval.png").to_str().unwrap());
+    let demo = v.clone();
     assert!(v["capture"].as_str().unwrap().ends_with(".csv"), "{v}");
     assert_eq!(v["trip"]["level"], "relevitate");
     assert!(
@@ -247,6 +249,34 @@ fn the_demo_leaves_a_capture_that_analyze_reads_and_its_orbit_plot() {
     let png = std::fs::read(out.join("orbit.png")).unwrap();
     assert_eq!(&png[..8], b"\x89PNG\r\n\x1a\n");
     assert!(png.len() > 10_000);
+    assert_eq!(
+        image::open(out.join("vval.png"))
+            .unwrap()
+            .to_rgb8()
+            .dimensions(),
+        touchdown_plot::vval_canvas_size(2)
+    );
+    // The capture's figures mark the trip at the sample the monitor named.
+    let svg = out.join("vval.svg");
+    let p = Command::new(BIN)
+        .args(["plot", "vval"])
+        .arg(&caps[0])
+        .arg("--rig")
+        .arg(out.join("rig.toml"))
+        .arg("--out")
+        .arg(&svg)
+        .output()
+        .unwrap();
+    assert!(p.status.success(), "{}", String::from_utf8_lossy(&p.stderr));
+    let svg = std::fs::read_to_string(&svg).unwrap();
+    let trip = format!(
+        "monitor trip ({}, danger), t = {:.4} s",
+        demo["trip"]["bearing"].as_str().unwrap(),
+        demo["trip"]["t_s"].as_f64().unwrap()
+    );
+    assert!(svg.contains(&trip), "{trip}");
+    assert!(svg.contains("delevitation (AMBs off), t = 0.5000 s"));
+    assert!(svg.contains("re-levitation (AMBs on), t = "));
     let text = std::fs::read_to_string(&caps[0]).unwrap();
     let mut cols = text.lines().next().unwrap().split(',');
     let ix = cols.position(|c| c == "bb_left_x").unwrap();
