@@ -138,6 +138,27 @@ pub(crate) fn scale_ticks(lo: f64, hi: f64, log: bool) -> Vec<f64> {
     v
 }
 
+/// A tick label of a linear scale with ticks `step` apart: as many
+/// decimals as the step needs (101.3, 101.4, ...), in the usual range;
+/// [`fmt_num`] beyond it and on a log scale (`step` none).
+fn tick_label(v: f64, step: Option<f64>) -> String {
+    match step {
+        Some(step) if step > 0.0 && (1e-3..1e5).contains(&step) && v.abs() < 1e5 => {
+            let decimals = (-step.log10().floor()).clamp(0.0, 6.0) as usize;
+            let s = format!("{v:.decimals$}");
+            if s.trim_start_matches('-')
+                .chars()
+                .all(|c| c == '0' || c == '.')
+            {
+                "0".to_string()
+            } else {
+                s
+            }
+        }
+        _ => fmt_num(v),
+    }
+}
+
 const PANEL_W: u32 = 620;
 const PANEL_H: u32 = 520;
 const BAR_W: u32 = 130;
@@ -353,6 +374,10 @@ impl HeatmapFigure<'_> {
         ))?;
         // Ticks: round values across the scale, labelled to its right.
         let ticks = scale_ticks(self.lo, self.hi, self.axes.z_log);
+        let step = match ticks.as_slice() {
+            [a, b, ..] if !self.axes.z_log => Some(b - a),
+            _ => None,
+        };
         for &v in &ticks {
             let u = self.fraction(v).unwrap_or(0.5);
             let y = bottom - ((bottom - top) as f64 * u).round() as i32;
@@ -360,7 +385,7 @@ impl HeatmapFigure<'_> {
                 vec![(right, y), (right + 5, y)],
                 INK.stroke_width(1),
             ))?;
-            area.draw_text(&fmt_num(v), &text(13.0, INK), (right + 8, y))?;
+            area.draw_text(&tick_label(v, step), &text(13.0, INK), (right + 8, y))?;
         }
         let z_style = text(14.0, INK)
             .transform(FontTransform::Rotate270)
@@ -594,6 +619,23 @@ impl Figure for LineFigure<'_> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn ticks_are_round_and_labelled_to_their_step() {
+        assert_eq!(
+            scale_ticks(0.0, 10.0, false),
+            [0.0, 2.0, 4.0, 6.0, 8.0, 10.0]
+        );
+        assert_eq!(scale_ticks(3.0, 2500.0, true), [10.0, 100.0, 1000.0]);
+        assert_eq!(scale_ticks(3.0, 60.0, true), [5.0, 10.0, 20.0, 50.0]);
+        let t = scale_ticks(101.23, 101.91, false);
+        assert_eq!(t.first(), Some(&101.3));
+        let labels: Vec<String> = t.iter().map(|&v| tick_label(v, Some(0.1))).collect();
+        assert_eq!(labels[..2], ["101.3", "101.4"]);
+        assert_eq!(tick_label(-0.0, Some(0.5)), "0");
+        assert_eq!(tick_label(2e6, Some(5e5)), "2e6");
+        assert_eq!(scale_ticks(5.0, 5.0, false), [5.0]);
+    }
 
     #[test]
     fn numbers() {
