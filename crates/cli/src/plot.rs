@@ -3,7 +3,8 @@
 //! The instants a log records are marked on its figures: delevitation and
 //! re-levitation where the AMB-state column (`amb_on`) goes from 1 to 0 and
 //! from 0 to 1, and, on a monitor's capture (`drop-seq<N>-<bearing>-<level>`,
-//! with a `seq` column), the trip on the row of sample `N`.
+//! with a `seq` column), the trip on the row of sample `N`; the first six
+//! such instants of a log.
 
 use crate::logargs::{LogArgs, LogColumnsArgs};
 use crate::Failure;
@@ -20,6 +21,10 @@ use touchdown_plot::{
 
 /// Points kept per bearing and trace, however long the log.
 const MAX_POINTS: usize = 200_000;
+
+/// Instants marked at most (the first ones), so that a log whose AMB state
+/// flickers keeps a legend that fits.
+const MAX_EVENTS: usize = 6;
 
 #[derive(Subcommand, Debug)]
 pub enum PlotCommand {
@@ -256,17 +261,18 @@ fn log_extras(log: &Path, opts: &AnalyzeOptions, drop: bool) -> Result<LogExtras
             return Ok(Flow::Continue);
         };
         let t = v[t_slot] * t_scale;
+        let room = extras.events.len() < MAX_EVENTS;
         if let Some(k) = amb_slot {
             let a = v[k];
             if a.is_finite() {
                 let on = a >= 0.5;
                 match amb_prev {
-                    Some(true) if !on => extras.events.push(DropEvent {
+                    Some(true) if !on && room => extras.events.push(DropEvent {
                         kind: DropEventKind::Delevitation,
                         t_s: t,
                         detail: String::new(),
                     }),
-                    Some(false) if on => extras.events.push(DropEvent {
+                    Some(false) if on && room => extras.events.push(DropEvent {
                         kind: DropEventKind::Relevitation,
                         t_s: t,
                         detail: String::new(),
@@ -277,7 +283,7 @@ fn log_extras(log: &Path, opts: &AnalyzeOptions, drop: bool) -> Result<LogExtras
             }
         }
         if let (Some(k), Some((seq, bearing, level))) = (seq_slot, &trip) {
-            if v[k] == *seq as f64 {
+            if room && v[k] == *seq as f64 {
                 extras.events.push(DropEvent {
                     kind: DropEventKind::Trip,
                     t_s: t,
