@@ -3,8 +3,7 @@
 use crate::logargs::LogArgs;
 use crate::Failure;
 use clap::Args;
-use serde_json::{json, Value};
-use touchdown_droplog::{analyze, AnalysisReport, FsSource, NoObserver, NoiseSource};
+use touchdown_droplog::{analyze, AnalysisReport, FsSource, NoObserver};
 
 #[derive(Args, Debug)]
 pub struct AnalyzeArgs {
@@ -19,7 +18,7 @@ pub fn run(args: &AnalyzeArgs) -> Result<(), Failure> {
     let opts = args.log.options()?;
     let report = analyze(&args.log.log, &opts, &mut NoObserver)?;
     if args.json {
-        outln!("{}", serde_json::to_string_pretty(&to_json(&report))?)?;
+        outln!("{}", serde_json::to_string_pretty(&report.to_json())?)?;
     } else {
         for w in &report.warnings {
             errln!("touchdown: warning: {w}")?;
@@ -27,73 +26,6 @@ pub fn run(args: &AnalyzeArgs) -> Result<(), Failure> {
         out!("{}", table(&report))?;
     }
     Ok(())
-}
-
-/// Start time of tumbling window `j` of the event.
-fn window_start_s(report: &AnalysisReport, window: u64, j: usize) -> f64 {
-    report.event.start_s + (j as u64 * window) as f64 / report.fs_hz
-}
-
-/// The `--json` object. Keys named in the issue: `fs_hz`, and per bearing
-/// `name`, `clearance_m`, `vval`, `window`, `windows`, `segments`,
-/// `vval_sliding_max`, `vvala`, `dval`, `noise_floor`; the rest are extra.
-pub fn to_json(r: &AnalysisReport) -> Value {
-    let bearings: Vec<Value> = r
-        .bearings
-        .iter()
-        .map(|b| {
-            let s = &b.severity;
-            json!({
-                "name": b.name,
-                "x_column": b.x_column,
-                "y_column": b.y_column,
-                "clearance_m": s.clearance_m,
-                "vval": s.vval_per_s,
-                "window": s.window,
-                "windows": s.dval.len(),
-                "segments": s.segments,
-                "vval_window_index": s.vval_window_index,
-                "vval_window_start_s": s.vval_window_index.map(|j| window_start_s(r, s.window, j)),
-                "vval_sliding_max": s.vval_sliding_max_per_s,
-                "vval_sliding_max_end_s": s.vval_sliding_max_segment
-                    .map(|k| r.event.start_s + (k + 1) as f64 / r.fs_hz),
-                "vvala": s.vvala_per_s,
-                "distance_clearances": s.distance_radii,
-                "dval": s.dval,
-                "missing_samples": s.missing_slots,
-                "interruptions": s.interruptions,
-                "noise_floor": b.noise_floor_per_s,
-                "noise_sigma_m": b.noise_sigma_m,
-                "noise_source": b.noise_source.map(|n| match n {
-                    NoiseSource::Given => "given".to_string(),
-                    NoiseSource::Baseline { .. } => "lead-in".to_string(),
-                }),
-                "regimes": b.regimes.record(),
-            })
-        })
-        .collect();
-    json!({
-        "file": r.path.display().to_string(),
-        "fs_hz": r.fs_hz,
-        "fs_source": match r.fs_source {
-            FsSource::Given => "given",
-            FsSource::TimeColumn { .. } => "time column",
-        },
-        "event": {
-            "start_s": r.event.start_s,
-            "end_s": r.event.end_s,
-            "first_line": r.event.first_line,
-            "last_line": r.event.last_line,
-            "samples": r.event.samples,
-            "segments": r.event.segments,
-            "speed_rpm_start": r.event.speed_rpm_start,
-            "speed_rpm_end": r.event.speed_rpm_end,
-        },
-        "rows_read": r.rows_read,
-        "bad_rows_skipped": r.bad_rows_skipped,
-        "warnings": r.warnings,
-        "bearings": bearings,
-    })
 }
 
 fn opt(v: Option<f64>, prec: usize) -> String {
@@ -135,7 +67,7 @@ pub fn table(r: &AnalysisReport) -> String {
     for b in &r.bearings {
         let s = &b.severity;
         let at = s.vval_window_index.map_or("-".into(), |j| {
-            let t0 = window_start_s(r, s.window, j);
+            let t0 = r.window_start_s(s.window, j);
             format!("{:.3}-{:.3}", t0, t0 + s.window as f64 / r.fs_hz)
         });
         out += &format!(

@@ -280,47 +280,6 @@ fn sim_failure(e: DropError) -> Failure {
     }
 }
 
-/// The summary as JSON: the drop's headline figures (docs/simulate.md) plus the others.
-pub fn summary_json(s: &DropSummary) -> Value {
-    let opt = |v: Option<f64>| v.map_or(Value::Null, |v| json!(v));
-    let bearings: Vec<Value> = s
-        .bearings
-        .iter()
-        .map(|b| {
-            json!({
-                "name": b.name,
-                "clearance_m": b.clearance_m,
-                "vval": opt(b.vval),
-                "vvala": opt(b.vvala),
-                "vval_sliding_max": b.vval_sliding_max,
-                "first_contact_s": opt(b.first_contact_s),
-                "max_penetration_m": b.max_penetration_m,
-                "max_normal_force_n": b.max_normal_force_n,
-                "regimes": b.regimes.record(),
-                "speed_match_s": opt(b.speed_match_s),
-                "final_race_speed_rpm": b.final_race_speed_rpm,
-            })
-        })
-        .collect();
-    let switch_off = s.switch_off.as_ref().map_or(Value::Null, |o| {
-        json!({
-            "t_s": o.t_s,
-            "target_angle_deg": opt(o.target_angle_deg),
-            "centre_of_mass_angle_deg": opt(o.centre_of_mass_angle_deg),
-            "centre_of_mass_radius_m": o.centre_of_mass_radius_m,
-        })
-    });
-    json!({
-        "bearings": bearings,
-        "final_speed_rpm": s.final_speed_rpm,
-        "switch_off": switch_off,
-        "delevitation_s": s.delevitation_s,
-        "delevitation_speed_rpm": s.delevitation_speed_rpm,
-        "fs_hz": s.fs_hz,
-        "event_samples": s.event_samples,
-    })
-}
-
 /// The regime with the most time in a bearing's drop (free for a drop
 /// without time).
 fn dominant(r: &touchdown_sim::Regimes) -> Regime {
@@ -533,7 +492,7 @@ pub fn run(a: &SimulateArgs) -> Result<(), Failure> {
         errln!("touchdown: wrote {}", path.display())?;
     }
     if a.json {
-        let mut v = summary_json(&summary);
+        let mut v = summary.to_json();
         v["wall_s"] = json!(wall_s);
         outln!("{}", serde_json::to_string_pretty(&v)?)?;
     } else {
@@ -631,7 +590,7 @@ fn ensemble(
         "bearings": bearings,
         "final_speed_rpm": stats_json(&spread.final_speed_rpm),
         "switch_off_centre_of_mass_angle_deg": stats_json(&spread.switch_off_centre_of_mass_angle_deg),
-        "members": ok.iter().map(|s| summary_json(s)).collect::<Vec<_>>(),
+        "members": ok.iter().map(|s| s.to_json()).collect::<Vec<_>>(),
         "wall_s": wall_s,
     });
     if a.json {

@@ -38,6 +38,8 @@ pub enum LogFormat {
     Parquet,
     /// Apache Arrow IPC file (Feather v2), a column per channel.
     ArrowIpc,
+    /// Named columns held in memory ([`crate::MemoryLog`]), not a file.
+    Memory,
 }
 
 impl LogFormat {
@@ -81,6 +83,7 @@ impl LogFormat {
             LogFormat::Mat => "MATLAB MAT",
             LogFormat::Parquet => "Parquet",
             LogFormat::ArrowIpc => "Arrow IPC",
+            LogFormat::Memory => "in-memory columns",
         }
     }
 }
@@ -156,6 +159,12 @@ pub(crate) fn open_rows(
             return Err(LogError::Format {
                 path: path.to_path_buf(),
                 message: format!("{} is read as text", format.name()),
+            })
+        }
+        LogFormat::Memory => {
+            return Err(LogError::Format {
+                path: path.to_path_buf(),
+                message: "in-memory columns are not a file".into(),
             })
         }
     };

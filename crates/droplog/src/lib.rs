@@ -51,18 +51,20 @@ mod analysis;
 mod columns;
 mod error;
 mod format;
+mod memory;
 mod reader;
 mod synthetic;
 mod writer;
 
 pub use analysis::{
-    analyze, layout, AnalysisReport, AnalyzeOptions, BearingReport, Clearances, EventInfo,
-    FsSource, Layout, NoObserver, NoiseSource, SampleObserver,
+    analyze, analyze_memory, layout, AnalysisReport, AnalyzeOptions, BearingReport, Clearances,
+    EventInfo, FsSource, Layout, NoObserver, NoiseSource, SampleObserver,
 };
 pub use columns::{BearingColumns, BearingSpec, Header, LengthUnit};
 pub use error::{delimiter_name, LogError, RowProblem, RowUnit, Setting, SettingError};
 pub use format::tdms::write_waveforms as write_tdms_waveforms;
 pub use format::LogFormat;
+pub use memory::{read_columns, MemoryColumn, MemoryLog};
 pub use reader::{for_each_row, parse_number, Flow, LogSource, ReadPlan, ReadStats, Row};
 pub use synthetic::SyntheticDrop;
 pub use writer::{column_unit, write_parquet_table, LogWriter, TableColumn, WriteFormat};

@@ -87,6 +87,7 @@ mod closed_loop;
 mod contact;
 mod disk;
 mod drop;
+mod drop_json;
 mod friction;
 mod limits;
 mod machine;

@@ -2,6 +2,7 @@
 //! severity engine, estimate the noise floor from the levitated lead-in,
 //! classify the whirl regimes.
 
+mod json;
 mod layout;
 mod options;
 mod report;
@@ -15,10 +16,43 @@ pub use report::{
 };
 
 use crate::error::{num, LogError, SettingError};
+use crate::memory::MemoryLog;
 use crate::reader::{for_each_row, LogSource, ReadPlan};
 use scan::{EventPlan, Scan};
 use std::path::Path;
 use timebase::infer_fs;
+
+/// What an analysis reads: a log file, or columns in memory.
+#[derive(Clone, Copy)]
+pub(crate) enum Input<'a> {
+    /// The log at this path (`-`: standard input).
+    File(&'a Path),
+    /// Columns in memory.
+    Memory(&'a MemoryLog),
+}
+
+impl<'a> Input<'a> {
+    /// The path, or the in-memory log's name, for reports and messages.
+    fn path(self) -> &'a Path {
+        match self {
+            Input::File(p) => p,
+            Input::Memory(m) => m.name(),
+        }
+    }
+
+    /// Opens the input from its first row (again, for a second pass).
+    pub(crate) fn open(&self, delimiter: u8) -> Result<LogSource, LogError> {
+        match self {
+            Input::File(p) => LogSource::open(p, delimiter),
+            Input::Memory(m) => Ok(m.source(delimiter)),
+        }
+    }
+
+    /// Whether this is standard input (read once only).
+    fn is_stdin(&self) -> bool {
+        matches!(self, Input::File(p) if *p == Path::new("-"))
+    }
+}
 
 /// Analyses the log at `path` (`-`: standard input, when `fs` is given).
 pub fn analyze(
@@ -26,7 +60,27 @@ pub fn analyze(
     opts: &AnalyzeOptions,
     observer: &mut impl SampleObserver,
 ) -> Result<AnalysisReport, LogError> {
-    let src = LogSource::open(path, opts.delimiter)?;
+    analyze_input(Input::File(path), opts, observer)
+}
+
+/// Analyses a log held in memory, exactly as a log file of the same columns
+/// (and the same options) is analysed; row numbers in the report and in
+/// messages count from 1.
+pub fn analyze_memory(
+    log: &MemoryLog,
+    opts: &AnalyzeOptions,
+    observer: &mut impl SampleObserver,
+) -> Result<AnalysisReport, LogError> {
+    analyze_input(Input::Memory(log), opts, observer)
+}
+
+fn analyze_input(
+    input: Input<'_>,
+    opts: &AnalyzeOptions,
+    observer: &mut impl SampleObserver,
+) -> Result<AnalysisReport, LogError> {
+    let path = input.path();
+    let src = input.open(opts.delimiter)?;
     let unit = src.row_unit;
     let lay = layout(&src, opts)?;
     let mut warnings = lay.notes.clone();
@@ -53,8 +107,8 @@ pub fn analyze(
     // with it; otherwise rows are placed by their index.
     let mut t_agrees = true;
     let fs_probe = match (opts.fs_hz, lay.t_col) {
-        (Some(fs), Some((c, scale))) if path != Path::new("-") => {
-            match infer_fs(path, opts, c, scale) {
+        (Some(fs), Some((c, scale))) if !input.is_stdin() => {
+            match infer_fs(input, opts, c, scale) {
                 Ok(f) if (f / fs - 1.0).abs() <= 0.01 => {}
                 Ok(f) => {
                     t_agrees = false;
@@ -75,10 +129,10 @@ pub fn analyze(
         }
         (Some(fs), _) => fs,
         (None, Some((c, scale))) => {
-            if path == Path::new("-") {
+            if input.is_stdin() {
                 return Err(SettingError::SampleRateForStdin.into());
             }
-            infer_fs(path, opts, c, scale)?
+            infer_fs(input, opts, c, scale)?
         }
         (None, None) => unreachable!("layout() requires a time column or a sampling rate"),
     };

@@ -1,9 +1,9 @@
 //! The time base of a log: the sample slot of each row, and the sampling
 //! rate fitted to the time column.
 
-use super::AnalyzeOptions;
+use super::{AnalyzeOptions, Input};
 use crate::error::{LogError, RowProblem, SettingError};
-use crate::reader::{for_each_row, Flow, LogSource, ReadPlan};
+use crate::reader::{for_each_row, Flow, ReadPlan};
 use std::path::Path;
 
 /// Intervals of the time column used to infer the sampling rate.
@@ -59,12 +59,13 @@ impl RateFit {
 /// read), then a least-squares fit of time against slot gives the rate. The
 /// main pass refines it over the whole event.
 pub(super) fn infer_fs(
-    path: &Path,
+    input: Input<'_>,
     opts: &AnalyzeOptions,
     t_col: usize,
     t_scale: f64,
 ) -> Result<f64, LogError> {
-    let src = LogSource::open(path, opts.delimiter)?;
+    let path = input.path();
+    let src = input.open(opts.delimiter)?;
     let unit = src.row_unit;
     let plan = ReadPlan::new(&src.header, opts.delimiter, &[t_col]);
     let mut times: Vec<f64> = Vec::new();
