@@ -115,7 +115,29 @@ def analyze(
     delimiter: str = ",",
     threads: int = 0,
 ) -> Dict[str, Any]:
-    """Scores a drop log: the dict ``touchdown analyze --json`` prints."""
+    """Scores a drop log: the dict ``touchdown analyze --json`` prints.
+
+    ``data`` is a pandas DataFrame, a dict of numpy arrays keyed by column
+    name, or a path to a log file (CSV, .csv.gz, .csv.zst, TDMS, LVM, MAT,
+    Parquet, Arrow IPC). Contiguous float64 columns are read in place, other
+    numeric ones converted once. ``bearings`` maps a bearing name to its
+    ``(x_column, y_column)`` (default: the column pairs ``<name>_x``,
+    ``<name>_y``); ``clearance`` is the radial clearance in metres for every
+    bearing or a dict per bearing, ``rig`` a rig file whose backup bearings
+    give them. The other keywords are the flags of ``touchdown analyze``:
+    ``fs`` (Hz, default inferred from ``time_column``), ``length_unit``
+    (``"m"``, ``"mm"``, ``"um"`` for unsuffixed columns), ``start`` (s, or
+    ``"delevitation"``), ``duration`` (s), ``window`` (segments) or
+    ``window_s`` (s), ``noise_sigma_m``, ``amb_column``, ``spin`` (``"ccw"``
+    or ``"cw"``), ``skip_bad_rows``, ``regime_window_s``, ``whirl_turns``,
+    ``delimiter``, ``threads``.
+
+    Per bearing, ``vval`` is ``fs/n * max_j Dval(j*n, n)`` (1/s), ``vvala``
+    the whole event's, ``vval_sliding_max`` the largest sliding Vval, ``dval``
+    every tumbling window's Dval in clearance radii (docs/design.md
+    section 2). Raises ValueError (naming the column, row or setting) on bad
+    input, OSError when a file cannot be read.
+    """
     if isinstance(data, (str, os.PathLike)):
         name, names, arrays = os.fspath(data), [], None
     else:
@@ -169,7 +191,16 @@ def analyze(
 def sliding_vval(
     x: Any, y: Any, *, clearance: float, fs: float, window: int = 1000
 ) -> np.ndarray:
-    """The sliding Vval after every sample, 1/s (NaN until the window is full)."""
+    """The severity engine's sliding Vval after every sample, 1/s.
+
+    ``x``, ``y``: the rotor centre at one backup-bearing plane, m, sampled at
+    ``fs`` Hz; ``clearance``: its radial clearance ``r``, m; ``window``: ``n``
+    segments. Entry ``i`` is ``fs/(n r) * sum_{k=i-n}^{i-1} |p_{k+1} - p_k|``
+    for ``i >= n`` and NaN before (docs/design.md section 2), summed exactly
+    in fixed point as the live monitor does. Raises ValueError for a
+    non-finite sample (naming its index), arrays of different lengths, or a
+    clearance, rate or window out of range.
+    """
     return _native.sliding_vval(
         _as_float64(x, "x"),
         _as_float64(y, "y"),
@@ -187,7 +218,15 @@ def read_log(
     skip_bad_rows: bool = False,
     threads: int = 0,
 ) -> Dict[str, np.ndarray]:
-    """The columns of a log file as numpy float64 arrays, keyed by name."""
+    """The columns of a log file as numpy float64 arrays, keyed by name.
+
+    Every format ``touchdown analyze`` reads, by the file's name: CSV (a
+    header row; ``delimiter``), .csv.gz, .csv.zst, .tdms (channels
+    ``group/channel``), .lvm, .mat (v5/v7), .parquet, .arrow. ``columns``
+    picks columns by name (default: every named one). A value that is not a
+    finite number raises ValueError naming its row and column; with
+    ``skip_bad_rows`` it (and a row that cannot be read) is NaN instead.
+    """
     pairs = _native.read_log(
         os.fspath(path),
         columns=None if columns is None else [str(c) for c in columns],
@@ -225,7 +264,19 @@ def simulate(
     delevitation_jitter_s: float = 0.0,
     rtol: Optional[float] = None,
 ) -> Tuple[Dict[str, np.ndarray], Dict[str, Any]]:
-    """Simulates a drop: (its log's columns, the ``simulate --json`` summary)."""
+    """Simulates a drop on the rig file ``rig``: ``(log, summary)``.
+
+    ``log`` holds the drop log's columns as ``touchdown simulate --out``
+    writes them (``t`` s, ``speed_rpm``, ``<bearing>_x``/``_y`` m as
+    measured, per bearing ``_race_speed_rpm``, ``_normal_force_n``,
+    ``_penetration_m``, and ``amb_on``) at full precision; ``summary`` is the
+    dict ``simulate --json`` prints. ``set`` overrides rig values by key path
+    (``{"backup_bearings[*].friction_coefficient": 0.1}`` or
+    ``["KEY=VALUE", ...]``); the other keywords are ``simulate``'s flags
+    (speeds in rpm, times in s, lengths in m, angles in degrees). Raises
+    ValueError for a bad rig, override or option, OSError when the rig file
+    cannot be read, RuntimeError when the integration fails.
+    """
     if set is None:
         sets: list = []
     elif isinstance(set, Mapping):
