@@ -7,7 +7,7 @@ use crate::file::Calibration;
 use crate::observation::ObservationFit;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
-use touchdown_severity::regime::RegimeParams;
+use touchdown_severity::RegimeParams;
 use touchdown_sim::rig_with_overrides;
 use touchdown_sim::{run_drop, DropSpec, Rig};
 use touchdown_study::run_ensemble_with;

@@ -4,7 +4,7 @@
 //! and from the positions alone the first impact and the first bounce.
 
 use serde::{Deserialize, Serialize};
-use touchdown_severity::regime::{Regime, RegimeParams};
+use touchdown_severity::{Regime, RegimeParams};
 
 /// The figures of one backup bearing over a drop.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -162,7 +162,7 @@ impl Impacts {
 }
 
 /// Regime times in the order of [`Regime::ALL`].
-pub fn regime_times(t: &touchdown_severity::regime::RegimeTimes) -> [f64; 5] {
+pub fn regime_times(t: &touchdown_severity::RegimeTimes) -> [f64; 5] {
     Regime::ALL.map(|r| t.get(r))
 }
 

@@ -131,8 +131,8 @@ impl Evaluator<'_> {
 /// Runs the calibration `cal`.
 pub fn calibrate(cal: &Calibration, opts: &RunOptions) -> Result<Outcome, CalibrationError> {
     let t0 = Instant::now();
-    let threads = touchdown_severity::threads::resolve_threads(opts.threads)
-        .map_err(CalibrationError::Threads)?;
+    let threads =
+        touchdown_severity::resolve_threads(opts.threads).map_err(CalibrationError::Threads)?;
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
         .build()

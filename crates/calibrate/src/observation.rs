@@ -5,7 +5,7 @@ use crate::figures::DropFigures;
 use crate::sequence::{distance, timeline, timeline_text, Step};
 use serde::{Deserialize, Serialize};
 use std::path::PathBuf;
-use touchdown_severity::regime::Regime;
+use touchdown_severity::Regime;
 use touchdown_sim::DropSpec;
 
 /// A figure of a measured drop that a simulated one is matched on.

@@ -4,7 +4,7 @@
 //! climb towards it rather than meet a pass/fail wall.
 //!
 //! The simulated drop is read as its regime timeline
-//! ([`touchdown_severity::regime::RegimeSummary::changes`]): segments of one
+//! ([`touchdown_severity::RegimeSummary::changes`]): segments of one
 //! regime, `free` segments left out (the fall before the first contact, a
 //! flight between bounces). The expected steps are laid over the timeline in
 //! order, each over a contiguous run of segments (possibly none), the runs
@@ -25,7 +25,7 @@
 //! ensemble scores the mean of its members' distances.
 
 use serde::Serialize;
-use touchdown_severity::regime::Regime;
+use touchdown_severity::Regime;
 
 /// One expected step: a regime and how long it lasts.
 #[derive(Debug, Clone, PartialEq, Serialize)]

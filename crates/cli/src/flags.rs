@@ -4,7 +4,7 @@
 
 use touchdown_droplog::{delimiter_name, LogError, Setting, SettingError};
 use touchdown_replay::ReplayError;
-use touchdown_severity::quote::{clip, list, quote};
+use touchdown_severity::{clip, list, quote};
 
 /// The flag that sets `setting`.
 pub fn flag(setting: Setting) -> &'static str {

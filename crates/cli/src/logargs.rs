@@ -3,7 +3,7 @@
 use clap::{Args, ValueEnum};
 use std::path::PathBuf;
 use touchdown_droplog::{AnalyzeOptions, BearingSpec, Clearances, LengthUnit};
-use touchdown_severity::regime::{DEFAULT_WHIRL_TURNS, DEFAULT_WINDOW_S};
+use touchdown_severity::{DEFAULT_WHIRL_TURNS, DEFAULT_WINDOW_S};
 
 #[derive(Args, Debug, Clone)]
 pub struct LogArgs {

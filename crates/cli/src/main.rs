@@ -92,14 +92,14 @@ impl<E: Into<anyhow::Error>> From<E> for Failure {
     }
 }
 
-/// `--threads N`: a count up to [`touchdown_severity::threads::max_threads`]
+/// `--threads N`: a count up to [`touchdown_severity::max_threads`]
 /// (0: one per core), refused above it before any thread starts.
 pub fn threads_arg(text: &str) -> Result<usize, String> {
     let n: usize = text
         .trim()
         .parse()
         .map_err(|_| format!("{text:?} is not a whole number of threads"))?;
-    touchdown_severity::threads::resolve_threads(n)?;
+    touchdown_severity::resolve_threads(n)?;
     Ok(n)
 }
 

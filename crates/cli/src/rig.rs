@@ -332,7 +332,7 @@ fn calibrate(args: &CalibrateArgs) -> Result<(), Failure> {
     if args.max_evaluations == Some(0) {
         return Err(bad("--max-evaluations: must be >= 1"));
     }
-    let threads = touchdown_severity::threads::resolve_threads(args.threads).map_err(bad)?;
+    let threads = touchdown_severity::resolve_threads(args.threads).map_err(bad)?;
     let opts = RunOptions {
         report_dir: report_dir.clone(),
         threads,

@@ -18,7 +18,7 @@ use clap::Args;
 use serde_json::{json, Value};
 use touchdown_droplog::{LogWriter, WriteFormat};
 use touchdown_plot::{OrbitTrace, OrbitUnits};
-use touchdown_severity::regime::Regime;
+use touchdown_severity::Regime;
 use touchdown_sim::{parse_set, rig_with_overrides};
 use touchdown_sim::{run_drop, DropError, DropSpec, DropSummary, Rig, RigError, Sample};
 use touchdown_sim::{DropStart, DEFAULT_DELEVITATION_S, DEFAULT_DROP_DURATION_S, DEFAULT_WINDOW};

@@ -4,7 +4,7 @@ use crate::error::{LogError, SettingError};
 use std::fmt;
 use std::path::Path;
 use std::str::FromStr;
-use touchdown_severity::quote::{clip, list, quote};
+use touchdown_severity::{clip, list, quote};
 
 /// Unit of a length column.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]

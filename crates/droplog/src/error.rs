@@ -3,7 +3,7 @@
 
 use std::fmt;
 use std::path::PathBuf;
-use touchdown_severity::quote::{clip, list, quote};
+use touchdown_severity::{clip, list, quote};
 
 /// What is wrong with one data row.
 #[derive(Debug, Clone, PartialEq)]

@@ -507,8 +507,7 @@ pub fn for_each_row<F>(
 where
     F: FnMut(Row<'_>) -> Result<Flow, LogError>,
 {
-    let threads =
-        touchdown_severity::threads::resolve_threads(threads).map_err(SettingError::Threads)?;
+    let threads = touchdown_severity::resolve_threads(threads).map_err(SettingError::Threads)?;
     let LogSource {
         path, header, body, ..
     } = source;

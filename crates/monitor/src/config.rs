@@ -534,10 +534,10 @@ impl MonitorConfig {
         // Where, and the parser's message clipped: never the whole line,
         // which may be megabytes long.
         let at = |e: &toml::de::Error| {
-            let message = touchdown_severity::quote::clip(e.message().trim());
+            let message = touchdown_severity::clip(e.message().trim());
             match e.span() {
                 Some(span) => {
-                    let (line, column) = touchdown_severity::quote::line_column(text, span.start);
+                    let (line, column) = touchdown_severity::line_column(text, span.start);
                     format!("line {line}, column {column}: {message}")
                 }
                 None => message,
@@ -552,7 +552,7 @@ impl MonitorConfig {
                 path: path.to_path_buf(),
                 message: format!(
                     "{}: {}",
-                    touchdown_severity::quote::clip(&e.path().to_string()),
+                    touchdown_severity::clip(&e.path().to_string()),
                     at(e.inner())
                 ),
             })?;
@@ -598,7 +598,7 @@ impl MonitorConfig {
             {
                 return Err(bad(format!(
                     "bearing name {}: 1..=16 characters of A-Z a-z 0-9 - _",
-                    touchdown_severity::quote::quote(&b.name)
+                    touchdown_severity::quote(&b.name)
                 )));
             }
             if bearings.iter().any(|o: &Bearing| o.name == b.name) {

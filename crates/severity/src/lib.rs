@@ -57,6 +57,70 @@
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
 //!
+//! # Whirl regimes
+//!
+//! What the rotor is doing in its backup bearing ([`Regime`], classified by
+//! [`RegimeClassifier`]).
+//!
+//! An engineer reads these regimes from an orbit plot after a drop (the
+//! terms of the rotor-drop literature):
+//!
+//! * **free**: no contact (still levitated, or falling);
+//! * **bouncing**: impacts with flights in between (lift-offs from the
+//!   race);
+//! * **rocking** (oscillation at the bottom, "pendulum" motion): in contact,
+//!   swinging back and forth through a limited arc, with reversals;
+//! * **forward whirl** (rolling or sliding whirl): sustained travel round
+//!   the clearance, in contact, in the spin direction;
+//! * **backward whirl** (dry whirl, dry whip when it locks to the rolling
+//!   speed): the same against the spin, the destructive one.
+//!
+//! The classifier works on positions alone, so it applies to logs and
+//! simulations alike; the spin direction says which way is forward
+//! (counter-clockwise positive, as in the published drop studies:
+//! [`RegimeParams::spin_sign`]).
+//!
+//! * **Contact**: eccentricity `e = |p|/r >= contact_eccentricity` (default
+//!   0.95, allowing for sensor offset and bearing compliance). Contact lasts
+//!   until a *lift-off*, a fall below `contact_eccentricity - 0.1`
+//!   (hysteresis, so that noise does not count).
+//! * **Whirl** is told by the travel round the clearance, however slow: the
+//!   angle of the centre is unwrapped while in contact and cut into *runs*,
+//!   travel in one direction between reversals (a reversal is a retreat by
+//!   more than [`RegimeParams::reversal_rad`], default 15 degrees, from the
+//!   farthest point of the run, on the angle smoothed over
+//!   [`SMOOTHING_S`], so that noise does not end a run; a run also ends
+//!   where it stops, when a window passes without a quarter of the
+//!   hysteresis of progress). A run that travels
+//!   [`RegimeParams::whirl_turns`] full turns (default 1) without a
+//!   reversal, a lift-off or a stop is a whirl run, **from its start**: the
+//!   rotor was whirling before the turn was complete. Less travel is
+//!   rocking, whatever the whirl rate (a whirl of 3 Hz and one of 50 Hz are
+//!   both whirl; a 270-degree swing and back is not).
+//! * **Windows** give the regimes their time resolution (default 50 ms,
+//!   [`RegimeParams::window`]). Each window is, in this order of
+//!   precedence: **whirl** when whirl runs cover at least half of it
+//!   (forward or backward, whichever covers more); **free** with no sample
+//!   in contact; **bouncing** with a flight in it (a lift-off and a landing)
+//!   and contact in under 90 % of it; **rocking** when in contact (not
+//!   whirling) at least half of it; else free. So the changes of regime fall
+//!   on window boundaries, within about a window of the instant the orbit
+//!   changes (a whirl from the reversal or landing it started at); a single
+//!   landing or lift-off is a change between free and contact, not yet a
+//!   bounce.
+//!
+//! The classification streams: O(1) work per sample and memory of O(1) plus
+//! one entry per change of regime. Because a run is known to be a whirl
+//! only once it has travelled its turns, the labels of the windows are
+//! settled when the event is finished ([`RegimeClassifier::finish`]).
+//!
+//! # Quoting input and thread counts
+//!
+//! Error messages of every crate of the workspace quote the input they refuse
+//! through [`quote`] (at most [`QUOTE_MAX_CHARS`] characters, then the
+//! length), [`clip`] and [`list`]; worker-thread counts (`--threads N`) are
+//! bounded by [`resolve_threads`] (four per core, at most [`THREADS_CEILING`]).
+//!
 //! This crate does no I/O and depends on nothing but `std` (and, with the
 //! feature `serde`, on serde for the regime record).
 
@@ -67,10 +131,10 @@ mod event;
 mod fixed;
 mod live;
 mod noise;
-pub mod quote;
-pub mod regime;
+mod quote;
+mod regime;
 mod segment;
-pub mod threads;
+mod threads;
 mod window;
 
 pub use error::{ConfigError, SampleError};
@@ -78,7 +142,13 @@ pub use event::{EventReport, EventSeverity, EventUpdate};
 pub use fixed::{FixedRadii, MAX_POSITION_RADII};
 pub use live::{LiveSeverity, LiveUpdate};
 pub use noise::{noise_floor_per_s, NoiseEstimator};
+pub use quote::{clip, line_column, list, quote, Quoted, LIST_MAX_ITEMS, QUOTE_MAX_CHARS};
+pub use regime::{
+    Regime, RegimeChange, RegimeClassifier, RegimeParams, RegimeRecord, RegimeSummary, RegimeTimes,
+    WhirlRunRecord, DEFAULT_REVERSAL_RAD, DEFAULT_WHIRL_TURNS, DEFAULT_WINDOW_S, SMOOTHING_S,
+};
 pub use segment::{SegmentTracker, Step};
+pub use threads::{cores, max_threads, resolve_threads, THREADS_CEILING};
 pub use window::{SlidingWindow, TumblingWindows, MAX_WINDOW};
 
 /// Positions farther than this many clearances from the bearing centre are

@@ -4,7 +4,7 @@
 //! instants, with and without Gaussian sensor noise, and the spin sign.
 
 use std::f64::consts::{PI, TAU};
-use touchdown_severity::regime::{Regime, RegimeClassifier, RegimeParams, RegimeSummary};
+use touchdown_severity::{Regime, RegimeClassifier, RegimeParams, RegimeSummary};
 
 const FS: f64 = 10_000.0;
 /// Radial clearance, m.

@@ -18,8 +18,8 @@ use crate::angle_switch::AngleSwitch;
 use crate::machine::{Machine, MachineOptions, Sample, Scenario, SimError, Simulation};
 use crate::rig::Rig;
 use serde::Deserialize;
-use touchdown_severity::regime::{RegimeClassifier, RegimeParams, RegimeSummary};
 use touchdown_severity::EventSeverity;
+use touchdown_severity::{RegimeClassifier, RegimeParams, RegimeSummary};
 
 /// Default delevitation time, s: long enough for the AMB transients of the
 /// levitated start to settle.
@@ -174,13 +174,13 @@ impl DropSpec {
         let spec: DropSpec = serde_path_to_error::deserialize(toml::Value::Table(table.clone()))
             .map_err(|e: serde_path_to_error::Error<toml::de::Error>| {
                 let path = e.path().to_string();
-                let message = touchdown_severity::quote::clip(e.inner().message());
+                let message = touchdown_severity::clip(e.inner().message());
                 // A key's own error names it (a value of the wrong type);
                 // an unknown or missing key is in the message already.
                 if path == "." {
                     message
                 } else {
-                    format!("{}: {message}", touchdown_severity::quote::clip(&path))
+                    format!("{}: {message}", touchdown_severity::clip(&path))
                 }
             })?;
         spec.check()?;
@@ -372,7 +372,7 @@ pub struct BearingFigures {
     pub max_penetration_m: f64,
     /// Largest normal contact force, N.
     pub max_normal_force_n: f64,
-    /// Whirl classification ([`touchdown_severity::regime`], its default
+    /// Whirl classification ([`touchdown_severity::RegimeClassifier`], its default
     /// settings: 50 ms windows, a whirl from one full turn); change times
     /// from delevitation.
     pub regimes: Regimes,

@@ -25,13 +25,13 @@
 
 use crate::rig::{Rig, RigError};
 use toml::{Table, Value};
-use touchdown_severity::quote::{clip, list, quote};
+use touchdown_severity::{clip, list, quote};
 
 /// A key path that cannot be applied, or a `KEY=VALUE` that is not one.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum OverrideError {
     /// A `--set` argument without `=` (the argument).
-    #[error("--set {}: expected KEY=VALUE", touchdown_severity::quote::quote(.0))]
+    #[error("--set {}: expected KEY=VALUE", touchdown_severity::quote(.0))]
     NotKeyValue(String),
     /// A key path that does not lead to a value of the rig, or a value
     /// that does not fit there.

@@ -24,7 +24,7 @@ use std::path::{Path, PathBuf};
 use serde::Deserialize;
 
 use crate::limits::{count_text, drop_log_row_bytes, human_bytes, MAX_FS_HZ};
-use touchdown_severity::quote::{clip, quote};
+use touchdown_severity::{clip, quote};
 
 /// Why a rig file could not be used.
 #[derive(Debug, thiserror::Error)]
@@ -68,7 +68,7 @@ pub fn toml_error_text(text: &str, e: &toml::de::Error) -> String {
     let message = clip(e.message().trim());
     match e.span() {
         Some(span) => {
-            let (line, column) = touchdown_severity::quote::line_column(text, span.start);
+            let (line, column) = touchdown_severity::line_column(text, span.start);
             format!("line {line}, column {column}: {message}")
         }
         None => message,

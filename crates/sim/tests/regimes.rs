@@ -1,14 +1,14 @@
 //! Whirl regimes of drops on the default rig, as an engineer reads them
 //! from the orbit: a slow drop rocks at the bottom of the clearance; a fast
 //! drop with low friction and a heavy unbalance whirls forward round it.
-//! The classification ([`touchdown_severity::regime`]) must say so, and the
+//! The classification ([`touchdown_severity::RegimeClassifier`]) must say so, and the
 //! orbit itself must show it (where the centre sits, which way and how
 //! fast it goes round).
 
 mod common;
 
 use common::default_rig_with;
-use touchdown_severity::regime::Regime;
+use touchdown_severity::Regime;
 use touchdown_sim::Rig;
 use touchdown_sim::{run_drop, DropSpec, DropSummary};
 

@@ -8,7 +8,7 @@
 //! never on the threads.
 
 use rayon::prelude::*;
-use touchdown_severity::regime::Regime;
+use touchdown_severity::Regime;
 use touchdown_sim::wrap_pi;
 use touchdown_sim::BearingFigures;
 use touchdown_sim::{count_text, MAX_ENSEMBLE};

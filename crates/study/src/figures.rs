@@ -8,7 +8,7 @@ use crate::results::{read_results, Manifest, ResultsError, RunRecord, RunStatus}
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use touchdown_plot::{heatmap_plot, line_plot, HeatmapAxes, HeatmapPanel, PlotError, StudyLine};
-use touchdown_severity::quote::{clip, list, quote};
+use touchdown_severity::{clip, list, quote};
 
 /// Why a study cannot be plotted.
 #[derive(Debug, thiserror::Error)]

@@ -14,7 +14,7 @@ use std::fs::{File, OpenOptions};
 use std::io::{Read, Seek, SeekFrom, Write};
 use std::path::{Path, PathBuf};
 use toml::Value;
-use touchdown_severity::quote::{clip, quote};
+use touchdown_severity::{clip, quote};
 
 /// Why a results folder cannot be used.
 #[derive(Debug, thiserror::Error)]

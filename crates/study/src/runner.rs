@@ -82,12 +82,11 @@ where
         ..StudySummary::default()
     };
     let bar = Progress::new("study", "runs", pending.len() as u64, progress.into());
-    let threads = touchdown_severity::threads::resolve_threads(threads).map_err(|message| {
-        ResultsError::Invalid {
+    let threads =
+        touchdown_severity::resolve_threads(threads).map_err(|message| ResultsError::Invalid {
             path: dir.to_path_buf(),
             message,
-        }
-    })?;
+        })?;
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
         .build()

@@ -24,7 +24,7 @@
 use serde::Deserialize;
 use std::path::{Path, PathBuf};
 use toml::{Table, Value};
-use touchdown_severity::quote::{clip, quote};
+use touchdown_severity::{clip, quote};
 use touchdown_sim::toml_error_text;
 use touchdown_sim::{apply, rig_with_overrides};
 use touchdown_sim::{count_text, human_bytes, MAX_STUDY_RUNS};

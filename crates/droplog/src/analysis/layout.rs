@@ -5,7 +5,7 @@ use super::AnalyzeOptions;
 use crate::columns::{detect_bearings, resolve_bearings, time_scale, BearingColumns};
 use crate::error::{LogError, SettingError};
 use crate::reader::LogSource;
-use touchdown_severity::quote::{clip, list, quote};
+use touchdown_severity::{clip, list, quote};
 
 /// Where a log's figures are: the columns the options map to bearings,
 /// time, speed and AMB state ([`layout`]), checked as `analyze` checks them.

@@ -140,8 +140,8 @@ impl Default for AnalyzeOptions {
             delimiter: b',',
             threads: 0,
             spin_sign: 1.0,
-            regime_window_s: touchdown_severity::regime::DEFAULT_WINDOW_S,
-            whirl_turns: touchdown_severity::regime::DEFAULT_WHIRL_TURNS,
+            regime_window_s: touchdown_severity::DEFAULT_WINDOW_S,
+            whirl_turns: touchdown_severity::DEFAULT_WHIRL_TURNS,
         }
     }
 }

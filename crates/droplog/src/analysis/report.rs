@@ -2,8 +2,8 @@
 
 use crate::error::RowUnit;
 use std::path::PathBuf;
-use touchdown_severity::regime::RegimeSummary;
 use touchdown_severity::EventReport;
+use touchdown_severity::RegimeSummary;
 
 /// Where the sampling rate came from.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]

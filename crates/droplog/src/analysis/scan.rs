@@ -11,10 +11,10 @@ use super::{AnalyzeOptions, Layout};
 use crate::error::{num, LogError, RowProblem, RowUnit, SettingError};
 use crate::reader::{Flow, ReadStats, Row};
 use std::path::Path;
-use touchdown_severity::regime::{RegimeClassifier, RegimeParams};
 use touchdown_severity::{
     noise_floor_per_s, EventSeverity, NoiseEstimator, SampleError, PLAUSIBLE_RANGE_CLEARANCES,
 };
+use touchdown_severity::{RegimeClassifier, RegimeParams};
 
 /// [`PLAUSIBLE_RANGE_CLEARANCES`] squared: positions are compared by their
 /// squared distance in clearance radii (no root per sample).

@@ -210,7 +210,7 @@ impl RowSource for Columnar {
                     &self.path,
                     format!(
                         "column {} is of type {}, not a number",
-                        touchdown_severity::quote::quote(f.name()),
+                        touchdown_severity::quote(f.name()),
                         f.data_type()
                     ),
                 ));

@@ -17,7 +17,7 @@ use crate::reader::parse_number;
 use std::fs::File;
 use std::io::{BufRead, BufReader};
 use std::path::{Path, PathBuf};
-use touchdown_severity::quote::quote;
+use touchdown_severity::quote;
 
 const END_OF_HEADER: &str = "***End_of_Header***";
 
@@ -398,7 +398,7 @@ impl RowSource for Lvm {
                 if names[..] != self.names[..self.fields] {
                     return Err(lines.err(format!(
                         "the segment's columns differ from the first segment's ({})",
-                        touchdown_severity::quote::list(
+                        touchdown_severity::list(
                             self.names[..self.fields].iter().map(String::as_str)
                         )
                     )));

@@ -16,7 +16,7 @@ use crate::error::{LogError, RowUnit};
 use std::fs::File;
 use std::io::{BufReader, Read, Seek, SeekFrom};
 use std::path::{Path, PathBuf};
-use touchdown_severity::quote::quote;
+use touchdown_severity::quote;
 
 const MI_INT8: u32 = 1;
 const MI_INT32: u32 = 5;

@@ -23,7 +23,7 @@ use std::collections::HashMap;
 use std::fs::File;
 use std::os::unix::fs::FileExt;
 use std::path::{Path, PathBuf};
-use touchdown_severity::quote::quote;
+use touchdown_severity::quote;
 
 const LEAD_IN: u64 = 28;
 const TOC_META_DATA: u32 = 1 << 1;

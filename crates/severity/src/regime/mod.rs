@@ -1,56 +1,5 @@
-//! What the rotor is doing in its backup bearing: the whirl regime.
-//!
-//! An engineer reads these regimes from an orbit plot after a drop (the
-//! terms of the rotor-drop literature):
-//!
-//! * **free**: no contact (still levitated, or falling);
-//! * **bouncing**: impacts with flights in between (lift-offs from the
-//!   race);
-//! * **rocking** (oscillation at the bottom, "pendulum" motion): in contact,
-//!   swinging back and forth through a limited arc, with reversals;
-//! * **forward whirl** (rolling or sliding whirl): sustained travel round
-//!   the clearance, in contact, in the spin direction;
-//! * **backward whirl** (dry whirl, dry whip when it locks to the rolling
-//!   speed): the same against the spin, the destructive one.
-//!
-//! The classifier works on positions alone, so it applies to logs and
-//! simulations alike; the spin direction says which way is forward
-//! (counter-clockwise positive, as in the published drop studies:
-//! [`RegimeParams::spin_sign`]).
-//!
-//! * **Contact**: eccentricity `e = |p|/r >= contact_eccentricity` (default
-//!   0.95, allowing for sensor offset and bearing compliance). Contact lasts
-//!   until a *lift-off*, a fall below `contact_eccentricity - 0.1`
-//!   (hysteresis, so that noise does not count).
-//! * **Whirl** is told by the travel round the clearance, however slow: the
-//!   angle of the centre is unwrapped while in contact and cut into *runs*,
-//!   travel in one direction between reversals (a reversal is a retreat by
-//!   more than [`RegimeParams::reversal_rad`], default 15 degrees, from the
-//!   farthest point of the run, on the angle smoothed over
-//!   [`SMOOTHING_S`], so that noise does not end a run; a run also ends
-//!   where it stops, when a window passes without a quarter of the
-//!   hysteresis of progress). A run that travels
-//!   [`RegimeParams::whirl_turns`] full turns (default 1) without a
-//!   reversal, a lift-off or a stop is a whirl run, **from its start**: the
-//!   rotor was whirling before the turn was complete. Less travel is
-//!   rocking, whatever the whirl rate (a whirl of 3 Hz and one of 50 Hz are
-//!   both whirl; a 270-degree swing and back is not).
-//! * **Windows** give the regimes their time resolution (default 50 ms,
-//!   [`RegimeParams::window`]). Each window is, in this order of
-//!   precedence: **whirl** when whirl runs cover at least half of it
-//!   (forward or backward, whichever covers more); **free** with no sample
-//!   in contact; **bouncing** with a flight in it (a lift-off and a landing)
-//!   and contact in under 90 % of it; **rocking** when in contact (not
-//!   whirling) at least half of it; else free. So the changes of regime fall
-//!   on window boundaries, within about a window of the instant the orbit
-//!   changes (a whirl from the reversal or landing it started at); a single
-//!   landing or lift-off is a change between free and contact, not yet a
-//!   bounce.
-//!
-//! The classification streams: O(1) work per sample and memory of O(1) plus
-//! one entry per change of regime. Because a run is known to be a whirl
-//! only once it has travelled its turns, the labels of the windows are
-//! settled when the event is finished ([`RegimeClassifier::finish`]).
+//! The whirl regime of a rotor in its backup bearing, classified from positions
+//! (the crate's front page, "Whirl regimes", says how).
 
 mod classifier;
 mod run;

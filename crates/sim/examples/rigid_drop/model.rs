@@ -340,7 +340,7 @@ pub struct BearingReport {
     pub first_contact_s: Option<f64>,
     pub max_normal_force_n: f64,
     /// The severity crate's regime times (50 ms windows, true centre at fs).
-    pub regimes: touchdown_severity::regime::RegimeTimes,
+    pub regimes: touchdown_severity::RegimeTimes,
     /// Means over the samples classified as backward whirl but the first
     /// window of each span, where the whirl builds up (`None` if none): whirl rate of the line of centres (rotor minus housing),
     /// rad/s; the rate rolling without slip on the race would give,
@@ -379,7 +379,7 @@ impl RigidDrop {
     /// Drops from the centred state at spin `w0` for `duration_s` with step
     /// `dt`, sampling at `fs_hz` for the regime classifier and the means.
     pub fn drop(&self, w0: f64, dt: f64, duration_s: f64, fs_hz: f64) -> DropReport {
-        use touchdown_severity::regime::{Regime, RegimeClassifier, RegimeParams};
+        use touchdown_severity::{Regime, RegimeClassifier, RegimeParams};
         let nb = self.bearings.len();
         let mut y = self.initial_state(w0);
         let every = ((1.0 / fs_hz) / dt).round().max(1.0) as usize;
