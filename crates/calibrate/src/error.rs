@@ -8,21 +8,28 @@ pub enum CalibrationError {
     /// A file (the calibration file, its rig) cannot be read.
     #[error("cannot read {}: {source}", path.display())]
     Read {
+        /// The file that was to be read.
         path: PathBuf,
+        /// The operating system's error.
         source: std::io::Error,
     },
     /// The calibration file is wrong: `key` names the value (e.g.
     /// `parameters[1].max`), `reason` what is wrong with it.
     #[error("{}: {key}: {reason}", file.display())]
     Invalid {
+        /// The calibration file.
         file: PathBuf,
+        /// The key path of the wrong value, e.g. `parameters[1].max`.
         key: String,
+        /// What is wrong with it.
         reason: String,
     },
     /// An output (calibrated rig, report, cache) cannot be written.
     #[error("cannot write {}: {source}", path.display())]
     Write {
+        /// The file that was to be written.
         path: PathBuf,
+        /// The operating system's error.
         source: std::io::Error,
     },
     /// The starting point itself cannot be simulated (every member of a

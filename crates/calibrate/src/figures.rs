@@ -9,6 +9,7 @@ use touchdown_severity::{Regime, RegimeParams};
 /// The figures of one backup bearing over a drop.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct BearingDrop {
+    /// The backup bearing's name in the rig (`bb_left`).
     pub name: String,
     /// Vval(n), 1/s (`None`: the drop is shorter than a window).
     pub vval_per_s: Option<f64>,
@@ -30,6 +31,7 @@ pub struct BearingDrop {
 /// The figures of a drop.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct DropFigures {
+    /// Per backup bearing, in the rig's order.
     pub bearings: Vec<BearingDrop>,
     /// Speed lost from delevitation to the end, rpm (`None`: the log has no
     /// speed column).

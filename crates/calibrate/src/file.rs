@@ -187,9 +187,11 @@ struct RawLog {
 pub struct Calibration {
     /// The calibration file.
     pub path: PathBuf,
+    /// The calibration's name (the file's `name`, else its file stem).
     pub name: String,
-    /// The rig file it starts from, and its text.
+    /// The rig file it starts from.
     pub rig_path: PathBuf,
+    /// The rig file's text, as read.
     pub rig_text: String,
     /// Where the calibrated rig goes (from the file, relative to it).
     pub output_rig: Option<PathBuf>,
@@ -197,8 +199,11 @@ pub struct Calibration {
     pub report: Option<PathBuf>,
     /// Members of each drop's ensemble.
     pub ensemble: u64,
+    /// The optimiser's settings (`[optimiser]`).
     pub optimiser: Optimiser,
+    /// The fitted parameters (`[[parameters]]`), in the file's order.
     pub parameters: Vec<Parameter>,
+    /// What was seen in the drops (`[[observations]]`), in the file's order.
     pub observations: Vec<Observation>,
 }
 

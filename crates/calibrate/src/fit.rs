@@ -31,6 +31,7 @@ pub struct RunOptions {
 /// The optimiser's state after a generation.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct HistoryPoint {
+    /// The generation's number, as the optimiser counts them.
     pub generation: usize,
     /// Evaluations of the fit so far.
     pub evaluations: usize,
@@ -44,6 +45,7 @@ pub struct HistoryPoint {
 /// best values.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Profile {
+    /// The parameter's key path into the rig.
     pub key: String,
     /// `(value, normalised coordinate, objective)`, by coordinate.
     pub points: Vec<(f64, f64, f64)>,
@@ -61,15 +63,21 @@ pub struct Profile {
 /// A finished calibration.
 #[derive(Debug, Clone)]
 pub struct Outcome {
+    /// The starting point's evaluation.
     pub start: Evaluation,
+    /// The best evaluation found (the optimiser's, or a profile point's).
     pub best: Evaluation,
+    /// The optimiser's state after each generation.
     pub history: Vec<HistoryPoint>,
+    /// One profile per parameter, in the calibration's order.
     pub profiles: Vec<Profile>,
-    /// Evaluations run now, and found in the cache.
+    /// Evaluations simulated in this run.
     pub evaluated: usize,
+    /// Evaluations found in the cache instead.
     pub cached: usize,
     /// Why the optimiser stopped.
     pub stopped: String,
+    /// Wall-clock time of the calibration, s.
     pub wall_s: f64,
     /// True when a profile point was better than the optimiser's best (the
     /// best is then that point).

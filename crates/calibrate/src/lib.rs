@@ -25,6 +25,8 @@
 //! * [`fit`]: the optimiser and the profiles;
 //! * [`report`]: the calibrated rig, `report.json` and the plots.
 
+#![warn(missing_docs)]
+
 pub mod cache;
 pub mod error;
 pub mod evaluate;

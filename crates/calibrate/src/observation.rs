@@ -28,6 +28,7 @@ pub enum Figure {
 }
 
 impl Figure {
+    /// Every figure, in the order reports list them.
     pub const ALL: [Figure; 7] = [
         Figure::Vval,
         Figure::Vvala,
@@ -80,8 +81,12 @@ pub enum Tolerance {
 /// One figure to match, its tolerance and weight.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct FigureMatch {
+    /// The figure compared.
     pub figure: Figure,
+    /// How far the simulated figure may be from the measured one for a
+    /// residual of 1.
     pub tolerance: Tolerance,
+    /// The weight of its squared residual in the observation's.
     pub weight: f64,
 }
 
@@ -89,11 +94,20 @@ pub struct FigureMatch {
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub enum Observed {
     /// At `bearing`, the regimes follow `steps`.
-    Sequence { bearing: String, steps: Vec<Step> },
+    Sequence {
+        /// The backup bearing's name in the rig.
+        bearing: String,
+        /// The regimes in the order they were seen, each with its duration
+        /// bounds.
+        steps: Vec<Step>,
+    },
     /// A measured drop: its figures, matched on `figures`.
     Log {
+        /// The measured drop log.
         path: PathBuf,
+        /// Its figures, computed as for a simulated drop.
         measured: DropFigures,
+        /// The figures compared, with their tolerances and weights.
         figures: Vec<FigureMatch>,
     },
 }
@@ -107,7 +121,9 @@ pub struct Observation {
     /// The drop scenario the simulation runs.
     #[serde(skip)]
     pub drop: DropSpec,
+    /// The weight of the observation's residual in the objective.
     pub weight: f64,
+    /// What was seen.
     pub observed: Observed,
 }
 
@@ -117,6 +133,7 @@ pub struct FigureFit {
     /// `bb_left.vval_per_s`, `bb_left.regime_times_s.rocking`,
     /// `speed_decay_rpm`.
     pub name: String,
+    /// The measured figure, in its unit.
     pub measured: f64,
     /// The ensemble's mean (`None`: no member has the figure).
     pub simulated: Option<f64>,

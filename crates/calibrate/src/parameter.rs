@@ -25,6 +25,7 @@ pub struct Parameter {
     pub min: f64,
     /// Upper bound.
     pub max: f64,
+    /// How the optimiser's coordinate maps to the value (linear or log).
     pub scale: Scale,
     /// Starting value (default: the middle of the bounds in `scale`).
     pub start: f64,

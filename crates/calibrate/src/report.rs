@@ -178,9 +178,13 @@ pub fn report_json(cal: &Calibration, out: &Outcome) -> Value {
 /// The files a report consists of.
 #[derive(Debug, Clone)]
 pub struct ReportFiles {
+    /// `report.json`: the figures of the calibration.
     pub json: PathBuf,
+    /// The objective over the generations.
     pub history_plot: PathBuf,
+    /// The residual of each observation.
     pub fit_plot: PathBuf,
+    /// The objective along each parameter, the others at the best.
     pub profile_plot: PathBuf,
 }
 

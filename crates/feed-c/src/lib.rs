@@ -20,6 +20,7 @@
 //! * No Rust panic crosses the boundary: each call catches one and returns
 //!   [`TD_ERR_INTERNAL`].
 
+#![warn(missing_docs)]
 // The opaque handles carry their C names (`td_publisher`, ...).
 #![allow(non_camel_case_types)]
 

@@ -16,6 +16,8 @@
 //! field is counted and reported, never published (the monitor sees the
 //! missing slots as gaps).
 
+#![warn(missing_docs)]
+
 pub mod stdin;
 pub mod udp;
 
@@ -24,16 +26,24 @@ use touchdown_feed::FeedError;
 /// A failure of a bridge.
 #[derive(Debug, thiserror::Error)]
 pub enum IngestError {
+    /// The sample feed (iceoryx2) refused to open its service or publish.
     #[error(transparent)]
     Feed(#[from] FeedError),
+    /// A line of the CSV stream could not be read as a drop-log header or row.
     #[error(transparent)]
     Log(#[from] touchdown_droplog::LogError),
+    /// The UDP socket could not be bound, configured or read.
     #[error("UDP socket {addr}: {what}: {error}")]
     Socket {
+        /// The address the socket was to listen on (`host:port`).
         addr: String,
+        /// The step that failed (`cannot bind`, `receive failed`, ...).
         what: &'static str,
+        /// The operating system's error.
         error: std::io::Error,
     },
+    /// The bridge's input or settings are unusable (a bad header, a bearing
+    /// the feed does not carry); the message says what and where.
     #[error("{0}")]
     Input(String),
 }
@@ -102,12 +112,22 @@ impl Counters {
 #[derive(Debug)]
 pub enum Event<'a> {
     /// The periodic report (and the last one, `last`, at the end).
-    Report { counters: &'a Counters, last: bool },
+    Report {
+        /// The counters so far.
+        counters: &'a Counters,
+        /// Whether this is the final report, after the input ended or the
+        /// bridge was stopped.
+        last: bool,
+    },
     /// Something was refused: where it came from (peer address or line
     /// number) and why.
     Malformed {
+        /// Where the refused input came from: the peer's address (UDP) or
+        /// `FILE line N` (stdin).
         from: String,
+        /// Why it was refused.
         why: String,
+        /// The counters, including this refusal.
         counters: &'a Counters,
     },
 }

@@ -78,6 +78,7 @@ impl UdpBridge {
         self.receive_buffer
     }
 
+    /// What the bridge has received and published so far.
     pub fn counters(&self) -> &Counters {
         &self.counters
     }
