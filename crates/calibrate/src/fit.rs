@@ -7,13 +7,13 @@ use crate::evaluate::{evaluate, Evaluation};
 use crate::file::Calibration;
 use crate::parameter::reflect;
 use cmaes::{CMAESOptions, DVector};
-use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use rayon::prelude::*;
 use serde::Serialize;
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::Mutex;
 use std::time::Instant;
+use touchdown_study::{Progress, ProgressMode};
 
 /// How to run a calibration.
 #[derive(Debug, Clone)]
@@ -22,8 +22,11 @@ pub struct RunOptions {
     pub report_dir: PathBuf,
     /// Threads (0: all cores).
     pub threads: usize,
-    /// A progress bar on stderr.
-    pub progress: bool,
+    /// Progress on stderr: a bar when stderr is a terminal, else a line
+    /// every interval and one at the end (`calibration: 12/52 evaluations
+    /// done (23 %), 0 failed, 8.1 s elapsed, about 27 s left, best objective
+    /// 0.0123`), or nothing.
+    pub progress: ProgressMode,
     /// Replaces the file's `optimiser.max_evaluations`.
     pub max_evaluations: Option<usize>,
 }
@@ -86,13 +89,13 @@ pub struct Outcome {
     pub cache_path: PathBuf,
 }
 
-/// Evaluations through the cache, counted, with the progress bar.
+/// Evaluations through the cache, counted, with their progress.
 struct Evaluator<'a> {
     cal: &'a Calibration,
     cache: Cache,
     evaluated: AtomicUsize,
     cached: AtomicUsize,
-    bar: ProgressBar,
+    progress: Progress,
     best: Mutex<f64>,
     write_error: Mutex<Option<CalibrationError>>,
 }
@@ -118,11 +121,16 @@ impl Evaluator<'_> {
         if let Ok(mut b) = self.best.lock() {
             if e.objective < *b {
                 *b = e.objective;
-                self.bar
-                    .set_message(format!("best objective {:.4}", e.objective));
+                self.progress
+                    .set_note(format!("best objective {:.4}", e.objective));
             }
         }
-        self.bar.inc(1);
+        // An evaluation fails when a drop of it cannot be simulated at all.
+        let failed = e
+            .observations
+            .iter()
+            .any(|f| f.failed_members == self.cal.ensemble);
+        self.progress.inc(failed);
         e
     }
 
@@ -149,26 +157,20 @@ pub fn calibrate(cal: &Calibration, opts: &RunOptions) -> Result<Outcome, Calibr
     let max_evals = opts.max_evaluations.unwrap_or(o.max_evaluations).max(1);
     let n = cal.parameters.len();
     let profile_len = n * (o.profile_points + 6);
-    let bar = ProgressBar::with_draw_target(
-        Some((max_evals + 2 + profile_len) as u64),
-        if opts.progress {
-            ProgressDrawTarget::stderr()
-        } else {
-            ProgressDrawTarget::hidden()
-        },
-    );
-    bar.set_style(
-        ProgressStyle::with_template(
-            "{bar:40} {pos}/{len} evaluations  elapsed {elapsed_precise}  eta {eta_precise}  {msg}",
-        )
-        .unwrap_or_else(|_| ProgressStyle::default_bar()),
+    // At most: the start, the optimiser's budget, the fitted point and
+    // the profiles; corrected once the optimiser has stopped.
+    let progress = Progress::new(
+        "calibration",
+        "evaluations",
+        (max_evals + 2 + profile_len) as u64,
+        opts.progress,
     );
     let ev = Evaluator {
         cal,
         cache: Cache::open(&opts.report_dir, cal)?,
         evaluated: AtomicUsize::new(0),
         cached: AtomicUsize::new(0),
-        bar,
+        progress,
         best: Mutex::new(f64::INFINITY),
         write_error: Mutex::new(None),
     };
@@ -233,7 +235,10 @@ pub fn calibrate(cal: &Calibration, opts: &RunOptions) -> Result<Outcome, Calibr
                 .map(|p| p.coordinate(p.start))
                 .collect()
         });
+    let optimiser_evals = ev.evaluated.load(Ordering::Relaxed) + ev.cached.load(Ordering::Relaxed);
     drop(es);
+    ev.progress
+        .set_total((optimiser_evals + 1 + profile_len) as u64);
     let fitted = pool.install(|| ev.eval(&ev.values(&best_u)));
     let mut best = if fitted.objective <= start.objective {
         fitted
@@ -259,6 +264,8 @@ pub fn calibrate(cal: &Calibration, opts: &RunOptions) -> Result<Outcome, Calibr
         us.dedup_by(|a, b| (*a - *b).abs() < 1e-12);
         jobs.extend(us.into_iter().map(|u| (i, u)));
     }
+    ev.progress
+        .set_total((optimiser_evals + 1 + jobs.len()) as u64);
     let results: Vec<(usize, f64, Evaluation)> = pool.install(|| {
         jobs.par_iter()
             .map(|&(i, u)| {
@@ -294,7 +301,7 @@ pub fn calibrate(cal: &Calibration, opts: &RunOptions) -> Result<Outcome, Calibr
             profile(p, points, best.objective, o.profile_rise)
         })
         .collect();
-    ev.bar.finish_and_clear();
+    ev.progress.finish();
     if let Some(e) = ev.write_error.lock().ok().and_then(|mut w| w.take()) {
         return Err(e);
     }

@@ -38,7 +38,7 @@ fn options(dir: &Path) -> RunOptions {
     RunOptions {
         report_dir: dir.join("report"),
         threads: 0,
-        progress: false,
+        progress: touchdown_study::ProgressMode::Off,
         max_evaluations: None,
     }
 }

@@ -84,9 +84,14 @@ pub struct CalibrateArgs {
     /// Plot format of the report.
     #[arg(long, value_name = "png|svg", default_value = "png", value_parser = ["png", "svg"])]
     pub plot_format: String,
-    /// No progress bar on stderr.
+    /// No progress on stderr (a bar when stderr is a terminal, else a
+    /// line every --progress-interval-s and one at the end).
     #[arg(long)]
     pub no_progress: bool,
+    /// Seconds between progress lines when stderr is not a terminal
+    /// (default 5; for tests and scripts).
+    #[arg(long, value_name = "S", value_parser = crate::progress_interval_arg)]
+    pub progress_interval_s: Option<f64>,
     /// Print the report (report.json) instead of the summary.
     #[arg(long)]
     pub json: bool,
@@ -336,7 +341,7 @@ fn calibrate(args: &CalibrateArgs) -> Result<(), Failure> {
     let opts = RunOptions {
         report_dir: report_dir.clone(),
         threads,
-        progress: !args.no_progress,
+        progress: touchdown_study::ProgressMode::new(args.no_progress, args.progress_interval_s),
         max_evaluations: args.max_evaluations,
     };
     let out = touchdown_calibrate::calibrate(&cal, &opts).map_err(calibration_failure)?;

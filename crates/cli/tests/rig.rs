@@ -646,3 +646,79 @@ fn sensitivity_gives_every_axis_its_peak_and_zone() {
         );
     }
 }
+
+/// A calibration on a piped stderr shows its progress as plain lines, the
+/// last at 100 % of the evaluations it really ran (the optimiser may stop
+/// before its budget), with the best objective so far; `--no-progress`
+/// prints none.
+#[test]
+fn calibrate_progress_lines_on_a_piped_stderr() {
+    let dir = tempfile::tempdir().unwrap();
+    write(dir.path(), "rig.toml", &default_text());
+    let cal = write(
+        dir.path(),
+        "cal.toml",
+        r#"
+rig = "rig.toml"
+ensemble = 2
+scenario = { delevitation_s = 0.05, duration_s = 0.12, window = 500 }
+[optimiser]
+max_evaluations = 3
+population = 3
+profile_points = 3
+[[parameters]]
+key = "backup_bearings[*].support_damping_n_s_m"
+min = 200.0
+max = 5000.0
+scale = "log"
+[[observations]]
+speed_rpm = 2000
+bearing = "bb_left"
+sequence = [{ regime = "bouncing", min_s = 0.05 }, { regime = "rocking" }]
+"#,
+    );
+    let report = dir.path().join("report");
+    let run = |extra: &[&str]| {
+        let mut args = vec![
+            "rig",
+            "calibrate",
+            cal.to_str().unwrap(),
+            "--report",
+            report.to_str().unwrap(),
+            "--threads",
+            "1",
+        ];
+        args.extend_from_slice(extra);
+        let o = touchdown(&args);
+        assert!(o.status.success(), "{}", stderr(&o));
+        stderr(&o)
+    };
+    let err = run(&["--progress-interval-s", "0.001"]);
+    let lines: Vec<&str> = err
+        .lines()
+        .filter(|l| l.starts_with("calibration: "))
+        .collect();
+    assert!(
+        lines
+            .first()
+            .is_some_and(|l| l.starts_with("calibration: 1/")
+                && l.contains(" evaluations done (")
+                && l.contains(" s left, best objective ")),
+        "{err}"
+    );
+    let last = lines.last().copied().unwrap_or_default();
+    let counts = last
+        .strip_prefix("calibration: ")
+        .and_then(|l| l.split_once(' '))
+        .map(|(c, _)| c)
+        .and_then(|c| c.split_once('/'));
+    assert!(
+        counts.is_some_and(|(done, total)| done == total)
+            && last.contains(" evaluations done (100 %), 0 failed, ")
+            && last.contains(" s elapsed, best objective "),
+        "{err}"
+    );
+    // The second run finds every evaluation in the cache.
+    let err = run(&["--no-progress"]);
+    assert!(!err.contains("evaluations done"), "{err}");
+}

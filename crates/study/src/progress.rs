@@ -52,8 +52,10 @@ struct Lines {
 }
 
 struct Counts {
+    total: u64,
     done: u64,
     failed: u64,
+    note: Option<String>,
     lines: Option<Lines>,
 }
 
@@ -64,7 +66,6 @@ pub struct Progress {
     what: &'static str,
     /// The tasks' name in the lines (`runs`, `members`).
     unit: &'static str,
-    total: u64,
     start: Instant,
     bar: ProgressBar,
     counts: Mutex<Counts>,
@@ -101,27 +102,60 @@ impl Progress {
         Progress {
             what,
             unit,
-            total,
             start: Instant::now(),
             bar,
             counts: Mutex::new(Counts {
+                total,
                 done: 0,
                 failed: 0,
+                note: None,
                 lines,
             }),
         }
     }
 
-    /// One task finished (`failed`: it failed).
-    pub fn inc(&self, failed: bool) {
-        let mut c = match self.counts.lock() {
+    fn counts(&self) -> std::sync::MutexGuard<'_, Counts> {
+        match self.counts.lock() {
             Ok(c) => c,
             Err(p) => p.into_inner(),
-        };
+        }
+    }
+
+    /// The bar's message: the note, then the failures if any.
+    fn message(&self, c: &Counts) {
+        let failed = (c.failed > 0).then(|| format!("{} failed", c.failed));
+        let parts: Vec<&str> = c
+            .note
+            .iter()
+            .map(String::as_str)
+            .chain(failed.as_deref())
+            .collect();
+        self.bar.set_message(parts.join("  "));
+    }
+
+    /// Corrects the number of tasks, for a run whose count is known only
+    /// as it goes (a calibration's optimiser that stops before its budget).
+    pub fn set_total(&self, total: u64) {
+        let mut c = self.counts();
+        c.total = total;
+        self.bar.set_length(total);
+    }
+
+    /// A figure of the run so far shown after the counts (on the bar, and
+    /// at the end of each line: `..., best objective 0.0123`).
+    pub fn set_note(&self, note: String) {
+        let mut c = self.counts();
+        c.note = Some(note);
+        self.message(&c);
+    }
+
+    /// One task finished (`failed`: it failed).
+    pub fn inc(&self, failed: bool) {
+        let mut c = self.counts();
         c.done += 1;
         c.failed += u64::from(failed);
         if failed {
-            self.bar.set_message(format!("{} failed", c.failed));
+            self.message(&c);
         }
         self.bar.inc(1);
         let now = Instant::now();
@@ -129,46 +163,45 @@ impl Progress {
             .lines
             .as_ref()
             .is_some_and(|l| now.duration_since(l.last) >= l.interval);
-        if due && c.done < self.total {
+        if due && c.done < c.total {
             if let Some(l) = &mut c.lines {
                 l.last = now;
             }
-            self.line(c.done, c.failed);
+            self.line(&c);
         }
     }
 
     /// The end: clears the bar, or writes the last line.
     pub fn finish(&self) {
         self.bar.finish_and_clear();
-        let c = match self.counts.lock() {
-            Ok(c) => c,
-            Err(p) => p.into_inner(),
-        };
+        let c = self.counts();
         if c.lines.is_some() {
-            self.line(c.done, c.failed);
+            self.line(&c);
         }
     }
 
     /// `study: 12/40 runs done (30 %), 1 failed, 8.1 s elapsed, about 19 s left`
-    fn line(&self, done: u64, failed: u64) {
+    /// (and `, NOTE` after it when there is a note).
+    fn line(&self, c: &Counts) {
+        let (done, failed, total) = (c.done, c.failed, c.total);
         let elapsed = self.start.elapsed().as_secs_f64();
-        let percent = if self.total == 0 {
+        let percent = if total == 0 {
             100.0
         } else {
-            100.0 * done as f64 / self.total as f64
+            100.0 * done as f64 / total as f64
         };
-        let left = if done == 0 || done >= self.total {
+        let left = if done == 0 || done >= total {
             String::new()
         } else {
-            let s = elapsed / done as f64 * (self.total - done) as f64;
+            let s = elapsed / done as f64 * (total - done) as f64;
             format!(", about {s:.0} s left")
         };
+        let note = c.note.as_ref().map_or(String::new(), |n| format!(", {n}"));
         // A progress line that cannot be written must not stop the run.
         let _ = writeln!(
             std::io::stderr().lock(),
-            "{}: {done}/{} {} done ({percent:.0} %), {failed} failed, {elapsed:.1} s elapsed{left}",
+            "{}: {done}/{total} {} done ({percent:.0} %), {failed} failed, {elapsed:.1} s elapsed{left}{note}",
             self.what,
-            self.total,
             self.unit,
         );
     }
