@@ -33,7 +33,6 @@ mod plan;
 
 pub use feed::FeedArgs;
 
-use crate::bench::Monitor;
 use crate::Failure;
 use anyhow::Context as _;
 use clap::Args;
@@ -45,6 +44,7 @@ use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Duration;
+use touchdown_bench::Monitor;
 use touchdown_feed::{alert_kind, monotonic_ns, status_flags, Alert, Ipc, Status};
 use touchdown_monitor::Arming;
 use touchdown_monitor::MonitorConfig;
@@ -595,7 +595,7 @@ impl Supervisor<'_> {
             .create(true)
             .append(true)
             .open(self.dir.join("monitor.log"))?;
-        let m = Monitor::start(&self.cfg_path, log.into())?;
+        let m = Monitor::start(&std::env::current_exe()?, &self.cfg_path, log.into())?;
         self.lives.push(Life {
             pid: m.child.id(),
             first: None,

@@ -92,7 +92,7 @@
 
 // `wire` is a namespace: the UDP datagram format (`wire::encode_samples`,
 // `wire::MAX_DATAGRAM`). `latency` is reachable as a path too, since
-// crates/cli/src/bench.rs imports `latency::Histogram`.
+// crates/bench imports `latency::Histogram`.
 pub mod latency;
 mod msg;
 pub mod wire;

@@ -4,9 +4,13 @@
 //! (and the bridge's share of it), and the highest paced rate the bridge
 //! carries with nothing lost.
 
-use super::{circle, q_of, relevitate_ports, step_sample, Bench, Quantiles};
+use crate::error::{bail, failed, Result};
+use crate::latency::{q_of, Quantiles};
+use crate::report::{UdpPacedRun, UdpReport};
+use crate::session::{circle, relevitate_ports, step_sample, Session};
 use std::io::{BufRead, BufReader, Read};
 use std::net::{SocketAddr, UdpSocket};
+use std::path::Path;
 use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
 use touchdown_feed::latency::Histogram;
@@ -21,9 +25,9 @@ struct Bridge {
 }
 
 impl Bridge {
-    fn start(names: &ServiceNames) -> anyhow::Result<Bridge> {
+    fn start(bin: &Path, names: &ServiceNames) -> Result<Bridge> {
         let prefix = names.samples.trim_end_matches("/samples");
-        let mut child = Command::new(std::env::current_exe()?)
+        let mut child = Command::new(bin)
             .args([
                 "ingest",
                 "udp",
@@ -37,12 +41,7 @@ impl Bridge {
             .stdout(Stdio::piped())
             .stderr(Stdio::piped())
             .spawn()?;
-        let mut err = BufReader::new(
-            child
-                .stderr
-                .take()
-                .ok_or_else(|| anyhow::anyhow!("no stderr"))?,
-        );
+        let mut err = BufReader::new(child.stderr.take().ok_or_else(|| failed!("no stderr"))?);
         let mut line = String::new();
         err.read_line(&mut line)?;
         let addr = line
@@ -50,12 +49,12 @@ impl Bridge {
             .nth(1)
             .and_then(|r| r.split_whitespace().next())
             .and_then(|a| a.parse().ok())
-            .ok_or_else(|| anyhow::anyhow!("ingest udp did not start: {line}"))?;
+            .ok_or_else(|| failed!("ingest udp did not start: {line}"))?;
         Ok(Bridge { child, addr, err })
     }
 
     /// Stops it (SIGTERM) and returns its final counters.
-    fn stop(mut self) -> anyhow::Result<serde_json::Value> {
+    fn stop(mut self) -> Result<serde_json::Value> {
         // SAFETY: kill(2) on our own child.
         unsafe { libc::kill(self.child.id() as i32, libc::SIGTERM) };
         let status = self.child.wait()?;
@@ -66,7 +65,7 @@ impl Bridge {
         if !status.success() {
             let mut err = String::new();
             let _ = self.err.read_to_string(&mut err);
-            anyhow::bail!("ingest udp failed: {err}");
+            bail!("ingest udp failed: {err}");
         }
         Ok(serde_json::from_str(&out)?)
     }
@@ -82,10 +81,10 @@ impl Drop for Bridge {
 /// Crossing sample's UDP send -> relevitate wake-up in this process (the
 /// control-loop waiter of the Rust path), and of it UDP send -> the
 /// bridge's publish.
-fn relevitate_wakeup(b: &mut Bench, trips: u64) -> anyhow::Result<[Quantiles; 2]> {
+fn relevitate_wakeup(b: &mut Session, trips: u64) -> Result<[Quantiles; 2]> {
     let (_mon, names) = b.monitor(10, "danger_per_s = 250", "latching = false", false, false)?;
     let (l, sub) = relevitate_ports(&b.node, &names)?;
-    let bridge = Bridge::start(&names)?;
+    let bridge = Bridge::start(&b.bin, &names)?;
     let tx = UdpSocket::bind("127.0.0.1:0")?;
     std::thread::sleep(Duration::from_millis(200));
     let limit = Instant::now() + Duration::from_secs(5 + trips * 30 / 10_000 * 2);
@@ -130,9 +129,9 @@ fn relevitate_wakeup(b: &mut Bench, trips: u64) -> anyhow::Result<[Quantiles; 2]
 /// A paced feed through the bridge at `rate_hz` for `seconds`: one
 /// datagram every 100 us carrying `rate / 10 kHz` samples. Returns (sent,
 /// bridge missing + malformed, monitor received, monitor missing).
-fn paced(b: &mut Bench, rate_hz: f64, seconds: f64) -> anyhow::Result<(u64, u64, u64, u64)> {
+fn paced(b: &mut Session, rate_hz: f64, seconds: f64) -> Result<(u64, u64, u64, u64)> {
     let (_mon, names) = b.monitor(1000, "danger_per_s = 1e6", "", false, false)?;
-    let bridge = Bridge::start(&names)?;
+    let bridge = Bridge::start(&b.bin, &names)?;
     let tx = UdpSocket::bind("127.0.0.1:0")?;
     std::thread::sleep(Duration::from_millis(200));
     let per = (rate_hz / 10_000.0).round().max(1.0) as u64;
@@ -169,60 +168,38 @@ fn paced(b: &mut Bench, rate_hz: f64, seconds: f64) -> anyhow::Result<(u64, u64,
     Ok((i, lost_before, got, missing))
 }
 
-/// The UDP rows of `bench live` (text, or into `out` for `--json`).
-pub(super) fn run(
-    b: &mut Bench,
+/// The UDP part of `bench live`: the relevitate wake-up through the bridge,
+/// then paced feeds at rising rates until one loses samples.
+pub(crate) fn run(
+    b: &mut Session,
     trips: u64,
-    json: bool,
-    out: &mut serde_json::Map<String, serde_json::Value>,
-) -> anyhow::Result<()> {
-    errln!("bench: UDP bridge, relevitate wake-up, {trips} trips ...")?;
+    progress: &mut dyn FnMut(&str),
+) -> Result<UdpReport> {
+    progress(&format!(
+        "UDP bridge, relevitate wake-up, {trips} trips ..."
+    ));
     let [total, leg] = relevitate_wakeup(b, trips)?;
-    errln!("bench: UDP bridge, paced feed, 1 s per rate ...")?;
+    progress("UDP bridge, paced feed, 1 s per rate ...");
     let mut runs = vec![];
     let mut highest_ok = 0.0;
     for rate_hz in [100e3, 200e3, 400e3, 800e3, 1.6e6] {
         let (sent, lost_before, got, missing) = paced(b, rate_hz, 1.0)?;
-        runs.push(serde_json::json!({"rate_hz": rate_hz, "sent": sent, "lost_before_monitor": lost_before, "received": got, "missing": missing}));
+        runs.push(UdpPacedRun {
+            rate_hz,
+            sent,
+            lost_before_monitor: lost_before,
+            received: got,
+            missing,
+        });
         if lost_before > 0 || missing > 0 || got < sent {
             break;
         }
         highest_ok = rate_hz;
     }
-    let qj = |q: &Quantiles| serde_json::json!({"n": q.n, "p50_us": q.p50_us, "p99_us": q.p99_us, "p99_9_us": q.p999_us, "max_us": q.max_us});
-    out.insert(
-        "udp_bridge".into(),
-        serde_json::json!({
-            "relevitate_wakeup": qj(&total),
-            "udp_send_to_bridge_publish": qj(&leg),
-            "paced": runs,
-            "highest_lossless_rate_hz": highest_ok,
-        }),
-    );
-    if !json {
-        outln!("UDP bridge (ingest udp on loopback, monitor blocking):")?;
-        for (what, q) in [
-            ("crossing UDP send -> relevitate wake-up", &total),
-            ("  of which UDP send -> bridge publish", &leg),
-        ] {
-            outln!(
-                "  {what:<38} median {:>7.1} us  p99 {:>7.1} us  p99.9 {:>7.1} us  max {:>8.1} us  (n = {})",
-                q.p50_us, q.p99_us, q.p999_us, q.max_us, q.n
-            )?;
-        }
-        outln!(
-            "  paced through the bridge (a datagram every 100 us, 1 s per rate): highest rate with none lost {:.2} M samples/s{}",
-            highest_ok * 1e-6,
-            runs.last()
-                .filter(|r| r["rate_hz"].as_f64() != Some(highest_ok))
-                .map_or(String::new(), |r| format!(
-                    " (at {:.2} M/s: {} lost before the monitor, {} missing at it, of {})",
-                    r["rate_hz"].as_f64().unwrap_or(0.0) * 1e-6,
-                    r["lost_before_monitor"],
-                    r["missing"],
-                    r["sent"]
-                ))
-        )?;
-    }
-    Ok(())
+    Ok(UdpReport {
+        relevitate_wakeup: total,
+        udp_send_to_bridge_publish: leg,
+        paced: runs,
+        highest_lossless_rate_hz: highest_ok,
+    })
 }
