@@ -5,108 +5,23 @@
 //!
 //! Every test uses its own service prefix, so they run in parallel.
 
+mod common;
+
+use common::{LiveRig, Proc, BIN, SHIPPED_LOG};
 use std::io::{BufRead, BufReader, Write as _};
 use std::net::UdpSocket;
-use std::path::{Path, PathBuf};
-use std::process::{Child, ChildStderr, Command, Stdio};
+use std::path::Path;
+use std::process::{ChildStderr, Command, Stdio};
 use std::time::{Duration, Instant};
 use touchdown_droplog::{AnalyzeOptions, Clearances};
 use touchdown_feed::wire::{decode_alerts, encode_samples, SAMPLE_BYTES};
-use touchdown_feed::{alert_kind, monotonic_ns, Alert, Ipc, Sample, ServiceNames, Status};
+use touchdown_feed::{alert_kind, monotonic_ns, Alert, Ipc, Sample};
 use touchdown_replay::{LogFileSource, Source};
 
-const BIN: &str = env!("CARGO_BIN_EXE_touchdown");
-const RECORDED: &str = concat!(
-    env!("CARGO_MANIFEST_DIR"),
-    "/../../configs/logs/synthetic-drop.csv"
-);
 const FS: f64 = 10_000.0;
 const R: f64 = 250e-6;
 
-/// A child process, killed when dropped (its stderr shown if the test
-/// failed).
-struct Proc {
-    child: Child,
-    name: &'static str,
-}
-
-impl Proc {
-    fn start(name: &'static str, cmd: &mut Command) -> Proc {
-        let child = cmd
-            .stdout(Stdio::piped())
-            .stderr(Stdio::piped())
-            .spawn()
-            .expect("start touchdown");
-        Proc { child, name }
-    }
-
-    /// SIGTERM, then its exit status, standard output and error.
-    fn stop(mut self) -> (bool, String, String) {
-        // SAFETY: kill(2) on our own child.
-        unsafe { libc::kill(self.child.id() as i32, libc::SIGTERM) };
-        let start = Instant::now();
-        while self.child.try_wait().expect("wait").is_none() {
-            assert!(
-                start.elapsed() < Duration::from_secs(10),
-                "{} did not stop",
-                self.name
-            );
-            std::thread::sleep(Duration::from_millis(10));
-        }
-        self.finish()
-    }
-
-    /// Waits for the exit; its status, standard output and error.
-    fn finish(&mut self) -> (bool, String, String) {
-        let status = self.child.wait().expect("wait");
-        let mut out = String::new();
-        let mut err = String::new();
-        use std::io::Read;
-        if let Some(mut o) = self.child.stdout.take() {
-            let _ = o.read_to_string(&mut out);
-        }
-        if let Some(mut e) = self.child.stderr.take() {
-            let _ = e.read_to_string(&mut err);
-        }
-        (status.success(), out, err)
-    }
-}
-
-impl Drop for Proc {
-    fn drop(&mut self) {
-        let _ = self.child.kill();
-        if std::thread::panicking() {
-            let (_, _, err) = self.finish();
-            eprintln!("--- {} stderr ---\n{err}", self.name);
-        } else {
-            let _ = self.child.wait();
-        }
-    }
-}
-
-struct Rig {
-    dir: tempfile::TempDir,
-    prefix: String,
-    names: ServiceNames,
-    node: iceoryx2::node::Node<Ipc>,
-}
-
-impl Rig {
-    fn new(tag: &str) -> Rig {
-        touchdown_feed::quiet_iceoryx2_logs();
-        let prefix = format!("tdbridge-{tag}-{}", std::process::id());
-        Rig {
-            dir: tempfile::tempdir().expect("tempdir"),
-            names: ServiceNames::with_prefix(&prefix),
-            node: touchdown_feed::node(&format!("tdbridge-{tag}"), false).expect("node"),
-            prefix,
-        }
-    }
-
-    fn path(&self, name: &str) -> PathBuf {
-        self.dir.path().join(name)
-    }
-
+impl LiveRig {
     /// A monitor on this rig's prefix: 2 bearings of clearance R, window
     /// 1000, Vval setpoints `alert`/`danger`, latching; `extra` appended.
     fn monitor(&self, alert: f64, danger: f64, extra: &str) -> Proc {
@@ -123,13 +38,7 @@ impl Rig {
         );
         let cfg = self.path("monitor.toml");
         std::fs::write(&cfg, text).expect("write config");
-        let p = Proc::start(
-            "monitor",
-            Command::new(BIN).args(["monitor", "--config"]).arg(&cfg),
-        );
-        let pid = p.child.id();
-        self.wait_status(|s| s.pid == pid, Duration::from_secs(10));
-        p
+        self.start_monitor(&cfg, None)
     }
 
     /// `touchdown ingest udp` on a free loopback port; the port.
@@ -148,7 +57,7 @@ impl Rig {
                 "--json",
             ]),
         );
-        let mut err = BufReader::new(p.child.stderr.take().expect("stderr"));
+        let mut err = BufReader::new(p.child().stderr.take().expect("stderr"));
         let mut line = String::new();
         err.read_line(&mut line).expect("banner");
         let addr = line
@@ -158,26 +67,6 @@ impl Rig {
             .and_then(|a| a.parse().ok())
             .unwrap_or_else(|| panic!("no address in {line:?}"));
         (p, addr, err)
-    }
-
-    fn wait_status(&self, pred: impl Fn(&Status) -> bool, timeout: Duration) -> Status {
-        let svc = touchdown_feed::open_status(&self.node, &self.names.status).expect("status");
-        let sub = svc
-            .subscriber_builder()
-            .create()
-            .expect("status subscriber");
-        let start = Instant::now();
-        let mut last = None;
-        while start.elapsed() < timeout {
-            while let Some(s) = sub.receive().expect("receive status") {
-                if pred(&s) {
-                    return *s;
-                }
-                last = Some(*s);
-            }
-            std::thread::sleep(Duration::from_millis(5));
-        }
-        panic!("no matching status within {timeout:?}; last: {last:#?}");
     }
 
     /// The alerts subscriber of a controller.
@@ -216,7 +105,7 @@ fn datagram(samples: &[Sample]) -> Vec<u8> {
 
 #[test]
 fn udp_bridge_at_10_khz_for_60_s_loses_nothing_or_counts_every_loss() {
-    let rig = Rig::new("rate");
+    let rig = LiveRig::new("tdbridge-rate");
     let mon = rig.monitor(1e5, 2e5, "");
     let (bridge, addr, _err) = rig.udp_bridge();
     let tx = UdpSocket::bind("127.0.0.1:0").expect("sender");
@@ -256,7 +145,7 @@ fn udp_bridge_at_10_khz_for_60_s_loses_nothing_or_counts_every_loss() {
 
 #[test]
 fn a_malformed_datagram_is_counted_and_reported_never_published() {
-    let rig = Rig::new("malformed");
+    let rig = LiveRig::new("tdbridge-malformed");
     let mon = rig.monitor(1e5, 2e5, "");
     let (bridge, addr, mut err_pipe) = rig.udp_bridge();
     let tx = UdpSocket::bind("127.0.0.1:0").expect("sender");
@@ -316,7 +205,7 @@ fn recorded() -> Vec<Sample> {
         },
         ..AnalyzeOptions::default()
     };
-    let mut src = LogFileSource::open(Path::new(RECORDED), &opts).expect("open log");
+    let mut src = LogFileSource::open(Path::new(SHIPPED_LOG), &opts).expect("open log");
     let mut out = vec![];
     while let Some(s) = src.next_sample().expect("sample") {
         out.push(s);
@@ -326,19 +215,10 @@ fn recorded() -> Vec<Sample> {
 
 /// The trip's seq with `touchdown replay --unpaced` (the reference).
 fn replay_trip_seq(tag: &str, sp: f64) -> u64 {
-    let rig = Rig::new(tag);
+    let rig = LiveRig::new(&format!("tdbridge-{tag}"));
     let mon = rig.monitor(sp / 2.0, sp, "");
     let (_svc, sub) = rig.alerts();
-    let out = Command::new(BIN)
-        .args(["replay", "--log", RECORDED, "--clearance", &R.to_string()])
-        .args(["--unpaced", "--prefix", &rig.prefix])
-        .output()
-        .expect("replay");
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    rig.replay_unpaced(SHIPPED_LOG, R);
     let trips = trips_within(&sub, Duration::from_secs(5), 1);
     drop(mon);
     trips[0].seq
@@ -367,7 +247,7 @@ fn trips_within(
 fn the_recorded_drop_through_udp_trips_on_replays_sample_and_the_udp_alert_says_so() {
     let sp = 40.0;
     let want = replay_trip_seq("udpalert-ref", sp);
-    let rig = Rig::new("udpalert");
+    let rig = LiveRig::new("tdbridge-udpalert");
     let rx = UdpSocket::bind("127.0.0.1:0").expect("alert receiver");
     rx.set_read_timeout(Some(Duration::from_secs(10)))
         .expect("timeout");
@@ -422,7 +302,7 @@ fn the_recorded_drop_through_udp_trips_on_replays_sample_and_the_udp_alert_says_
 fn the_recorded_drop_through_stdin_trips_on_replays_sample() {
     let sp = 40.0;
     let want = replay_trip_seq("stdin-ref", sp);
-    let rig = Rig::new("stdin");
+    let rig = LiveRig::new("tdbridge-stdin");
     let mon = rig.monitor(sp / 2.0, sp, "");
     let (_svc, sub) = rig.alerts();
     let mut p = Proc::start(
@@ -431,9 +311,9 @@ fn the_recorded_drop_through_stdin_trips_on_replays_sample() {
             .args(["ingest", "stdin", "--prefix", &rig.prefix, "--json"])
             .stdin(Stdio::piped()),
     );
-    let text = std::fs::read_to_string(RECORDED).expect("log");
+    let text = std::fs::read_to_string(SHIPPED_LOG).expect("log");
     let mut lines = text.lines();
-    let mut stdin = p.child.stdin.take().expect("stdin");
+    let mut stdin = p.child().stdin.take().expect("stdin");
     writeln!(stdin, "{}", lines.next().expect("header")).expect("write");
     // A bad row: refused and reported, a missing slot for the monitor...
     // so the rows after it keep their slots: seq counts rows.

@@ -10,17 +10,15 @@
 //! very build it belongs to, without running cargo from inside cargo
 //! (which would wait on the build directory's lock held by `cargo test`).
 
-use std::path::{Path, PathBuf};
-use std::process::{Child, Command, Output, Stdio};
-use std::time::{Duration, Instant};
-use touchdown_feed::{alert_kind, Alert, Ipc, ServiceNames, Status};
+mod common;
 
-const BIN: &str = env!("CARGO_BIN_EXE_touchdown");
+use common::{LiveRig, Proc, SHIPPED_LOG};
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+use std::time::Duration;
+use touchdown_feed::{alert_kind, Alert, Ipc};
+
 const ROOT: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../..");
-const RECORDED: &str = concat!(
-    env!("CARGO_MANIFEST_DIR"),
-    "/../../configs/logs/synthetic-drop.csv"
-);
 const R: f64 = 250e-6;
 
 /// `examples/c/<name>.c` compiled into `dir`; returns the executable.
@@ -56,59 +54,9 @@ fn compile(name: &str, dir: &Path) -> PathBuf {
     exe
 }
 
-/// A child process killed and reaped when dropped (its stderr shown if the
-/// test is failing).
-struct Proc(Option<Child>, &'static str);
-
-impl Proc {
-    fn finish(mut self, timeout: Duration) -> Output {
-        let mut child = self.0.take().expect("running");
-        let start = Instant::now();
-        while child.try_wait().expect("wait").is_none() {
-            if start.elapsed() > timeout {
-                let _ = child.kill();
-            }
-            std::thread::sleep(Duration::from_millis(10));
-        }
-        child.wait_with_output().expect("output")
-    }
-}
-
-impl Drop for Proc {
-    fn drop(&mut self) {
-        if let Some(mut c) = self.0.take() {
-            let _ = c.kill();
-            if let Ok(o) = c.wait_with_output() {
-                if std::thread::panicking() {
-                    eprintln!("--- {} ---\n{}", self.1, String::from_utf8_lossy(&o.stderr));
-                }
-            }
-        }
-    }
-}
-
-/// A monitor on its own prefix (two bearings `de`, `nde` of clearance R on
-/// planes 0 and 1, window 1000, the test's setpoints) and this process as
-/// a reader of its alerts and status.
-struct Rig {
-    dir: tempfile::TempDir,
-    prefix: String,
-    names: ServiceNames,
-    node: iceoryx2::node::Node<Ipc>,
-}
-
-impl Rig {
-    fn new(tag: &str) -> Rig {
-        touchdown_feed::quiet_iceoryx2_logs();
-        let prefix = format!("tdtest-c-{tag}-{}", std::process::id());
-        Rig {
-            dir: tempfile::tempdir().expect("tempdir"),
-            names: ServiceNames::with_prefix(&prefix),
-            node: touchdown_feed::node("tdtest-c", false).expect("node"),
-            prefix,
-        }
-    }
-
+impl LiveRig {
+    /// A monitor on the rig's prefix (two bearings `de`, `nde` of clearance
+    /// R on planes 0 and 1, window 1000, the test's setpoints).
     fn monitor(&self, setpoints: &str) -> Proc {
         let d = self.dir.path();
         let config = d.join("monitor.toml");
@@ -124,35 +72,7 @@ impl Rig {
             d.join("monitor.sock")
         );
         std::fs::write(&config, text).expect("write config");
-        let child = Command::new(BIN)
-            .args(["monitor", "--config"])
-            .arg(&config)
-            .stdout(Stdio::null())
-            .stderr(Stdio::piped())
-            .spawn()
-            .expect("start monitor");
-        let p = Proc(Some(child), "monitor");
-        let pid = p.0.as_ref().map_or(0, |c| c.id());
-        self.status(|s| s.pid == pid, Duration::from_secs(10));
-        p
-    }
-
-    /// The first status for which `pred` holds.
-    fn status(&self, pred: impl Fn(&Status) -> bool, timeout: Duration) -> Status {
-        let svc = touchdown_feed::open_status(&self.node, &self.names.status).expect("status");
-        let sub = svc.subscriber_builder().create().expect("subscriber");
-        let start = Instant::now();
-        let mut last = None;
-        while start.elapsed() < timeout {
-            while let Some(s) = sub.receive().expect("receive status") {
-                if pred(&s) {
-                    return *s;
-                }
-                last = Some(*s);
-            }
-            std::thread::sleep(Duration::from_millis(5));
-        }
-        panic!("no matching status within {timeout:?}; last: {last:#?}");
+        self.start_monitor(&config, None)
     }
 
     /// A reader of the monitor's alerts from now on (64 kept unread).
@@ -165,13 +85,7 @@ impl Rig {
     }
 
     fn run(&self, exe: &Path, args: &[&str], name: &'static str) -> Output {
-        let child = Command::new(exe)
-            .args(args)
-            .stdout(Stdio::piped())
-            .stderr(Stdio::piped())
-            .spawn()
-            .unwrap_or_else(|e| panic!("start {}: {e}", exe.display()));
-        Proc(Some(child), name).finish(Duration::from_secs(60))
+        Proc::start(name, Command::new(exe).args(args)).wait(Duration::from_secs(60))
     }
 }
 
@@ -195,10 +109,10 @@ impl AlertReader {
 
 #[test]
 fn the_c_daq_loop_feeds_the_monitor_every_sample_at_10_khz() {
-    let rig = Rig::new("daq");
+    let rig = LiveRig::new("tdtest-c-daq");
     let daq = compile("daq", rig.dir.path());
     let _mon = rig.monitor("alert_per_s = 500\ndanger_per_s = 1000");
-    let out = rig.run(&daq, &[&rig.prefix, RECORDED], "daq");
+    let out = rig.run(&daq, &[&rig.prefix, SHIPPED_LOG], "daq");
     let text = String::from_utf8_lossy(&out.stdout);
     assert!(
         out.status.success(),
@@ -209,7 +123,7 @@ fn the_c_daq_loop_feeds_the_monitor_every_sample_at_10_khz() {
         text.contains("sent 30001 samples at 10000 Hz (2 planes)"),
         "{text}"
     );
-    let st = rig.status(|s| s.received == 30_001, Duration::from_secs(5));
+    let st = rig.wait_status(|s| s.received == 30_001, Duration::from_secs(5));
     assert_eq!((st.last_seq, st.missing), (30_000, 0), "{st:#?}");
     assert_eq!(st.timebase_errors, 0, "the log's times at 10 kHz");
     assert!(
@@ -231,29 +145,20 @@ fn the_c_daq_loop_feeds_the_monitor_every_sample_at_10_khz() {
 fn the_c_controller_trips_on_the_sample_replay_trips_on_and_hears_relevitate() {
     let setpoints = "alert_per_s = 20\ndanger_per_s = 40";
     let by_replay = {
-        let rig = Rig::new("ctl-replay");
+        let rig = LiveRig::new("tdtest-c-ctl-replay");
         let _mon = rig.monitor(setpoints);
         let alerts = rig.alert_reader();
-        let out = Command::new(BIN)
-            .args(["replay", "--log", RECORDED, "--clearance", &R.to_string()])
-            .args(["--prefix", &rig.prefix, "--unpaced"])
-            .output()
-            .expect("run replay");
-        assert!(
-            out.status.success(),
-            "{}",
-            String::from_utf8_lossy(&out.stderr)
-        );
-        rig.status(|s| s.received == 30_001, Duration::from_secs(5));
+        rig.replay_unpaced(SHIPPED_LOG, R);
+        rig.wait_status(|s| s.received == 30_001, Duration::from_secs(5));
         alerts.trip_seqs()
     };
     assert_eq!(by_replay.len(), 1, "replay: one trip, {by_replay:?}");
 
-    let rig = Rig::new("ctl");
+    let rig = LiveRig::new("tdtest-c-ctl");
     let controller = compile("controller", rig.dir.path());
     let _mon = rig.monitor(setpoints);
     let alerts = rig.alert_reader();
-    let out = rig.run(&controller, &[&rig.prefix, RECORDED], "controller");
+    let out = rig.run(&controller, &[&rig.prefix, SHIPPED_LOG], "controller");
     let text = String::from_utf8_lossy(&out.stdout);
     assert!(
         out.status.success(),
@@ -261,7 +166,7 @@ fn the_c_controller_trips_on_the_sample_replay_trips_on_and_hears_relevitate() {
         out.status.code(),
         String::from_utf8_lossy(&out.stderr)
     );
-    let st = rig.status(|s| s.received == 30_001, Duration::from_secs(5));
+    let st = rig.wait_status(|s| s.received == 30_001, Duration::from_secs(5));
     assert_eq!(st.missing, 0, "{st:#?}");
     let by_monitor = alerts.trip_seqs();
     assert_eq!(

@@ -7,33 +7,15 @@
 //! drop without the flag ends on the backup bearings. This test process is
 //! the AMB controller's seat: it reads the monitor's alerts.
 
+mod common;
+
+use common::{Proc, BIN, DEFAULT_RIG};
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output, Stdio};
 use std::time::{Duration, Instant};
 use touchdown_feed::{alert_kind, event_id, Alert, ServiceNames};
 
-const BIN: &str = env!("CARGO_BIN_EXE_touchdown");
-const DEFAULT_RIG: &str = concat!(
-    env!("CARGO_MANIFEST_DIR"),
-    "/../../configs/rigs/default.toml"
-);
 const R: f64 = 250e-6;
-
-/// Kills (SIGKILL) and reaps the child when dropped.
-struct Guard(Option<std::process::Child>);
-
-impl Drop for Guard {
-    fn drop(&mut self) {
-        if let Some(mut c) = self.0.take() {
-            let _ = c.kill();
-            if let Ok(o) = c.wait_with_output() {
-                if std::thread::panicking() {
-                    eprintln!("--- monitor ---\n{}", String::from_utf8_lossy(&o.stderr));
-                }
-            }
-        }
-    }
-}
 
 fn monitor_config(dir: &Path, prefix: &str) -> PathBuf {
     // Vval 60 /s: above the levitated unbalance orbit's (about 45 /s at
@@ -85,7 +67,8 @@ fn relevitate_on_alert_catches_the_dropped_rotor_and_it_ends_levitated_at_the_ce
     let names = ServiceNames::with_prefix(&prefix);
     let node = touchdown_feed::node("tdtest-closed-loop", false).unwrap();
     let cfg = monitor_config(dir.path(), &prefix);
-    let mon = Guard(Some(
+    let mon = Proc::new(
+        "monitor",
         Command::new(BIN)
             .args(["monitor", "--config"])
             .arg(&cfg)
@@ -93,7 +76,7 @@ fn relevitate_on_alert_catches_the_dropped_rotor_and_it_ends_levitated_at_the_ce
             .stderr(Stdio::piped())
             .spawn()
             .expect("start monitor"),
-    ));
+    );
     // The controller's seat: alerts and the relevitate event.
     let alerts = touchdown_feed::open_alerts(&node, &names.alerts).unwrap();
     let sub = alerts.subscriber_builder().create().unwrap();

@@ -11,11 +11,13 @@
 //! the real one) in a mount namespace of its own, so that corrupting it
 //! touches no other iceoryx2 process on this machine.
 
+mod common;
+
+use common::{Proc, BIN, SHIPPED_LOG};
 use std::path::{Path, PathBuf};
-use std::process::{Child, Command, Output, Stdio};
+use std::process::{Command, Output, Stdio};
 use std::time::{Duration, Instant};
 
-const BIN: &str = env!("CARGO_BIN_EXE_touchdown");
 const WRAPPER: &str = concat!(
     env!("CARGO_MANIFEST_DIR"),
     "/../../deploy/bin/touchdown-rig-exec"
@@ -27,10 +29,6 @@ const ICEORYX2_CONFIG: &str = concat!(
 const TMPFILES: &str = concat!(
     env!("CARGO_MANIFEST_DIR"),
     "/../../deploy/tmpfiles.d/touchdown.conf"
-);
-const RECORDED: &str = concat!(
-    env!("CARGO_MANIFEST_DIR"),
-    "/../../configs/logs/synthetic-drop.csv"
 );
 
 fn run(cmd: &mut Command) -> Output {
@@ -73,41 +71,6 @@ fn uid(user: &str) -> u32 {
         .trim()
         .parse()
         .expect("uid")
-}
-
-/// A process killed (SIGKILL) when dropped.
-struct Proc(Option<Child>);
-
-impl Proc {
-    fn pid(&self) -> u32 {
-        self.0.as_ref().map_or(0, |c| c.id())
-    }
-    fn signal(&self, sig: i32) {
-        // SAFETY: kill(2) on our own child.
-        unsafe { libc::kill(self.pid() as i32, sig) };
-    }
-    fn wait(mut self) -> std::process::ExitStatus {
-        let mut c = self.0.take().expect("running");
-        let start = Instant::now();
-        loop {
-            if let Some(s) = c.try_wait().expect("wait") {
-                return s;
-            }
-            if start.elapsed() > Duration::from_secs(10) {
-                let _ = c.kill();
-            }
-            std::thread::sleep(Duration::from_millis(10));
-        }
-    }
-}
-
-impl Drop for Proc {
-    fn drop(&mut self) {
-        if let Some(mut c) = self.0.take() {
-            let _ = c.kill();
-            let _ = c.wait();
-        }
-    }
 }
 
 struct Site {
@@ -182,8 +145,8 @@ impl Site {
             .stderr(log)
             .spawn()
             .expect("start monitor");
-        let p = Proc(Some(child));
-        let pid = p.pid();
+        let p = Proc::new("monitor", child);
+        let pid = p.pid() as u32;
         let what = format!(
             "the new monitor's status (its log, {}, follows)",
             log_path.display()
@@ -405,7 +368,7 @@ fn only_the_rig_feeds_and_commands_the_monitor() {
         vec![
             "replay".to_string(),
             "--log".into(),
-            RECORDED.into(),
+            SHIPPED_LOG.into(),
             "--clearance".into(),
             "250e-6".into(),
             "--prefix".into(),
@@ -486,11 +449,11 @@ fn only_the_rig_feeds_and_commands_the_monitor() {
     // management segment make every new node there fail. The rig's monitor
     // does not care: killed, it restarts cleanly in its own /dev/shm.
     let script = format!(
-        "{BIN} replay --log {RECORDED} --clearance 250e-6 --prefix x --unpaced --wait-for 0 >/dev/null 2>&1; \
+        "{BIN} replay --log {SHIPPED_LOG} --clearance 250e-6 --prefix x --unpaced --wait-for 0 >/dev/null 2>&1; \
          n=0; for f in /dev/shm/*global_mgmt*; do \
            [ -e \"$f\" ] && printf 0123456789abcdef | dd of=\"$f\" conv=notrunc 2>/dev/null && n=$((n+1)); \
          done; echo corrupted=$n; \
-         {BIN} replay --log {RECORDED} --clearance 250e-6 --prefix x --unpaced --wait-for 0; echo rc=$?"
+         {BIN} replay --log {SHIPPED_LOG} --clearance 250e-6 --prefix x --unpaced --wait-for 0; echo rc=$?"
     );
     let out = run(&mut site.outside(stranger, stranger, &sdir, "/bin/sh", &["-c", &script]));
     let text = String::from_utf8_lossy(&out.stdout);
@@ -504,7 +467,7 @@ fn only_the_rig_feeds_and_commands_the_monitor() {
         "the finding reproduced"
     );
     monitor.signal(libc::SIGKILL);
-    let _ = monitor.wait();
+    let _ = monitor.wait(Duration::from_secs(10));
     let monitor = site.start_monitor(&base.join("monitor-2.log"));
 
     // 6. Commands: the stranger cannot reach the socket at all...
@@ -551,7 +514,7 @@ fn only_the_rig_feeds_and_commands_the_monitor() {
     site.wait_status(|s| s["resets"] == 1, "the member's reset");
 
     monitor.signal(libc::SIGTERM);
-    assert!(monitor.wait().success());
+    assert!(monitor.wait(Duration::from_secs(10)).status.success());
     let log = std::fs::read_to_string(base.join("monitor-2.log")).unwrap();
     let muid = uid(member);
     assert!(

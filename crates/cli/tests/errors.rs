@@ -14,7 +14,7 @@ use std::process::{Command, Output, Stdio};
 /// `/dev/full`, a disk that is always full.
 fn to_full_disk(args: &[&str], stream: &str) -> Output {
     let full = || Stdio::from(File::options().write(true).open("/dev/full").unwrap());
-    let mut cmd = Command::new(env!("CARGO_BIN_EXE_touchdown"));
+    let mut cmd = Command::new(BIN);
     cmd.args(args);
     match stream {
         "stdout" => cmd.stdout(full()).stderr(Stdio::piped()),
@@ -34,12 +34,6 @@ fn fails_with(o: &Output, status: i32, needles: &[&str]) {
 
 fn tmp() -> tempfile::TempDir {
     tempfile::tempdir().unwrap()
-}
-
-fn write(dir: &Path, name: &str, text: &str) -> PathBuf {
-    let p = dir.join(name);
-    std::fs::write(&p, text).unwrap();
-    p
 }
 
 fn s(p: &Path) -> &str {
@@ -322,7 +316,7 @@ fn a_lookahead_of_a_billion_seconds_is_refused() {
 #[test]
 fn a_replay_at_a_crawl_stops_on_sigterm_within_a_second() {
     let prefix = format!("tderr-crawl-{}", std::process::id());
-    let mut child = Command::new(env!("CARGO_BIN_EXE_touchdown"))
+    let mut child = Command::new(BIN)
         .args([
             "replay",
             "--log",

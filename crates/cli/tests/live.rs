@@ -7,102 +7,21 @@
 //! Every test uses its own service prefix, so they run in parallel; every
 //! process is killed when its guard drops.
 
+mod common;
+
+use common::{LiveRig, Proc, BIN, SHIPPED_LOG};
 use std::io::Write as _;
 use std::path::{Path, PathBuf};
-use std::process::{Child, Command, Output, Stdio};
+use std::process::{Command, Output, Stdio};
 use std::time::{Duration, Instant};
 use touchdown_droplog::SampleObserver;
-use touchdown_feed::{
-    alert_kind, event_id, figure, level, status_flags as sf, Alert, Ipc, Sample, ServiceNames,
-    Status,
-};
+use touchdown_feed::{alert_kind, event_id, figure, level, status_flags as sf, Alert, Ipc, Sample};
 use touchdown_severity::LiveSeverity;
 
-const BIN: &str = env!("CARGO_BIN_EXE_touchdown");
-const RECORDED: &str = concat!(
-    env!("CARGO_MANIFEST_DIR"),
-    "/../../configs/logs/synthetic-drop.csv"
-);
 const FS: f64 = 10_000.0;
 const R: f64 = 250e-6;
 
-/// A child process killed (SIGKILL) and reaped when dropped.
-struct Proc {
-    child: Option<Child>,
-    name: &'static str,
-}
-
-impl Proc {
-    fn pid(&self) -> i32 {
-        self.child.as_ref().map_or(0, |c| c.id() as i32)
-    }
-    fn signal(&self, sig: i32) {
-        // SAFETY: kill(2) on our own child's pid.
-        unsafe {
-            libc::kill(self.pid(), sig);
-        }
-    }
-    /// Waits for the exit (after a signal); returns its output.
-    fn wait(mut self, timeout: Duration) -> Output {
-        let mut child = self.child.take().expect("running");
-        let start = Instant::now();
-        while child.try_wait().expect("wait").is_none() {
-            if start.elapsed() > timeout {
-                let _ = child.kill();
-            }
-            std::thread::sleep(Duration::from_millis(10));
-        }
-        child.wait_with_output().expect("output")
-    }
-    fn alive(&mut self) -> bool {
-        self.child
-            .as_mut()
-            .is_some_and(|c| c.try_wait().expect("try_wait").is_none())
-    }
-}
-
-impl Drop for Proc {
-    fn drop(&mut self) {
-        if let Some(mut c) = self.child.take() {
-            let _ = c.kill();
-            let out = c.wait_with_output();
-            if std::thread::panicking() {
-                if let Ok(o) = out {
-                    eprintln!(
-                        "--- {} stderr ---\n{}",
-                        self.name,
-                        String::from_utf8_lossy(&o.stderr)
-                    );
-                }
-            }
-        }
-    }
-}
-
-struct Rig {
-    dir: tempfile::TempDir,
-    prefix: String,
-    names: ServiceNames,
-    node: iceoryx2::node::Node<Ipc>,
-}
-
-impl Rig {
-    fn new(tag: &str) -> Rig {
-        touchdown_feed::quiet_iceoryx2_logs();
-        let prefix = format!("tdtest-{tag}-{}", std::process::id());
-        let node = touchdown_feed::node(&format!("tdtest-{tag}"), false).expect("node");
-        Rig {
-            dir: tempfile::tempdir().expect("tempdir"),
-            names: ServiceNames::with_prefix(&prefix),
-            prefix,
-            node,
-        }
-    }
-
-    fn path(&self, name: &str) -> PathBuf {
-        self.dir.path().join(name)
-    }
-
+impl LiveRig {
     /// A monitor config: 2 bearings of clearance R, window 1000.
     fn config(&self, setpoints: &str, alarm: &str, channel: &str) -> PathBuf {
         let text = format!(
@@ -123,22 +42,7 @@ impl Rig {
     }
 
     fn monitor(&self, config: &Path) -> Proc {
-        let child = Command::new(BIN)
-            .args(["monitor", "--config"])
-            .arg(config)
-            .env("RUST_LOG", "info")
-            .stdout(Stdio::null())
-            .stderr(Stdio::piped())
-            .spawn()
-            .expect("start monitor");
-        let p = Proc {
-            child: Some(child),
-            name: "monitor",
-        };
-        // Its own status (not a dead predecessor's left in the history).
-        let pid = p.pid() as u32;
-        self.wait_status(|s| s.pid == pid, Duration::from_secs(10));
-        p
+        self.start_monitor(config, Some("info"))
     }
 
     fn replay(&self, log: &Path, extra: &[&str]) -> Proc {
@@ -151,10 +55,7 @@ impl Rig {
             .stderr(Stdio::piped())
             .spawn()
             .expect("start replay");
-        Proc {
-            child: Some(child),
-            name: "replay",
-        }
+        Proc::new("replay", child)
     }
 
     fn run(&self, args: &[&str]) -> Output {
@@ -166,7 +67,7 @@ impl Rig {
     }
 
     /// `touchdown monitor <cmd>` to this rig's monitor (its socket from the
-    /// config `Rig::config` wrote).
+    /// config `LiveRig::config` wrote).
     fn command(&self, cmd: &str) -> Output {
         let out = Command::new(BIN)
             .args(["monitor", cmd, "--config"])
@@ -178,27 +79,6 @@ impl Rig {
             assert!(text.starts_with(&format!("accepted {cmd} pid ")), "{text}");
         }
         out
-    }
-
-    /// The first status for which `pred` holds.
-    fn wait_status(&self, pred: impl Fn(&Status) -> bool, timeout: Duration) -> Status {
-        let svc = touchdown_feed::open_status(&self.node, &self.names.status).expect("status");
-        let sub = svc
-            .subscriber_builder()
-            .create()
-            .expect("status subscriber");
-        let start = Instant::now();
-        let mut last = None;
-        while start.elapsed() < timeout {
-            while let Some(s) = sub.receive().expect("receive status") {
-                if pred(&s) {
-                    return *s;
-                }
-                last = Some(*s);
-            }
-            std::thread::sleep(Duration::from_millis(5));
-        }
-        panic!("no matching status within {timeout:?}; last: {last:#?}");
     }
 
     /// This process as the AMB controller.
@@ -274,7 +154,7 @@ impl Controller {
 }
 
 /// Runs a replay to its end while the controller listens.
-fn replay_to_end(rig: &Rig, ctl: &mut Controller, log: &Path, extra: &[&str]) -> Output {
+fn replay_to_end(rig: &LiveRig, ctl: &mut Controller, log: &Path, extra: &[&str]) -> Output {
     let mut p = rig.replay(log, extra);
     while p.alive() {
         ctl.poll();
@@ -370,8 +250,8 @@ fn trip_seq(ctl: &Controller) -> Vec<u64> {
 
 #[test]
 fn recorded_drop_relevitates_on_exactly_the_offline_crossing_sample() {
-    let rig = Rig::new("exact");
-    let log = Path::new(RECORDED);
+    let rig = LiveRig::new("tdtest-exact");
+    let log = Path::new(SHIPPED_LOG);
     let off = offline(log);
     let sp = 40.0;
     let want = [off.first_at(0, sp), off.first_at(1, sp)]
@@ -407,11 +287,11 @@ fn recorded_drop_relevitates_on_exactly_the_offline_crossing_sample() {
 
 #[test]
 fn below_the_setpoints_nothing_is_raised() {
-    let rig = Rig::new("below");
+    let rig = LiveRig::new("tdtest-below");
     let cfg = rig.config("alert_per_s = 500\ndanger_per_s = 1000", "", "");
     let _mon = rig.monitor(&cfg);
     let mut ctl = rig.controller();
-    replay_to_end(&rig, &mut ctl, Path::new(RECORDED), &["--unpaced"]);
+    replay_to_end(&rig, &mut ctl, Path::new(SHIPPED_LOG), &["--unpaced"]);
     assert!(ctl.of(alert_kind::RAISED).is_empty(), "{:?}", ctl.alerts);
     assert!(ctl.of(alert_kind::RELEVITATE).is_empty());
     assert_eq!(ctl.relevitates, 0);
@@ -422,8 +302,8 @@ fn below_the_setpoints_nothing_is_raised() {
 
 #[test]
 fn a_delay_of_d_samples_delays_the_trip_by_exactly_d() {
-    let rig = Rig::new("delay");
-    let log = Path::new(RECORDED);
+    let rig = LiveRig::new("tdtest-delay");
+    let log = Path::new(SHIPPED_LOG);
     let off = offline(log);
     let base = [off.first_at(0, 40.0), off.first_at(1, 40.0)]
         .into_iter()
@@ -440,7 +320,7 @@ fn a_delay_of_d_samples_delays_the_trip_by_exactly_d() {
 
 #[test]
 fn latching_holds_until_reset() {
-    let rig = Rig::new("latch");
+    let rig = LiveRig::new("tdtest-latch");
     let log = rig.path("burst.csv");
     // de: 10 /s, a burst of 80 /s, then 10 /s again; nde quiet.
     write_log(&log, 8000, |i| {
@@ -497,7 +377,7 @@ fn latching_holds_until_reset() {
 
 #[test]
 fn hysteresis_clears_where_it_should() {
-    let rig = Rig::new("hyst");
+    let rig = LiveRig::new("tdtest-hyst");
     let log = rig.path("ramp.csv");
     // de ramps 10 -> 70 /s and back down; nde quiet.
     let n = 12_000u64;
@@ -546,7 +426,7 @@ fn hysteresis_clears_where_it_should() {
 
 #[test]
 fn two_of_two_voting_needs_both_bearings() {
-    let rig = Rig::new("vote");
+    let rig = LiveRig::new("tdtest-vote");
     let one = rig.path("one.csv");
     let both = rig.path("both.csv");
     write_log(&one, 6000, |i| [if i > 2000 { 80.0 } else { 10.0 }, 10.0]);
@@ -584,7 +464,7 @@ fn two_of_two_voting_needs_both_bearings() {
 
 #[test]
 fn replay_killed_mid_stream_feed_lost_then_resumes() {
-    let rig = Rig::new("kill-replay");
+    let rig = LiveRig::new("tdtest-kill-replay");
     let watchdog_ms = 50.0;
     let cfg = rig.config(
         "danger_per_s = 1000",
@@ -593,7 +473,7 @@ fn replay_killed_mid_stream_feed_lost_then_resumes() {
     );
     let mut mon = rig.monitor(&cfg);
     let mut ctl = rig.controller();
-    let replay = rig.replay(Path::new(RECORDED), &["--loop", "--rate", "4"]);
+    let replay = rig.replay(Path::new(SHIPPED_LOG), &["--loop", "--rate", "4"]);
     // Past the end of the first pass: looping continues the sequence (no
     // restart of the feed) and the time base. (A paced replay never waits
     // for a slow subscriber: a debug-build monitor on a loaded machine may
@@ -633,7 +513,7 @@ fn replay_killed_mid_stream_feed_lost_then_resumes() {
     // A new publisher: the feed resumes.
     let out = {
         let p = rig.replay(
-            Path::new(RECORDED),
+            Path::new(SHIPPED_LOG),
             &["--max-samples", "3000", "--rate", "4"],
         );
         p.wait(Duration::from_secs(20))
@@ -655,11 +535,11 @@ fn replay_killed_mid_stream_feed_lost_then_resumes() {
 
 #[test]
 fn monitor_killed_with_sigkill_restarts_cleanly_and_sees_the_feed() {
-    let rig = Rig::new("kill-monitor");
+    let rig = LiveRig::new("tdtest-kill-monitor");
     let cfg = rig.config("danger_per_s = 40", "", "");
     let mon = rig.monitor(&cfg);
     // A feed that keeps running through the monitor's death.
-    let replay = rig.replay(Path::new(RECORDED), &["--loop", "--rate", "2"]);
+    let replay = rig.replay(Path::new(SHIPPED_LOG), &["--loop", "--rate", "2"]);
     let pid = mon.pid() as u32;
     rig.wait_status(
         |s| s.pid == pid && s.received > 1000,
@@ -696,7 +576,7 @@ fn monitor_killed_with_sigkill_restarts_cleanly_and_sees_the_feed() {
             Duration::from_secs(5),
         )
         .trips;
-    replay_to_end(&rig, &mut ctl, Path::new(RECORDED), &["--unpaced"]);
+    replay_to_end(&rig, &mut ctl, Path::new(SHIPPED_LOG), &["--unpaced"]);
     let st = rig.wait_status(|s| s.pid == pid && s.trips > before, Duration::from_secs(5));
     assert!(st.trips > before);
     assert!(ctl.relevitates >= 1);
@@ -712,7 +592,7 @@ fn monitor_killed_with_sigkill_restarts_cleanly_and_sees_the_feed() {
 }
 
 /// This process as the DAQ: a lossless publisher, connected to the monitor.
-fn daq_publisher(rig: &Rig) -> touchdown_feed::SamplePublisher {
+fn daq_publisher(rig: &LiveRig) -> touchdown_feed::SamplePublisher {
     let publisher = touchdown_feed::SamplePublisher::new(
         &rig.node,
         &rig.names,
@@ -729,7 +609,7 @@ fn daq_publisher(rig: &Rig) -> touchdown_feed::SamplePublisher {
 }
 
 /// This process as the DAQ: samples no log can carry (NaN).
-fn publish_faulty(rig: &Rig, kind: &str) {
+fn publish_faulty(rig: &LiveRig, kind: &str) {
     let publisher = daq_publisher(rig);
     for i in 0..4000u64 {
         let mut s = Sample::new(i, i as f64 / FS, 5000.0, false, 2);
@@ -755,7 +635,7 @@ fn faulty_samples_make_the_channel_not_ok_without_relevitate_unless_fail_safe() 
         ("flat", touchdown_feed::bearing_flags::FAULT_FLATLINE),
     ] {
         for fail_safe in [false, true] {
-            let rig = Rig::new(&format!("fault-{kind}-{fail_safe}"));
+            let rig = LiveRig::new(&format!("tdtest-fault-{kind}-{fail_safe}"));
             let cfg = rig.config(
                 "danger_per_s = 40",
                 if fail_safe {
@@ -807,11 +687,11 @@ fn faulty_samples_make_the_channel_not_ok_without_relevitate_unless_fail_safe() 
 
 #[test]
 fn the_capture_is_a_drop_log_that_analyze_reads() {
-    let rig = Rig::new("capture");
+    let rig = LiveRig::new("tdtest-capture");
     let cfg = rig.config("danger_per_s = 40", "", "");
     let mon = rig.monitor(&cfg);
     let mut ctl = rig.controller();
-    replay_to_end(&rig, &mut ctl, Path::new(RECORDED), &["--unpaced"]);
+    replay_to_end(&rig, &mut ctl, Path::new(SHIPPED_LOG), &["--unpaced"]);
     let trip = ctl.of(alert_kind::RELEVITATE)[0];
     mon.signal(libc::SIGINT);
     let out = mon.wait(Duration::from_secs(5));
@@ -859,7 +739,7 @@ fn an_old_peer_is_refused_with_a_clear_message() {
         seq: u64,
         x: f64,
     }
-    let rig = Rig::new("oldpeer");
+    let rig = LiveRig::new("tdtest-oldpeer");
     let _old = rig
         .node
         .service_builder(&rig.names.samples.as_str().try_into().unwrap())
@@ -880,7 +760,7 @@ fn an_old_peer_is_refused_with_a_clear_message() {
 
 #[test]
 fn the_event_log_can_be_json_lines() {
-    let rig = Rig::new("jsonlog");
+    let rig = LiveRig::new("tdtest-jsonlog");
     let cfg = rig.config("danger_per_s = 40", "", "");
     let log = rig.path("events.jsonl");
     let mut text = std::fs::read_to_string(&cfg).unwrap();
@@ -888,7 +768,7 @@ fn the_event_log_can_be_json_lines() {
     std::fs::write(&cfg, text).unwrap();
     let mon = rig.monitor(&cfg);
     let mut ctl = rig.controller();
-    replay_to_end(&rig, &mut ctl, Path::new(RECORDED), &["--unpaced"]);
+    replay_to_end(&rig, &mut ctl, Path::new(SHIPPED_LOG), &["--unpaced"]);
     let trip = ctl.of(alert_kind::RELEVITATE)[0];
     mon.signal(libc::SIGTERM);
     assert!(mon.wait(Duration::from_secs(5)).status.success());
@@ -910,7 +790,7 @@ fn the_event_log_can_be_json_lines() {
 
 #[test]
 fn the_monitor_survives_an_interrupted_wait_and_stops_on_sigterm() {
-    let rig = Rig::new("sigstop");
+    let rig = LiveRig::new("tdtest-sigstop");
     let cfg = rig.config("danger_per_s = 40", "", "watchdog_ms = 1000");
     let mut mon = rig.monitor(&cfg);
     // SIGSTOP/SIGCONT interrupts the blocking wait (EINTR): not a stop request.
@@ -920,7 +800,7 @@ fn the_monitor_survives_an_interrupted_wait_and_stops_on_sigterm() {
     std::thread::sleep(Duration::from_millis(200));
     assert!(mon.alive(), "an interrupted wait must not end the monitor");
     let mut ctl = rig.controller();
-    replay_to_end(&rig, &mut ctl, Path::new(RECORDED), &["--unpaced"]);
+    replay_to_end(&rig, &mut ctl, Path::new(SHIPPED_LOG), &["--unpaced"]);
     assert_eq!(ctl.of(alert_kind::RELEVITATE).len(), 1);
     let t = Instant::now();
     mon.signal(libc::SIGTERM);
@@ -934,11 +814,11 @@ fn the_monitor_survives_an_interrupted_wait_and_stops_on_sigterm() {
 
 #[test]
 fn arming_and_inhibit_by_command() {
-    let rig = Rig::new("cmd");
+    let rig = LiveRig::new("tdtest-cmd");
     let cfg = rig.config("danger_per_s = 40", "arming = \"command\"", "");
     let _mon = rig.monitor(&cfg);
     let mut ctl = rig.controller();
-    replay_to_end(&rig, &mut ctl, Path::new(RECORDED), &["--unpaced"]);
+    replay_to_end(&rig, &mut ctl, Path::new(SHIPPED_LOG), &["--unpaced"]);
     assert!(trip_seq(&ctl).is_empty(), "not armed: no trip");
     let st = rig.wait_status(|s| s.received == 30_001, Duration::from_secs(5));
     assert_eq!(st.flags & sf::ARMED, 0);
@@ -956,7 +836,7 @@ fn arming_and_inhibit_by_command() {
         Duration::from_secs(5),
     );
     assert_eq!(st.flags & sf::TRIPPED, 0);
-    replay_to_end(&rig, &mut ctl, Path::new(RECORDED), &["--unpaced"]);
+    replay_to_end(&rig, &mut ctl, Path::new(SHIPPED_LOG), &["--unpaced"]);
     assert_eq!(ctl.relevitates, 0, "inhibited");
     assert_eq!(ctl.of(alert_kind::TRIP_INHIBITED).len(), 1);
     assert!(!ctl.of(alert_kind::INHIBITED).is_empty());
@@ -969,8 +849,8 @@ fn arming_and_inhibit_by_command() {
 
 #[test]
 fn armed_on_amb_off_the_window_starts_at_the_drop() {
-    let rig = Rig::new("ambofff");
-    let log = Path::new(RECORDED);
+    let rig = LiveRig::new("tdtest-ambofff");
+    let log = Path::new(SHIPPED_LOG);
     // Offline: the event starts at the drop (t = 1.0 s, seq 10000).
     let off = offline(log);
     let mut live = [
@@ -1026,7 +906,7 @@ fn armed_on_amb_off_the_window_starts_at_the_drop() {
 
 /// The shipped drop log's rows: (t, speed, [[x, y]; 2] in m, amb_on).
 fn recorded_rows() -> Vec<(f64, f64, [[f64; 2]; 2], bool)> {
-    let text = std::fs::read_to_string(RECORDED).expect("shipped log");
+    let text = std::fs::read_to_string(SHIPPED_LOG).expect("shipped log");
     text.lines()
         .skip(1)
         .map(|l| {
@@ -1045,7 +925,7 @@ fn recorded_rows() -> Vec<(f64, f64, [[f64; 2]; 2], bool)> {
 /// This process as the DAQ: the shipped drop, every row of it, sample `seq`
 /// at time `t(seq)`, with positions changed by `alter(seq, xy)`; lossless.
 fn publish_recorded(
-    rig: &Rig,
+    rig: &LiveRig,
     t: impl Fn(u64) -> f64,
     alter: impl Fn(u64, [[f64; 2]; 2]) -> [[f64; 2]; 2],
 ) -> u64 {
@@ -1057,7 +937,7 @@ fn publish_recorded(
 /// sent as sequence number `seq(k)` at time `t(k)`, its positions changed
 /// by `alter(k, xy)`; lossless. Returns `n`.
 fn publish_rows(
-    rig: &Rig,
+    rig: &LiveRig,
     n: u64,
     seq: impl Fn(u64) -> u64,
     t: impl Fn(u64) -> f64,
@@ -1085,7 +965,7 @@ const SHIPPED_SETPOINTS: &str = "alert_per_s = 80\ndanger_per_s = 120\nhysteresi
 
 #[test]
 fn glitching_probes_do_not_blind_the_trip() {
-    let off = offline(Path::new(RECORDED));
+    let off = offline(Path::new(SHIPPED_LOG));
     let clean = [off.first_at(0, 120.0), off.first_at(1, 120.0)]
         .into_iter()
         .flatten()
@@ -1093,7 +973,7 @@ fn glitching_probes_do_not_blind_the_trip() {
         .expect("the shipped drop crosses 120 /s");
     let drop_at = (1.0 * FS) as u64;
     for every in [8u64, 4] {
-        let rig = Rig::new(&format!("glitch-{every}"));
+        let rig = LiveRig::new(&format!("tdtest-glitch-{every}"));
         let cfg = rig.config(SHIPPED_SETPOINTS, "", "");
         let _mon = rig.monitor(&cfg);
         let mut ctl = rig.controller();
@@ -1146,7 +1026,7 @@ fn glitching_probes_do_not_blind_the_trip() {
 #[test]
 fn a_feed_at_the_wrong_rate_is_not_ok_within_a_tenth_of_a_second() {
     for fail_safe in [false, true] {
-        let rig = Rig::new(&format!("rate-{fail_safe}"));
+        let rig = LiveRig::new(&format!("tdtest-rate-{fail_safe}"));
         let cfg = rig.config(
             SHIPPED_SETPOINTS,
             if fail_safe {
@@ -1186,12 +1066,12 @@ fn a_feed_at_the_wrong_rate_is_not_ok_within_a_tenth_of_a_second() {
 
 #[test]
 fn a_second_source_is_refused_naming_the_first() {
-    let rig = Rig::new("two-sources");
+    let rig = LiveRig::new("tdtest-two-sources");
     let cfg = rig.config(SHIPPED_SETPOINTS, "", "");
     let _mon = rig.monitor(&cfg);
-    let first = rig.replay(Path::new(RECORDED), &["--loop"]);
+    let first = rig.replay(Path::new(SHIPPED_LOG), &["--loop"]);
     rig.wait_status(|s| s.received > 1000, Duration::from_secs(10));
-    let second = rig.replay(Path::new(RECORDED), &[]);
+    let second = rig.replay(Path::new(SHIPPED_LOG), &[]);
     let out = second.wait(Duration::from_secs(10));
     assert_eq!(out.status.code(), Some(1));
     let err = String::from_utf8_lossy(&out.stderr);
@@ -1208,7 +1088,7 @@ fn a_second_source_is_refused_naming_the_first() {
 
 #[test]
 fn a_second_monitor_on_the_same_services_refuses_to_start() {
-    let rig = Rig::new("two-monitors");
+    let rig = LiveRig::new("tdtest-two-monitors");
     let cfg = rig.config(SHIPPED_SETPOINTS, "", "");
     let first = rig.monitor(&cfg);
     let out = Command::new(BIN)
@@ -1230,7 +1110,7 @@ fn a_second_monitor_on_the_same_services_refuses_to_start() {
 
 #[test]
 fn captures_never_overwrite_and_an_unwritable_dir_is_refused_at_start() {
-    let rig = Rig::new("capture-names");
+    let rig = LiveRig::new("tdtest-capture-names");
     // A capture directory that cannot be made (a file is in the way).
     let blocked = rig.path("not-a-dir");
     std::fs::write(&blocked, "x").unwrap();
@@ -1256,7 +1136,7 @@ fn captures_never_overwrite_and_an_unwritable_dir_is_refused_at_start() {
     let mon = rig.monitor(&cfg);
     let mut ctl = rig.controller();
     for pass in 1..=2 {
-        replay_to_end(&rig, &mut ctl, Path::new(RECORDED), &["--unpaced"]);
+        replay_to_end(&rig, &mut ctl, Path::new(SHIPPED_LOG), &["--unpaced"]);
         assert_eq!(ctl.relevitates, pass);
         let out = rig.command("reset");
         assert!(
@@ -1280,7 +1160,7 @@ fn captures_never_overwrite_and_an_unwritable_dir_is_refused_at_start() {
 
 #[test]
 fn a_reset_while_the_feed_is_lost_raises_nothing_until_real_danger() {
-    let rig = Rig::new("reset-lost");
+    let rig = LiveRig::new("tdtest-reset-lost");
     let cfg = rig.config(SHIPPED_SETPOINTS, "", "watchdog_ms = 50");
     let _mon = rig.monitor(&cfg);
     let mut ctl = rig.controller();
@@ -1301,7 +1181,7 @@ fn a_reset_while_the_feed_is_lost_raises_nothing_until_real_danger() {
     replay_to_end(
         &rig,
         &mut ctl,
-        Path::new(RECORDED),
+        Path::new(SHIPPED_LOG),
         &["--max-samples", "9000"],
     );
     let st = rig.wait_status(|s| s.received >= n + 9000, Duration::from_secs(5));
@@ -1321,7 +1201,7 @@ fn a_reset_while_the_feed_is_lost_raises_nothing_until_real_danger() {
 
 #[test]
 fn a_sequence_storm_is_one_fault_not_a_flood_and_trips() {
-    let rig = Rig::new("storm");
+    let rig = LiveRig::new("tdtest-storm");
     let cfg = rig.config(SHIPPED_SETPOINTS, "", "watchdog_ms = 1000");
     let mon = rig.monitor(&cfg);
     let mut ctl = rig.controller();
@@ -1357,7 +1237,7 @@ fn a_sequence_storm_is_one_fault_not_a_flood_and_trips() {
 #[test]
 fn systemd_notifications_ready_watchdog_and_stopping() {
     use std::os::unix::net::UnixDatagram;
-    let rig = Rig::new("sdnotify");
+    let rig = LiveRig::new("tdtest-sdnotify");
     let cfg = rig.config("danger_per_s = 40", "", "");
     let path = rig.path("notify.sock");
     let sock = UnixDatagram::bind(&path).expect("bind notify socket");
@@ -1373,10 +1253,7 @@ fn systemd_notifications_ready_watchdog_and_stopping() {
         .stderr(Stdio::piped())
         .spawn()
         .expect("start monitor");
-    let mon = Proc {
-        child: Some(child),
-        name: "monitor",
-    };
+    let mon = Proc::new("monitor", child);
     // Messages received within `span`.
     let collect = |span: Duration| {
         let start = Instant::now();
@@ -1420,7 +1297,7 @@ fn systemd_notifications_ready_watchdog_and_stopping() {
 /// A command to a monitor that is not running says so and exits 1.
 #[test]
 fn a_command_without_a_monitor_fails_clearly() {
-    let rig = Rig::new("nomon");
+    let rig = LiveRig::new("tdtest-nomon");
     rig.config("danger_per_s = 40", "", "");
     let out = rig.command("reset");
     assert_eq!(out.status.code(), Some(1));

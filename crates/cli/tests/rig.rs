@@ -1,41 +1,14 @@
 //! `touchdown rig ...` as a user runs it: the real binary on real rig files.
 
+mod common;
+
+use common::{default_rig_text, stderr, stdout, touchdown, write, DEFAULT_RIG};
 use serde_json::Value;
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
-
-fn touchdown(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_touchdown"))
-        .args(args)
-        .output()
-        .expect("run touchdown")
-}
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).to_string()
-}
-
-fn stdout(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stdout).to_string()
-}
-
-fn default_rig() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../configs/rigs/default.toml")
-}
-
-fn default_text() -> String {
-    std::fs::read_to_string(default_rig()).unwrap()
-}
-
-fn write(dir: &Path, name: &str, text: &str) -> PathBuf {
-    let p = dir.join(name);
-    std::fs::write(&p, text).unwrap();
-    p
-}
+use std::path::Path;
 
 #[test]
 fn check_prints_the_summary_and_refuses_bad_keys() {
-    let rig = default_rig();
+    let rig = Path::new(DEFAULT_RIG);
     let o = touchdown(&["rig", "check", rig.to_str().unwrap()]);
     assert!(o.status.success(), "{}", stderr(&o));
     let out = stdout(&o);
@@ -60,8 +33,8 @@ fn check_prints_the_summary_and_refuses_bad_keys() {
         ),
         ("kp_a_m = 1.277e4", "kp_a_mm = 1.277e4", "kp_a_mm"),
     ] {
-        let text = default_text().replacen(from, to, 1);
-        assert_ne!(text, default_text(), "{from}");
+        let text = default_rig_text().replacen(from, to, 1);
+        assert_ne!(text, default_rig_text(), "{from}");
         let p = write(dir.path(), "bad.toml", &text);
         let o = touchdown(&["rig", "check", p.to_str().unwrap()]);
         assert_eq!(o.status.code(), Some(2), "{key}: {}", stderr(&o));
@@ -75,7 +48,7 @@ fn check_prints_the_summary_and_refuses_bad_keys() {
 fn modes_json_has_the_documented_shape_and_physics() {
     let dir = tempfile::tempdir().unwrap();
     let plot = dir.path().join("campbell.svg");
-    let rig = default_rig();
+    let rig = Path::new(DEFAULT_RIG);
     let o = touchdown(&[
         "rig",
         "modes",
@@ -110,7 +83,7 @@ fn modes_json_has_the_documented_shape_and_physics() {
         let o = touchdown(&[
             "rig",
             "modes",
-            default_rig().to_str().unwrap(),
+            Path::new(DEFAULT_RIG).to_str().unwrap(),
             "--speeds-rpm",
             &c.to_string(),
             "--json",
@@ -216,7 +189,7 @@ fn modes_of_a_free_rotor_leave_out_the_rigid_body_modes() {
 #[test]
 fn an_unstable_closed_loop_is_reported_loudly() {
     let dir = tempfile::tempdir().unwrap();
-    let text = default_text().replace("kd_a_s_m = 16.15", "kd_a_s_m = 2.0");
+    let text = default_rig_text().replace("kd_a_s_m = 16.15", "kd_a_s_m = 2.0");
     let p = write(dir.path(), "unstable.toml", &text);
     let o = touchdown(&[
         "rig",
@@ -242,7 +215,7 @@ fn an_unstable_closed_loop_is_reported_loudly() {
 fn unbalance_gives_every_named_plane_and_bad_speeds_exit_2() {
     let dir = tempfile::tempdir().unwrap();
     let plot = dir.path().join("unbalance.png");
-    let rig = default_rig();
+    let rig = Path::new(DEFAULT_RIG);
     let o = touchdown(&[
         "rig",
         "unbalance",
@@ -316,7 +289,7 @@ fn unbalance_gives_every_named_plane_and_bad_speeds_exit_2() {
 
 #[test]
 fn bench_runs_a_short_simulation() {
-    let rig = default_rig();
+    let rig = Path::new(DEFAULT_RIG);
     let o = touchdown(&[
         "rig",
         "bench",
@@ -335,7 +308,7 @@ fn bench_runs_a_short_simulation() {
 
 #[test]
 fn bench_runs_a_short_drop_and_refuses_a_drop_after_the_end() {
-    let rig = default_rig();
+    let rig = Path::new(DEFAULT_RIG);
     let rig = rig.to_str().unwrap();
     let o = touchdown(&[
         "rig",
@@ -375,11 +348,11 @@ fn bench_runs_a_short_drop_and_refuses_a_drop_after_the_end() {
 /// unstable controller of the test above, made on the command line.
 #[test]
 fn rig_subcommands_take_set_like_the_edited_file() {
-    let rig = default_rig();
+    let rig = Path::new(DEFAULT_RIG);
     let rig = rig.to_str().unwrap();
     let set = ["--set", "ambs[*].controller.kd_a_s_m=2.0"];
     let dir = tempfile::tempdir().unwrap();
-    let text = default_text().replace("kd_a_s_m = 16.15", "kd_a_s_m = 2.0");
+    let text = default_rig_text().replace("kd_a_s_m = 16.15", "kd_a_s_m = 2.0");
     let edited = write(dir.path(), "edited.toml", &text);
     let edited = edited.to_str().unwrap();
     let modes = |args: &[&str]| {
@@ -437,7 +410,7 @@ fn rig_subcommands_take_set_like_the_edited_file() {
 
 #[test]
 fn modes_on_the_backup_bearings_give_the_forward_critical_speeds() {
-    let rig = default_rig();
+    let rig = Path::new(DEFAULT_RIG);
     let rig_s = rig.to_str().unwrap();
     let o = touchdown(&[
         "rig",
@@ -509,7 +482,7 @@ fn modes_on_the_backup_bearings_give_the_forward_critical_speeds() {
     let weightless = write(
         dir.path(),
         "weightless.toml",
-        &default_text().replace(
+        &default_rig_text().replace(
             "gravity_m_s2 = [0.0, -9.81, 0.0]",
             "gravity_m_s2 = [0.0, 0.0, 0.0]",
         ),
@@ -534,7 +507,7 @@ fn modes_on_the_backup_bearings_give_the_forward_critical_speeds() {
 fn sensitivity_gives_every_axis_its_peak_and_zone() {
     let dir = tempfile::tempdir().unwrap();
     let plot = dir.path().join("s.png");
-    let rig = default_rig();
+    let rig = Path::new(DEFAULT_RIG);
     let o = touchdown(&[
         "rig",
         "sensitivity",
@@ -623,7 +596,7 @@ fn sensitivity_gives_every_axis_its_peak_and_zone() {
     );
 
     // An unstable loop: the output, then exit 3 naming why.
-    let text = default_text().replace("kd_a_s_m = 16.15", "kd_a_s_m = 2.0");
+    let text = default_rig_text().replace("kd_a_s_m = 16.15", "kd_a_s_m = 2.0");
     let p = write(dir.path(), "unstable.toml", &text);
     let o = touchdown(&["rig", "sensitivity", p.to_str().unwrap()]);
     assert_eq!(o.status.code(), Some(3), "{}", stderr(&o));
@@ -654,7 +627,7 @@ fn sensitivity_gives_every_axis_its_peak_and_zone() {
 #[test]
 fn calibrate_progress_lines_on_a_piped_stderr() {
     let dir = tempfile::tempdir().unwrap();
-    write(dir.path(), "rig.toml", &default_text());
+    write(dir.path(), "rig.toml", &default_rig_text());
     let cal = write(
         dir.path(),
         "cal.toml",

@@ -4,9 +4,10 @@
 //! does not ask for zero missed trips: it checks that what was injected is
 //! counted and that the counts add up.
 
-use std::process::Command;
+mod common;
 
-const BIN: &str = env!("CARGO_BIN_EXE_touchdown");
+use common::BIN;
+use std::process::Command;
 
 fn u(v: &serde_json::Value) -> u64 {
     v.as_u64().unwrap_or_else(|| panic!("not a count: {v}"))

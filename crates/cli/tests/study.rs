@@ -4,7 +4,7 @@
 
 mod common;
 
-use common::touchdown;
+use common::{touchdown, BIN};
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
@@ -95,8 +95,6 @@ fn merge_and_plot_shards() {
 
 // ---------------------------------------------------------------------
 // `touchdown study run`: real drops in real processes.
-
-const BIN: &str = env!("CARGO_BIN_EXE_touchdown");
 
 /// A study file in `dir` on the shipped rig with `body` (axes, scenario).
 fn study_file(dir: &Path, name: &str, body: &str) -> PathBuf {

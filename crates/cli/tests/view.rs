@@ -4,20 +4,12 @@
 
 use std::io::{BufRead, BufReader, Read, Write};
 use std::net::TcpStream;
-use std::process::{Child, Command, Stdio};
+use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
-const BIN: &str = env!("CARGO_BIN_EXE_touchdown");
+mod common;
 
-/// A child killed when dropped.
-struct Proc(Child);
-
-impl Drop for Proc {
-    fn drop(&mut self) {
-        let _ = self.0.kill();
-        let _ = self.0.wait();
-    }
-}
+use common::{Proc, BIN};
 
 /// One HTTP/1.1 request; returns (status, body).
 fn http(
@@ -102,7 +94,8 @@ fn the_state_is_the_monitors_and_commands_need_the_token() {
         ),
     )
     .unwrap();
-    let _monitor = Proc(
+    let _monitor = Proc::new(
+        "monitor",
         Command::new(BIN)
             .args(["monitor", "--config"])
             .arg(&cfg)
@@ -111,7 +104,8 @@ fn the_state_is_the_monitors_and_commands_need_the_token() {
             .unwrap(),
     );
     let token_file = dir.path().join("view.token");
-    let mut view = Proc(
+    let mut view = Proc::new(
+        "view",
         Command::new(BIN)
             .args(["view", "--listen", "127.0.0.1:0", "--config"])
             .arg(&cfg)
@@ -123,7 +117,7 @@ fn the_state_is_the_monitors_and_commands_need_the_token() {
             .unwrap(),
     );
     let mut url = String::new();
-    BufReader::new(view.0.stdout.take().unwrap())
+    BufReader::new(view.child().stdout.take().unwrap())
         .read_line(&mut url)
         .unwrap();
     let addr = url
