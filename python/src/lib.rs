@@ -477,11 +477,11 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(simulate, m)?)?;
     m.add(
         "DEFAULT_REGIME_WINDOW_S",
-        touchdown_severity::regime::DEFAULT_WINDOW_S,
+        touchdown_severity::DEFAULT_WINDOW_S,
     )?;
     m.add(
         "DEFAULT_WHIRL_TURNS",
-        touchdown_severity::regime::DEFAULT_WHIRL_TURNS,
+        touchdown_severity::DEFAULT_WHIRL_TURNS,
     )?;
     m.add(
         "DEFAULT_DROP_DURATION_S",

@@ -4,11 +4,12 @@
 //! and from the positions alone the first impact and the first bounce.
 
 use serde::{Deserialize, Serialize};
-use touchdown_severity::regime::{Regime, RegimeParams};
+use touchdown_severity::{Regime, RegimeParams};
 
 /// The figures of one backup bearing over a drop.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct BearingDrop {
+    /// The backup bearing's name in the rig (`bb_left`).
     pub name: String,
     /// Vval(n), 1/s (`None`: the drop is shorter than a window).
     pub vval_per_s: Option<f64>,
@@ -30,6 +31,7 @@ pub struct BearingDrop {
 /// The figures of a drop.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct DropFigures {
+    /// Per backup bearing, in the rig's order.
     pub bearings: Vec<BearingDrop>,
     /// Speed lost from delevitation to the end, rpm (`None`: the log has no
     /// speed column).
@@ -162,7 +164,7 @@ impl Impacts {
 }
 
 /// Regime times in the order of [`Regime::ALL`].
-pub fn regime_times(t: &touchdown_severity::regime::RegimeTimes) -> [f64; 5] {
+pub fn regime_times(t: &touchdown_severity::RegimeTimes) -> [f64; 5] {
     Regime::ALL.map(|r| t.get(r))
 }
 

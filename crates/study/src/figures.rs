@@ -10,7 +10,7 @@ use std::path::{Path, PathBuf};
 use touchdown_plot::{
     heatmap_plot, line_plot_with_band, HeatmapAxes, HeatmapPanel, LineAxes, PlotError, StudyLine,
 };
-use touchdown_severity::quote::{clip, list, quote};
+use touchdown_severity::{clip, list, quote};
 
 /// Why a study cannot be plotted.
 #[derive(Debug, thiserror::Error)]
