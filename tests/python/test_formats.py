@@ -144,6 +144,9 @@ def test_a_simulated_parquet_log_has_units_and_the_figures_of_its_csv(tmp_path):
     units = {f.name: (f.metadata or {}).get(b"unit") for f in schema}
     assert units["t"] == b"s" and units["speed_rpm"] == b"rpm"
     assert all(units[n] == b"m" for n in units if n.endswith(("_x", "_y")))
+    housing = [n for n in units if "_housing_" in n]
+    assert housing == ["bb_left_housing_x_m", "bb_left_housing_y_m", "bb_right_housing_x_m", "bb_right_housing_y_m"]
+    assert all(units[n] == b"m" for n in housing)
     args = ["--rig", str(rig), "--start", "delevitation"]
 
     def run(name):

@@ -25,7 +25,7 @@ UNITS = {"m": 1.0, "mm": 1e-3, "um": 1e-6}
 
 
 def bearing_columns(header, default_unit):
-    """[(name, x index, y index, x scale, y scale)] in x-column order."""
+    """[(name, x index, y index, x scale, y scale)] in x-column order, as touchdown finds them."""
     def axis(col):
         stem, scale = col, UNITS[default_unit]
         head, _, suffix = col.rpartition("_")
@@ -43,6 +43,9 @@ def bearing_columns(header, default_unit):
             if j is None:
                 sys.exit(f"publish_log: column {header[i]!r} has no matching {p[0]}_y column")
             out.append((p[0], i, j, p[2], parsed[j][2]))
+    # <name>_housing_x, <name>_housing_y of a bearing <name>: its housing, not a bearing.
+    names = {b[0] for b in out}
+    out = [b for b in out if not (b[0].endswith("_housing") and b[0][: -len("_housing")] in names)]
     if not out:
         sys.exit(f"publish_log: no <name>_x, <name>_y column pairs in {header}")
     if len(out) > td.MAX_PLANES:

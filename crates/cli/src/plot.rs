@@ -66,6 +66,13 @@ pub struct OrbitArgs {
     /// Figure title (default: the log's file name).
     #[arg(long)]
     pub title: Option<String>,
+    /// Draw each orbit relative to its bearing's housing (the rotor centre
+    /// less the housing's displacement, from the columns
+    /// `<bearing>_housing_x_m`, `<bearing>_housing_y_m` that `touchdown
+    /// simulate --out` writes), so that an orbit outside the clearance
+    /// circle is penetration.
+    #[arg(long)]
+    pub relative_to_housing: bool,
     /// Also print one JSON object: the file written, the log's rate and
     /// its bearings.
     #[arg(long)]
@@ -300,6 +307,110 @@ fn log_extras(log: &Path, opts: &AnalyzeOptions, drop: bool) -> Result<LogExtras
     Ok(extras)
 }
 
+/// Where a log has its bearings' housing displacements, for `plot orbit
+/// --relative-to-housing`: the time column and its factor to seconds, and
+/// per bearing of the log (in its order) the columns `<bearing>_housing_x`,
+/// `<bearing>_housing_y` (unit suffix `_m`, `_mm`, `_um`, else the log's
+/// length unit).
+struct HousingColumns {
+    t_col: (usize, f64),
+    housings: Vec<touchdown_droplog::BearingColumns>,
+}
+
+/// The housing columns of `log`, or what it lacks (checked before the log
+/// is read).
+fn housing_columns(log: &Path, opts: &AnalyzeOptions) -> Result<HousingColumns, Failure> {
+    if log == Path::new("-") {
+        return Err(anyhow!(
+            "plot orbit --relative-to-housing reads a log file, not standard input"
+        )
+        .into());
+    }
+    let src = LogSource::open(log, opts.delimiter)?;
+    let mut lay_opts = opts.clone();
+    if lay_opts.clearances.all_m.is_none() {
+        // The mapping's checks want a clearance; nothing here uses it.
+        lay_opts.clearances.all_m = Some(1.0);
+    }
+    let lay = touchdown_droplog::layout(&src, &lay_opts)?;
+    let (mut housings, mut missing) = (Vec::new(), Vec::new());
+    for b in &lay.bearings {
+        match touchdown_droplog::housing_columns(&src.header, &b.name, opts.length_unit) {
+            Ok(h) => housings.push(h),
+            Err([x, y]) => {
+                missing.push(format!("{x}_m"));
+                missing.push(format!("{y}_m"));
+            }
+        }
+    }
+    if !missing.is_empty() {
+        return Err(anyhow!(
+            "{}: --relative-to-housing needs the housing's displacement, the columns {} (touchdown simulate --out writes them)",
+            log.display(),
+            missing.join(", ")
+        )
+        .into());
+    }
+    let t_col = lay.t_col.ok_or_else(|| {
+        anyhow!(
+            "{}: --relative-to-housing needs a time column to find the orbit's rows",
+            log.display()
+        )
+    })?;
+    Ok(HousingColumns { t_col, housings })
+}
+
+/// Takes the housing's displacement out of each orbit of `traces` (one per
+/// bearing of the log, in its order): reads `log` once more for the
+/// columns `cols` on the rows of the orbit's samples, found by their time.
+fn subtract_housings(
+    log: &Path,
+    opts: &AnalyzeOptions,
+    cols: &HousingColumns,
+    traces: &mut [OrbitTrace],
+) -> Result<(), Failure> {
+    let src = LogSource::open(log, opts.delimiter)?;
+    let (t_col, t_scale) = cols.t_col;
+    let mut columns = vec![t_col];
+    for h in &cols.housings {
+        columns.push(h.x);
+        columns.push(h.y);
+    }
+    let plan = ReadPlan::with_lenient(&src.header, src.delimiter, &columns, &[]);
+    let mut next = vec![0usize; traces.len()];
+    for_each_row(src, &plan, 0, |row| {
+        let Ok(v) = row.values else {
+            return Ok(Flow::Continue);
+        };
+        let t = v[0] * t_scale;
+        let mut done = true;
+        for (b, (trace, k)) in traces.iter_mut().zip(&mut next).enumerate() {
+            if trace.t_s.get(*k) == Some(&t) {
+                let h = &cols.housings[b];
+                trace.x_m[*k] -= v[1 + 2 * b] * h.x_unit.to_metres();
+                trace.y_m[*k] -= v[2 + 2 * b] * h.y_unit.to_metres();
+                *k += 1;
+            }
+            done &= *k == trace.t_s.len();
+        }
+        Ok(if done { Flow::Stop } else { Flow::Continue })
+    })?;
+    if let Some((trace, k)) = traces
+        .iter()
+        .zip(&next)
+        .find(|(trace, k)| **k < trace.t_s.len())
+    {
+        return Err(anyhow!(
+            "{}: bearing {}: no housing displacement on the row of t = {} s",
+            log.display(),
+            trace.bearing,
+            trace.t_s[*k]
+        )
+        .into());
+    }
+    Ok(())
+}
+
 /// `plot drop`.
 fn run_drop(a: &DropArgs) -> Result<(), Failure> {
     touchdown_plot::OutputFormat::from_path(&a.out)?;
@@ -336,6 +447,10 @@ pub fn run(cmd: &PlotCommand) -> Result<(), Failure> {
         PlotCommand::Vval(a) => a.log.options()?,
         PlotCommand::Drop(_) => AnalyzeOptions::default(),
     };
+    let housing = match cmd {
+        PlotCommand::Orbit(a) if a.relative_to_housing => Some(housing_columns(log, &opts)?),
+        _ => None,
+    };
     let mut traces = Traces {
         want_orbit,
         ..Traces::default()
@@ -349,7 +464,7 @@ pub fn run(cmd: &PlotCommand) -> Result<(), Failure> {
     match cmd {
         PlotCommand::Drop(_) => {}
         PlotCommand::Orbit(a) => {
-            let traces: Vec<OrbitTrace> = report
+            let mut traces: Vec<OrbitTrace> = report
                 .bearings
                 .iter()
                 .zip(traces.orbit)
@@ -364,18 +479,26 @@ pub fn run(cmd: &PlotCommand) -> Result<(), Failure> {
                     }
                 })
                 .collect();
+            if let Some(cols) = &housing {
+                subtract_housings(log, &opts, cols, &mut traces)?;
+            }
             let units = match a.units {
                 Units::Um => OrbitUnits::Micrometres,
                 Units::Clearance => OrbitUnits::Clearance,
             };
+            let what = if a.relative_to_housing {
+                "rotor-centre orbits, relative to the housings"
+            } else {
+                "rotor-centre orbits"
+            };
             touchdown_plot::orbit_plot_with(
                 out,
-                &title(&a.title, log, "rotor-centre orbits"),
+                &title(&a.title, log, what),
                 &traces,
                 &OrbitOptions {
                     units,
                     events,
-                    relative_to_housing: false,
+                    relative_to_housing: a.relative_to_housing,
                 },
             )?;
         }

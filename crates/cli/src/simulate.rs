@@ -188,7 +188,8 @@ pub struct SimulateArgs {
     pub drop: DropOptions,
     /// Write the drop log here: t, speed_rpm, <bearing>_x, <bearing>_y
     /// (measured: with sensor noise and ADC), then per bearing the
-    /// inner-race speed, normal force and penetration, and amb_on. CSV, or
+    /// inner-race speed, normal force, penetration and the housing's
+    /// displacement (<bearing>_housing_x_m, _y_m), and amb_on. CSV, or
     /// Parquet (units in the column metadata) by --format or a .parquet name.
     #[arg(long, value_name = "FILE")]
     pub out: Option<PathBuf>,
@@ -448,6 +449,8 @@ impl Recorder {
                     extra.push(format!("{n}_race_speed_rpm"));
                     extra.push(format!("{n}_normal_force_n"));
                     extra.push(format!("{n}_penetration_m"));
+                    extra.push(format!("{n}_housing_x_m"));
+                    extra.push(format!("{n}_housing_y_m"));
                 }
                 extra.push("amb_on".into());
                 let extra: Vec<&str> = extra.iter().map(String::as_str).collect();
@@ -494,6 +497,8 @@ impl Recorder {
                 self.values.push(s.race_speed_rad_s[b] * to_rpm);
                 self.values.push(s.normal_force_n[b]);
                 self.values.push(s.penetration_m[b]);
+                let h = s.housings.get(b).copied().unwrap_or([0.0, 0.0]);
+                self.values.extend_from_slice(&h);
             }
             self.values.push(if s.amb_on { 1.0 } else { 0.0 });
             if let Err(e) = w.row(s.t_s, s.speed_rad_s * to_rpm, &self.values) {

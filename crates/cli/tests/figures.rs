@@ -1,7 +1,7 @@
 //! The figures of a drop as a user makes them: `simulate --plot
-//! --relative-to-housing --plot-drop`, `plot drop` of its log, and `plot
-//! vval`/`plot orbit` of a monitor's capture, with the instants the data
-//! records marked.
+//! --relative-to-housing --plot-drop`, `plot drop` and `plot orbit
+//! --relative-to-housing` of its log, and `plot vval`/`plot orbit` of a
+//! monitor's capture, with the instants the data records marked.
 
 mod common;
 use common::{stderr, touchdown, DEFAULT_RIG};
@@ -118,6 +118,28 @@ fn simulated_drop_figures_mark_the_delevitation() {
     );
     assert!(s.contains("drop.csv: contact force and speeds"));
 
+    // plot orbit of the log relative to the housings, from delevitation
+    // and with simulate's title: simulate's figure, pixel for pixel.
+    let rel = d("log-orbit.png");
+    ok(&[
+        "plot",
+        "orbit",
+        log.to_str().unwrap(),
+        "--rig",
+        DEFAULT_RIG,
+        "--start",
+        "delevitation",
+        "--relative-to-housing",
+        "--title",
+        "default: drop at 3000 rpm, orbit from delevitation, relative to the housings",
+        "--out",
+        rel.to_str().unwrap(),
+    ]);
+    assert!(
+        std::fs::read(&rel).unwrap() == std::fs::read(d("orbit.png")).unwrap(),
+        "plot orbit --relative-to-housing of the log differs from simulate's orbit"
+    );
+
     // A log without the force columns: plot drop names what it needs.
     let plain = d("plain.csv");
     let cut: String = csv
@@ -135,6 +157,25 @@ fn simulated_drop_figures_mark_the_delevitation() {
     assert!(!o.status.success());
     assert!(
         stderr(&o).contains("bb_left_normal_force_n"),
+        "{}",
+        stderr(&o)
+    );
+    // ... and plot orbit --relative-to-housing the housing's columns.
+    let o = touchdown(&[
+        "plot",
+        "orbit",
+        plain.to_str().unwrap(),
+        "--rig",
+        DEFAULT_RIG,
+        "--relative-to-housing",
+        "--out",
+        d("plain-orbit.png").to_str().unwrap(),
+    ]);
+    assert!(!o.status.success());
+    assert!(
+        stderr(&o).contains(
+            "the columns bb_left_housing_x_m, bb_left_housing_y_m, bb_right_housing_x_m, bb_right_housing_y_m"
+        ),
         "{}",
         stderr(&o)
     );
@@ -164,10 +205,17 @@ fn capture_figures_mark_trip_and_relevitation() {
     let csv = std::fs::read_to_string(&sim).unwrap();
     let mut capture =
         String::from("t,speed_rpm,bb_left_x,bb_left_y,bb_right_x,bb_right_y,seq,amb_on\n");
+    let amb_col = csv
+        .lines()
+        .next()
+        .unwrap()
+        .split(',')
+        .position(|c| c == "amb_on")
+        .unwrap();
     for (k, l) in csv.lines().skip(1).enumerate() {
         let f: Vec<&str> = l.split(',').collect();
         let t: f64 = f[0].parse().unwrap();
-        let amb = if t >= 0.4 { "1" } else { f[12] };
+        let amb = if t >= 0.4 { "1" } else { f[amb_col] };
         capture += &format!("{},{},{amb}\n", f[..6].join(","), 1000 + k);
     }
     let cap = dir.path().join("drop-seq4000-bb_right-danger.csv");

@@ -7,8 +7,8 @@ use common::{fails, json_ok, touchdown, DEFAULT_RIG};
 /// A short drop (0.2 s levitated, 0.3 s of drop): the figures simulate
 /// prints are those `analyze --start delevitation` computes from the drop
 /// log it wrote, bit for bit, and the log has the columns of docs/design.md
-/// section 3 plus the per-bearing race speed, normal force, penetration
-/// and the AMB flag.
+/// section 3 plus the per-bearing race speed, normal force, penetration,
+/// housing displacement and the AMB flag.
 #[test]
 fn simulate_figures_equal_analyze_of_its_drop_log() {
     let dir = tempfile::tempdir().unwrap();
@@ -39,7 +39,9 @@ fn simulate_figures_equal_analyze_of_its_drop_log() {
         header,
         "t,speed_rpm,bb_left_x,bb_left_y,bb_right_x,bb_right_y,\
          bb_left_race_speed_rpm,bb_left_normal_force_n,bb_left_penetration_m,\
-         bb_right_race_speed_rpm,bb_right_normal_force_n,bb_right_penetration_m,amb_on"
+         bb_left_housing_x_m,bb_left_housing_y_m,\
+         bb_right_race_speed_rpm,bb_right_normal_force_n,bb_right_penetration_m,\
+         bb_right_housing_x_m,bb_right_housing_y_m,amb_on"
     );
     assert_eq!(text.lines().count(), 1 + 5001);
     let ana = json_ok(&[
@@ -88,6 +90,64 @@ fn simulate_figures_equal_analyze_of_its_drop_log() {
         ana["event"]["speed_rpm_end"].as_f64(),
         sim["final_speed_rpm"].as_f64()
     );
+}
+
+/// The drop log's `<bearing>_housing_x_m`, `<bearing>_housing_y_m` are
+/// the simulated samples' housing displacements, bit for bit, and the
+/// housings move once the rotor is down.
+#[test]
+fn the_drop_log_has_the_housings_displacement() {
+    use touchdown_sim::{run_drop, DropSpec, Rig};
+    let dir = tempfile::tempdir().unwrap();
+    let log = dir.path().join("drop.csv");
+    let o = touchdown(&[
+        "simulate",
+        "--rig",
+        DEFAULT_RIG,
+        "--speed-rpm",
+        "3000",
+        "--delevitation-s",
+        "0.05",
+        "--duration",
+        "0.05",
+        "--out",
+        log.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", common::stderr(&o));
+    let rig = Rig::from_toml_str(&std::fs::read_to_string(DEFAULT_RIG).unwrap()).unwrap();
+    let spec = DropSpec {
+        delevitation_s: 0.05,
+        duration_s: 0.05,
+        ..DropSpec::at_speed(3000.0)
+    };
+    let mut housings = Vec::new();
+    run_drop(&rig, &spec, |s| housings.push(s.housings.clone())).unwrap();
+    let text = std::fs::read_to_string(&log).unwrap();
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let col = |name: &str| header.iter().position(|c| *c == name).unwrap();
+    let cols: Vec<[usize; 2]> = ["bb_left", "bb_right"]
+        .iter()
+        .map(|b| {
+            [
+                col(&format!("{b}_housing_x_m")),
+                col(&format!("{b}_housing_y_m")),
+            ]
+        })
+        .collect();
+    let rows: Vec<Vec<f64>> = lines
+        .map(|l| l.split(',').map(|f| f.parse().unwrap()).collect())
+        .collect();
+    assert_eq!(rows.len(), housings.len());
+    let mut moved = 0.0f64;
+    for (row, h) in rows.iter().zip(&housings) {
+        for (b, [x, y]) in cols.iter().enumerate() {
+            assert_eq!(row[*x].to_bits(), h[b][0].to_bits(), "t = {}", row[0]);
+            assert_eq!(row[*y].to_bits(), h[b][1].to_bits(), "t = {}", row[0]);
+            moved = moved.max(row[*x].hypot(row[*y]));
+        }
+    }
+    assert!(moved > 1e-7, "{moved}");
 }
 
 #[test]

@@ -179,8 +179,10 @@ impl FromStr for BearingSpec {
 
 /// Finds bearings by the convention `<name>_x`, `<name>_y` (each possibly
 /// with a unit suffix), in the order their x columns appear. Unsuffixed
-/// columns are in `default_unit`. Returns the bearings and notes about
-/// half-pairs that were left out.
+/// columns are in `default_unit`. A pair `<name>_housing_x`,
+/// `<name>_housing_y` of a bearing `<name>` found too is that bearing's
+/// housing displacement ([`housing_columns`]), not a bearing. Returns the
+/// bearings and notes about half-pairs that were left out.
 pub fn detect_bearings(
     header: &Header,
     default_unit: LengthUnit,
@@ -236,7 +238,49 @@ pub fn detect_bearings(
             }
         }
     }
+    let names: Vec<String> = bearings.iter().map(|b| b.name.clone()).collect();
+    bearings.retain(|b| {
+        b.name
+            .strip_suffix(HOUSING_SUFFIX)
+            .is_none_or(|owner| !names.iter().any(|n| n == owner))
+    });
     (bearings, notes)
+}
+
+/// What a bearing's name is followed by in its housing's columns
+/// (`<name>_housing_x_m`, `<name>_housing_y_m`).
+const HOUSING_SUFFIX: &str = "_housing";
+
+/// The columns of the housing displacement of bearing `name`:
+/// `<name>_housing_x`, `<name>_housing_y` (each possibly with a unit suffix
+/// `_m`, `_mm`, `_um`, else in `default_unit`), as a [`BearingColumns`]
+/// named after the bearing; `Err` with the two column names looked for
+/// (without a unit suffix) when the log has not both.
+pub fn housing_columns(
+    header: &Header,
+    name: &str,
+    default_unit: LengthUnit,
+) -> Result<BearingColumns, [String; 2]> {
+    let want = [
+        format!("{name}{HOUSING_SUFFIX}_x"),
+        format!("{name}{HOUSING_SUFFIX}_y"),
+    ];
+    let find = |stem: &str| {
+        header.names.iter().enumerate().find_map(|(i, n)| {
+            let (s, unit) = split_unit(n.trim());
+            (s == stem).then_some((i, unit.unwrap_or(default_unit)))
+        })
+    };
+    match (find(&want[0]), find(&want[1])) {
+        (Some((x, x_unit)), Some((y, y_unit))) => Ok(BearingColumns {
+            name: name.to_string(),
+            x,
+            y,
+            x_unit,
+            y_unit,
+        }),
+        _ => Err(want),
+    }
 }
 
 /// Resolves explicit bearing mappings against the header.
@@ -317,6 +361,26 @@ mod tests {
         assert_eq!(notes.len(), 1, "{notes:?}");
         assert!(notes[0].contains("temp_x"));
         assert_eq!(h.find("t"), Some(0));
+    }
+
+    #[test]
+    fn a_bearings_housing_columns_are_not_a_bearing() {
+        let h = header("t,de_x,de_y,de_housing_x_m,de_housing_y_m,rig_housing_x,rig_housing_y\n");
+        let (b, notes) = detect_bearings(&h, LengthUnit::Metre);
+        let names: Vec<&str> = b.iter().map(|b| b.name.as_str()).collect();
+        // `rig` is no bearing of the log, so its pair is a bearing.
+        assert_eq!(names, ["de", "rig_housing"]);
+        assert!(notes.is_empty(), "{notes:?}");
+        let hc = housing_columns(&h, "de", LengthUnit::Millimetre).unwrap();
+        assert_eq!((hc.x, hc.y), (3, 4));
+        assert_eq!(
+            (hc.x_unit, hc.y_unit),
+            (LengthUnit::Metre, LengthUnit::Metre)
+        );
+        assert_eq!(
+            housing_columns(&h, "nde", LengthUnit::Metre).unwrap_err(),
+            ["nde_housing_x".to_string(), "nde_housing_y".to_string()]
+        );
     }
 
     #[test]

@@ -59,7 +59,7 @@ pub use analysis::{
     analyze, layout, AnalysisReport, AnalyzeOptions, BearingReport, Clearances, EventInfo,
     FsSource, Layout, NoObserver, NoiseSource, SampleObserver,
 };
-pub use columns::{BearingColumns, BearingSpec, Header, LengthUnit};
+pub use columns::{housing_columns, BearingColumns, BearingSpec, Header, LengthUnit};
 pub use error::{delimiter_name, LogError, RowProblem, RowUnit, Setting, SettingError};
 pub use format::tdms::write_waveforms as write_tdms_waveforms;
 pub use format::LogFormat;
