@@ -323,6 +323,7 @@ mod tests {
             ("de_x", Some("m")),
             ("de_normal_force_n", Some("N")),
             ("de_penetration_m", Some("m")),
+            ("de_housing_x_m", Some("m")),
             ("backup_bearings[*].support_damping_n_s_m", Some("N s/m")),
             ("backup_bearings[*].support_stiffness_n_m", Some("N/m")),
             ("bb_left.vval", Some("1/s")),
