@@ -24,6 +24,30 @@
 //! * [`cache`]: evaluations on disk;
 //! * [`fit`]: the optimiser and the profiles;
 //! * [`report`]: the calibrated rig, `report.json` and the plots.
+//!
+//! ## Example
+//!
+//! Read the shipped seed calibration and see where its log-scaled support
+//! stiffness sits in the optimiser's coordinates:
+//!
+//! ```
+//! use std::path::Path;
+//! use touchdown_calibrate::{Calibration, Scale};
+//!
+//! let path = Path::new(env!("CARGO_MANIFEST_DIR"))
+//!     .join("../../configs/calibrations/seed.toml");
+//! let calibration = Calibration::from_file(&path)?;
+//! assert_eq!(calibration.ensemble, 5);
+//! assert_eq!(calibration.observations.len(), 6);
+//!
+//! let stiffness = &calibration.parameters[0];
+//! assert_eq!(stiffness.key, "backup_bearings[*].support_stiffness_n_m");
+//! assert_eq!(stiffness.scale, Scale::Log);
+//! // x = min (max / min)^u: the middle of 1e6..1e8 N/m is 1e7 N/m.
+//! assert!((stiffness.value(0.5) / 1.0e7 - 1.0).abs() < 1e-12);
+//! assert!((stiffness.coordinate(1.0e7) - 0.5).abs() < 1e-12);
+//! # Ok::<(), touchdown_calibrate::CalibrationError>(())
+//! ```
 
 #![warn(missing_docs)]
 

@@ -19,6 +19,42 @@
 //!   thread-safe, so use (and free) each handle on one thread.
 //! * No Rust panic crosses the boundary: each call catches one and returns
 //!   [`TD_ERR_INTERNAL`].
+//!
+//! ## Example
+//!
+//! The calls a C DAQ loop makes, here from Rust (the `rlib` is the same
+//! library): open the feed, loan a sample in shared memory, fill it, send
+//! it, free the handle; a bad argument is a return code and a message.
+//!
+//! ```
+//! use std::ffi::{CStr, CString};
+//! use std::ptr;
+//! use touchdown_feed::*;
+//!
+//! let prefix = CString::new(format!("td-doc-{}", std::process::id())).unwrap();
+//! let mut publisher: *mut td_publisher = ptr::null_mut();
+//! unsafe {
+//!     // Backpressure 7 is neither discard nor block.
+//!     assert_eq!(td_publisher_open(prefix.as_ptr(), 7, &mut publisher), TD_ERR_ARGUMENT);
+//!     let message = CStr::from_ptr(td_last_error()).to_string_lossy();
+//!     assert!(message.contains("backpressure 7"), "{message}");
+//!
+//!     assert_eq!(
+//!         td_publisher_open(prefix.as_ptr(), TD_BACKPRESSURE_DISCARD, &mut publisher),
+//!         TD_OK
+//!     );
+//!     let mut sample: *mut Sample = ptr::null_mut();
+//!     assert_eq!(td_publisher_loan(publisher, &mut sample), TD_OK);
+//!     (*sample).seq = 1;
+//!     (*sample).t_s = 1e-4;
+//!     (*sample).planes = 1;
+//!     (*sample).xy_m[0] = [10e-6, -240e-6];
+//!     let mut delivered = usize::MAX;
+//!     assert_eq!(td_publisher_send(publisher, &mut delivered), TD_OK);
+//!     assert_eq!(delivered, 0); // no monitor is listening here
+//!     td_publisher_free(publisher);
+//! }
+//! ```
 
 #![warn(missing_docs)]
 // The opaque handles carry their C names (`td_publisher`, ...).

@@ -15,6 +15,29 @@
 //! Nothing is taken in part: a malformed datagram or a CSV row with a bad
 //! field is counted and reported, never published (the monitor sees the
 //! missing slots as gaps).
+//!
+//! ## Example
+//!
+//! What a UDP sender puts in one datagram (`TDS1`, a little-endian `u32`
+//! count, then the samples in the header's layout), and what the bridge
+//! reads back out of it:
+//!
+//! ```
+//! use touchdown_feed::{wire, Sample};
+//!
+//! let mut first = Sample::new(41, 0.0041, 6000.0, true, 2);
+//! first.xy_m[0] = [12e-6, -3e-6];
+//! let second = Sample::new(42, 0.0042, 6000.0, true, 2);
+//! let mut datagram = Vec::new();
+//! wire::encode_samples(&[first, second], &mut datagram);
+//! assert_eq!(&datagram[..4], b"TDS1");
+//!
+//! let mut seen = Vec::new();
+//! let count = wire::decode_samples(&datagram, |s| seen.push(s))?;
+//! assert_eq!(count, 2);
+//! assert_eq!((seen[0].seq, seen[0].xy_m[0]), (41, [12e-6, -3e-6]));
+//! # Ok::<(), touchdown_feed::wire::WireError>(())
+//! ```
 
 #![warn(missing_docs)]
 
