@@ -139,7 +139,8 @@ fn emit(cfg: &MonitorConfig, e: &AlarmEvent, seq: u64, t_s: f64, latency_ns: u64
         ),
         alert_kind::FEED_LOST => tracing::warn!(
             kind,
-            silent_s = e.value,
+            // To 0.1 ms: the watchdog's own resolution, not float noise.
+            silent_s = (e.value * 1e4).round() / 1e4,
             last_seq = seq,
             "feed lost: no sample within the watchdog time"
         ),
