@@ -69,6 +69,12 @@ def status_json(config):
     return json.loads(out.stdout)
 
 
+def feed_ended(config):
+    """The monitor's status once it counts the feed as lost, else None."""
+    st = status_json(config)
+    return None if st["feed_ok"] else st
+
+
 def wait_until(pred, timeout_s, what):
     end = time.monotonic() + timeout_s
     while time.monotonic() < end:
@@ -218,10 +224,22 @@ def test_the_page_shows_the_trip_the_monitors_vval_and_clears_it_on_reset():
                     page.click("#token-set")
                     assert not page.is_disabled("#m0-reset")
                 # Reset with the token: the banner goes, the monitor agrees.
+                # The monitor keeps a trip whose vote still holds, and the
+                # drop's Vval stays above danger while the feed counts as
+                # live: reset once the monitor has seen the feed end (its
+                # watchdog), as an operator resets after the drop.
+                before = wait_until(lambda: feed_ended(config), 5, "the monitor to see the feed end")
                 page.click("#m0-reset")
-                page.wait_for_selector("#m0-banner:not(.shown)", state="attached", timeout=10000)
+                try:
+                    page.wait_for_selector("#m0-banner:not(.shown)", state="attached", timeout=10000)
+                except playwright_sync.TimeoutError:
+                    raise AssertionError(reset_failure(page, url, config, before, procs)) from None
                 assert "accepted reset" in page.inner_text("#m0-cmd-out")
-                assert status_json(config)["tripped"] is False
+                after = status_json(config)
+                assert after["tripped"] is False, (
+                    "the page cleared the banner while the monitor still holds the trip",
+                    after,
+                )
             fps = page.evaluate("window.__touchdown.fps")
             frames = page.evaluate("window.__touchdown.frames")
             ctx.close()
@@ -266,3 +284,29 @@ def check_first_trip(page, url, config):
     path = pathlib.Path(shot) if shot else pathlib.Path(tempfile.gettempdir()) / f"touchdown-view-{os.getpid()}.png"
     page.screenshot(path=str(path), full_page=True)
     print(f"\nview: screenshot {path}")
+
+
+def reset_failure(page, url, config, before, procs):
+    """Why the banner stayed after reset: the monitor re-tripped, kept its
+    trip, or cleared it while the page still shows it (the reset lost)."""
+    after = status_json(config)
+    view = json.load(urllib.request.urlopen(url + "api/state", timeout=5))["monitors"][0]
+    seen = {k: (before[k], after[k]) for k in ("tripped", "trips", "resets", "feed_ok", "last_seq")}
+    if after["resets"] == before["resets"]:
+        why = "reset lost: the monitor never executed it"
+    elif after["tripped"] and after["trips"] > before["trips"]:
+        why = "re-tripped: the monitor tripped again after the reset"
+    elif after["tripped"]:
+        why = (
+            "the trip stands: the monitor executed the reset and kept its trip "
+            "(its vote still held: a bearing above danger on a feed it counted live)"
+        )
+    elif view["tripped"]:
+        why = "reset lost in the view: the monitor cleared the trip, the view still says tripped"
+    else:
+        why = "reset lost in the page: the monitor and the view cleared the trip, the page still shows it"
+    return (
+        f"the banner did not clear within 10 s of reset: {why}; monitor before -> after: {seen}; "
+        f"command: {page.inner_text('#m0-cmd-out')!r}; view: tripped {view['tripped']}, "
+        f"last trip {view['last_trip']}; monitor log:\n{procs.stderr('monitor')[-3000:]}"
+    )

@@ -58,6 +58,17 @@ async function command(i, name) {
     const j = await r.json();
     out.textContent = j.ok ? j.reply : `${name} refused: ${j.error}`;
     out.className = j.ok ? "muted" : "pill bad";
+    // The monitor keeps a trip whose vote still holds (a bearing above its
+    // danger setpoint on a live feed): say so rather than let "accepted"
+    // read as cleared.
+    if (j.ok && name === "reset") {
+      setTimeout(() => {
+        if (monitors[i].tripped && out.textContent === j.reply) {
+          out.textContent = `${j.reply}; the trip stands: the monitor still votes it`;
+          out.className = "pill bad";
+        }
+      }, 500);
+    }
   } catch (e) {
     out.textContent = `${name} failed: ${e}`;
     out.className = "pill bad";
@@ -185,6 +196,39 @@ function drawOrbit(canvas, xy, clearance, color, opts = {}) {
 
 function pill(e, text, cls) { e.textContent = text; e.className = "pill " + cls; }
 
+// The trip banner and the global one, from frame `f`: at once when a
+// frame changes the trip state (before anything else is drawn), and
+// with every draw.
+function showTrip(m, f) {
+  const st = f.state;
+  const t = st.last_trip;
+  if (st.tripped) {
+    m.banner.textContent = t
+      ? `TRIPPED${t.inhibited ? " (INHIBITED: relevitate NOT raised)" : ": RELEVITATE raised"} by ${t.bearing} ${t.figure} ${fmt(t.value, 1)} 1/s (setpoint ${fmt(t.setpoint, 1)}) at sample t = ${fmt(t.t_s, 4)} s`
+      : "TRIPPED";
+    m.banner.classList.add("shown");
+    m.banner.classList.toggle("inhibited", !!(t && t.inhibited));
+    m.sec.classList.add("tripped");
+    if (!m.tripped) {
+      m.tripped = true;
+      const decided = t ? t.decided_ns : null;
+      // Recorded at the next animation frame: when the banner is painted.
+      requestAnimationFrame(() => {
+        window.__touchdown.bannerShown[f.monitor] = { wall_ms: performance.timeOrigin + performance.now(), decided_ns: decided, frame_sent_wall_ms: f.sent_wall_ms, frame_recv_wall_ms: f.recv_wall_ms };
+      });
+    }
+  } else {
+    m.banner.classList.remove("shown");
+    m.sec.classList.remove("tripped");
+    if (m.tripped) delete window.__touchdown.bannerShown[f.monitor];
+    m.tripped = false;
+  }
+  const gb = document.getElementById("global-banner");
+  const trippedNames = Object.values(monitors).filter((x) => x.tripped).map((x) => x.label);
+  gb.hidden = trippedNames.length === 0;
+  gb.textContent = `TRIPPED: ${trippedNames.join(", ")}`;
+}
+
 function render(f, urgentNow = false) {
   const m = monitors[f.monitor];
   if (!m) return;
@@ -218,33 +262,7 @@ function render(f, urgentNow = false) {
   item("page", `${window.__touchdown.fps} frames/s`);
   }
   m.firstOut.textContent = st.first_out ? `first-out: ${st.first_out.bearing} ${st.first_out.figure} ${st.first_out.level}` : "first-out: none since reset";
-  // The trip banner.
-  const t = st.last_trip;
-  if (st.tripped) {
-    m.banner.textContent = t
-      ? `TRIPPED${t.inhibited ? " (INHIBITED: relevitate NOT raised)" : ": RELEVITATE raised"} by ${t.bearing} ${t.figure} ${fmt(t.value, 1)} 1/s (setpoint ${fmt(t.setpoint, 1)}) at sample t = ${fmt(t.t_s, 4)} s`
-      : "TRIPPED";
-    m.banner.classList.add("shown");
-    m.banner.classList.toggle("inhibited", !!(t && t.inhibited));
-    m.sec.classList.add("tripped");
-    if (!m.tripped) {
-      m.tripped = true;
-      const decided = t ? t.decided_ns : null;
-      // Recorded at the next animation frame: when the banner is painted.
-      requestAnimationFrame(() => {
-        window.__touchdown.bannerShown[f.monitor] = { wall_ms: performance.timeOrigin + performance.now(), decided_ns: decided, frame_sent_wall_ms: f.sent_wall_ms, frame_recv_wall_ms: f.recv_wall_ms };
-      });
-    }
-  } else {
-    m.banner.classList.remove("shown");
-    m.sec.classList.remove("tripped");
-    if (m.tripped) delete window.__touchdown.bannerShown[f.monitor];
-    m.tripped = false;
-  }
-  const gb = document.getElementById("global-banner");
-  const trippedNames = Object.values(monitors).filter((x) => x.tripped).map((x) => x.label);
-  gb.hidden = trippedNames.length === 0;
-  gb.textContent = `TRIPPED: ${trippedNames.join(", ")}`;
+  showTrip(m, f);
   // Bearings.
   f.orbits.forEach((o, b) => {
     const B = m.bearings[b];
@@ -345,6 +363,21 @@ function renderTransient(msg) {
   row.append(el("div", {}, chart.root));
 }
 
+// Runs `fn` once after the next paint; a later call with the same key
+// before then replaces it (the newest alarm list or transient wins).
+const afterPaintQueue = new Map();
+function afterPaint(key, fn) {
+  const first = afterPaintQueue.size === 0;
+  afterPaintQueue.set(key, fn);
+  if (first) {
+    requestAnimationFrame(() => setTimeout(() => {
+      const fns = [...afterPaintQueue.values()];
+      afterPaintQueue.clear();
+      for (const g of fns) g();
+    }, 0));
+  }
+}
+
 function connect() {
   const es = new EventSource("/api/events");
   const conn = document.getElementById("conn");
@@ -359,18 +392,28 @@ function connect() {
     frames++; window.__touchdown.frames++;
     const m = monitors[f.monitor];
     if (!m) return;
-    // Draw at most once per animation frame; the newest frame wins, but a
-    // trip is shown at once.
-    const urgent = f.state.tripped !== m.tripped;
+    // Draw at most once per animation frame; the newest frame wins. A
+    // change of the trip state sets the banner at once, so the next paint
+    // shows it; the rest of that frame is drawn with the next animation
+    // frame, like any other.
+    if (f.state.tripped !== m.tripped) {
+      f.recv_wall_ms = recv;
+      showTrip(m, f);
+      m.urgent = true;
+    }
     m.pending = f;
-    if (urgent) { f.recv_wall_ms = recv; render(f, true); m.pending = null; return; }
     if (!m.scheduled) {
       m.scheduled = true;
-      requestAnimationFrame(() => { m.scheduled = false; if (m.pending) { render(m.pending); m.pending = null; } });
+      requestAnimationFrame(() => {
+        m.scheduled = false;
+        if (m.pending) { render(m.pending, m.urgent); m.pending = null; m.urgent = false; }
+      });
     }
   });
-  es.addEventListener("alerts", (e) => renderAlerts(JSON.parse(e.data)));
-  es.addEventListener("transient", (e) => renderTransient(JSON.parse(e.data)));
+  // The alarm list and the transient are drawn after the next paint: a
+  // trip's banner, which comes in the same burst, goes first.
+  es.addEventListener("alerts", (e) => { const a = JSON.parse(e.data); afterPaint(`alerts-${a.monitor}`, () => renderAlerts(a)); });
+  es.addEventListener("transient", (e) => { const t = JSON.parse(e.data); afterPaint(`transient-${t.monitor}`, () => renderTransient(t)); });
   es.onerror = () => pill(conn, "reconnecting", "bad");
 }
 

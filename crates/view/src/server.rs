@@ -22,6 +22,7 @@ use axum::middleware::{self, Next};
 use axum::response::sse::{Event, KeepAlive, Sse};
 use axum::response::{IntoResponse, Response};
 use axum::routing::{get, post};
+use axum::serve::ListenerExt;
 use axum::{Json, Router};
 use futures_util::stream::{self, Stream, StreamExt};
 use serde_json::json;
@@ -97,7 +98,13 @@ impl Server {
                     let listener = match tokio::net::TcpListener::from_std(std_listener) {
                         Ok(l) => {
                             let _ = ready_tx.send(Ok(()));
-                            l
+                            // Each event goes out when written: without
+                            // TCP_NODELAY a small event behind another one
+                            // waits for the page's delayed ACK (up to 40 ms
+                            // on Linux), a trip's frame too.
+                            l.tap_io(|tcp| {
+                                let _ = tcp.set_nodelay(true);
+                            })
                         }
                         Err(e) => {
                             let _ = ready_tx.send(Err(e));
@@ -289,6 +296,9 @@ async fn events(State(app): State<Arc<App>>) -> Sse<impl Stream<Item = Result<Ev
                 continue;
             }
             let snap = rx.borrow_and_update().clone();
+            // The frame first: it carries the trip, which the page shows
+            // before it draws the alarm list and the transient.
+            out.push(Event::default().event("frame").data(&*snap.frame));
             if snap.alerts_version != st.alerts[i] {
                 st.alerts[i] = snap.alerts_version;
                 out.push(Event::default().event("alerts").data(&*snap.alerts));
@@ -300,7 +310,6 @@ async fn events(State(app): State<Arc<App>>) -> Sse<impl Stream<Item = Result<Ev
                     snap.transient
                 )));
             }
-            out.push(Event::default().event("frame").data(&*snap.frame));
         }
         Some((stream::iter(out.into_iter().map(Ok)), st))
     })

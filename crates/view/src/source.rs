@@ -218,6 +218,40 @@ struct Point {
     amb_on: bool,
 }
 
+/// How long a trip's clear alert that no status confirms hides the trip
+/// the newest status still shows.
+pub const PENDING_CLEAR: Duration = Duration::from_secs(1);
+
+/// The trip state an alert said, ahead of the status.
+#[derive(Debug, Clone, Copy)]
+struct Pending {
+    /// Tripped (a trip alert) or not (the trip's clear).
+    tripped: bool,
+    /// Which status reflects it.
+    until: Reflected,
+    /// When the view got the alert.
+    since: Instant,
+}
+
+/// Which status is newer than an alert.
+#[derive(Debug, Clone, Copy)]
+enum Reflected {
+    /// One the monitor sent at or after this CLOCK_MONOTONIC instant, ns
+    /// (the alert's decision time).
+    SentAfter(u64),
+    /// One that counts at least this many resets (a clear by a reset).
+    ResetsAtLeast(u64),
+}
+
+impl Pending {
+    fn reflected_by(&self, s: &Status) -> bool {
+        match self.until {
+            Reflected::SentAfter(ns) => s.sent_ns >= ns,
+            Reflected::ResetsAtLeast(n) => s.resets >= n,
+        }
+    }
+}
+
 /// One alarm-list row.
 #[derive(Debug, Clone)]
 struct AlertRow {
@@ -265,10 +299,10 @@ struct Feed {
     alerts: VecDeque<AlertRow>,
     alerts_version: u64,
     alerts_json: Arc<str>,
-    /// Latest trip alert and when the view got it; latest reset.
+    /// Latest trip alert.
     trip: Option<Alert>,
-    trip_rx_ns: u64,
-    reset_rx_ns: u64,
+    /// The trip state the alerts say, until a status reflects it.
+    pending: Option<Pending>,
     /// Danger raises since the last reset (capture triggers).
     danger_seqs: Vec<u64>,
     /// Setpoints seen in alerts: vval alert, vval danger, vvala alert, vvala danger.
@@ -306,8 +340,7 @@ impl Feed {
             alerts_version: 0,
             alerts_json: Arc::from("[]"),
             trip: None,
-            trip_rx_ns: 0,
-            reset_rx_ns: 0,
+            pending: None,
             danger_seqs: vec![],
             learned: [None; 4],
             transient: None,
@@ -402,6 +435,9 @@ impl Feed {
     fn status(&mut self, s: &Status) {
         self.status_rx_ns = monotonic_ns();
         self.status = Some(*s);
+        if self.pending.as_ref().is_some_and(|p| p.reflected_by(s)) {
+            self.pending = None;
+        }
         let n = (s.bearings as usize).min(MAX_PLANES);
         let mut vval = [f64::NAN; MAX_PLANES];
         let mut vvala = [f64::NAN; MAX_PLANES];
@@ -429,7 +465,6 @@ impl Feed {
     }
 
     fn alert(&mut self, a: &Alert) {
-        let now = monotonic_ns();
         let wall_ms = std::time::SystemTime::now()
             .duration_since(std::time::UNIX_EPOCH)
             .map_or(0.0, |d| d.as_secs_f64() * 1e3);
@@ -455,15 +490,49 @@ impl Feed {
         match a.kind {
             alert_kind::RELEVITATE | alert_kind::TRIP_INHIBITED => {
                 self.trip = Some(*a);
-                self.trip_rx_ns = now;
+                self.pending = Some(Pending {
+                    tripped: true,
+                    until: Reflected::SentAfter(a.decided_ns),
+                    since: Instant::now(),
+                });
                 self.start_transient(a);
             }
+            alert_kind::CLEARED if a.bearing == u32::MAX && a.level == level::DANGER => {
+                self.trip_cleared(a);
+            }
             alert_kind::RESET => {
-                self.reset_rx_ns = now;
                 self.danger_seqs.clear();
             }
             _ => {}
         }
+    }
+
+    /// The monitor's trip cleared (by a reset whose vote no longer held,
+    /// or a non-latching trip whose vote went): pending until a status
+    /// sent at or after its decision time arrives. A clear without a
+    /// decision time (0) waits for a status that counts one reset more
+    /// than the newest one the view holds (a status sent before the reset
+    /// counts fewer).
+    fn trip_cleared(&mut self, a: &Alert) {
+        let Some(st) = self.status.as_ref() else {
+            self.pending = None;
+            return;
+        };
+        if a.decided_ns == 0 && st.flags & sf::TRIPPED == 0 {
+            // The newest status already says not tripped.
+            self.pending = None;
+            return;
+        }
+        let until = if a.decided_ns > 0 {
+            Reflected::SentAfter(a.decided_ns)
+        } else {
+            Reflected::ResetsAtLeast(st.resets + 1)
+        };
+        self.pending = Some(Pending {
+            tripped: false,
+            until,
+            since: Instant::now(),
+        });
     }
 
     fn start_transient(&mut self, a: &Alert) {
@@ -587,21 +656,22 @@ impl Feed {
         }
     }
 
-    /// Whether the monitor's voted trip is active: the newest of the trip
-    /// alert, the reset alert and the status decides (alerts come at once,
-    /// status a few times a second).
+    /// Whether the monitor's voted trip is active. Alerts come at once,
+    /// status a few times a second: the trip alert and the trip's clear
+    /// alert decide until a status published after them arrives; from then
+    /// on the status does. A reset alert alone clears nothing (the monitor
+    /// keeps a trip whose vote still holds and then sends no clear). A
+    /// clear that no status confirms within [`PENDING_CLEAR`] gives way to
+    /// the status again: towards the trip, never away from it.
     fn tripped(&self) -> bool {
         let status = self
             .status
             .as_ref()
             .is_some_and(|s| s.flags & sf::TRIPPED != 0);
-        let newest = self.status_rx_ns.max(self.trip_rx_ns).max(self.reset_rx_ns);
-        if newest == 0 {
-            false
-        } else if newest == self.status_rx_ns {
-            status
-        } else {
-            newest == self.trip_rx_ns
+        match &self.pending {
+            Some(p) if p.tripped => true,
+            Some(p) if p.since.elapsed() < PENDING_CLEAR => false,
+            _ => status,
         }
     }
 
@@ -971,24 +1041,61 @@ mod tests {
     }
 
     #[test]
-    fn the_trip_shows_at_its_alert_and_clears_at_reset_or_a_newer_status() {
+    fn the_trip_shows_at_its_alert_and_clears_at_its_clear_or_a_newer_status() {
         let mut f = Feed::new(0, &spec());
-        f.status(&status(false, 10.0));
+        let stale = status(false, 10.0);
+        f.status(&stale);
         assert!(!f.tripped());
-        f.alert(&alert(alert_kind::RELEVITATE, 100));
+        let mut trip = alert(alert_kind::RELEVITATE, 100);
+        trip.decided_ns = monotonic_ns();
+        f.alert(&trip);
         assert!(f.tripped(), "the alert comes before the next status");
-        std::thread::sleep(Duration::from_millis(1));
-        f.status(&status(true, 130.0));
+        f.status(&stale);
+        assert!(
+            f.tripped(),
+            "a status sent before the decision does not clear it"
+        );
+        let mut st = status(true, 130.0);
+        f.status(&st);
         assert!(f.tripped());
-        std::thread::sleep(Duration::from_millis(1));
+        // A reset that leaves the trip standing (its vote holds): the
+        // monitor sends the reset alert and no clear.
         f.alert(&alert(alert_kind::RESET, 200));
-        assert!(!f.tripped(), "reset clears it before the next status");
-        std::thread::sleep(Duration::from_millis(1));
+        assert!(f.tripped(), "a reset alone clears nothing");
+        // A reset that clears it: reset, then the trip's clear.
+        let mut cleared = alert(alert_kind::CLEARED, 200);
+        (cleared.bearing, cleared.decided_ns) = (u32::MAX, 0);
+        f.alert(&cleared);
+        assert!(!f.tripped(), "the clear comes before the next status");
+        f.status(&st);
+        assert!(
+            !f.tripped(),
+            "a status from before the reset does not bring it back"
+        );
+        st.resets = 1;
+        f.status(&st);
+        assert!(
+            f.tripped(),
+            "a status after the reset that says tripped wins"
+        );
+        st.flags &= !sf::TRIPPED;
+        f.status(&st);
+        assert!(!f.tripped());
+        let v = f.state_value();
+        assert_eq!(v["last_trip"]["seq"].as_u64(), Some(100));
+        assert_eq!(v["bearings"][0]["vval"].as_f64(), Some(130.0));
+    }
+
+    #[test]
+    fn a_clear_no_status_confirms_gives_way_to_the_status() {
+        let mut f = Feed::new(0, &spec());
         f.status(&status(true, 130.0));
-        assert!(f.tripped(), "a status that still says tripped wins");
-        let st = f.state_value();
-        assert_eq!(st["last_trip"]["seq"].as_u64(), Some(100));
-        assert_eq!(st["bearings"][0]["vval"].as_f64(), Some(130.0));
+        let mut cleared = alert(alert_kind::CLEARED, 200);
+        (cleared.bearing, cleared.decided_ns) = (u32::MAX, monotonic_ns());
+        f.alert(&cleared);
+        assert!(!f.tripped());
+        f.pending.as_mut().unwrap().since -= PENDING_CLEAR;
+        assert!(f.tripped(), "the status still says tripped");
     }
 
     #[test]
