@@ -20,9 +20,70 @@ pub enum BenchError {
     /// A `/proc` figure that is not a number.
     #[error(transparent)]
     Parse(#[from] std::num::ParseIntError),
+    /// The monitor config a soak runs is not valid.
+    #[error(transparent)]
+    MonitorConfig(#[from] touchdown_monitor::ConfigError),
+    /// The monitor config a soak runs cannot be read.
+    #[error("monitor config {from}")]
+    ConfigFile {
+        /// The config's path.
+        from: String,
+        /// Why.
+        #[source]
+        source: std::io::Error,
+    },
+    /// The monitor config a soak runs is not TOML.
+    #[error("monitor config {from}")]
+    ConfigToml {
+        /// The config's path (`configs/monitor.toml`: the shipped one).
+        from: String,
+        /// Where and why.
+        #[source]
+        source: toml::de::Error,
+    },
+    /// The soak's monitor config could not be written as TOML.
+    #[error(transparent)]
+    ConfigWrite(#[from] toml::ser::Error),
+    /// The soak's severity engines refused the monitor's window or
+    /// clearance.
+    #[error(transparent)]
+    Severity(#[from] touchdown_severity::ConfigError),
+    /// The soak's severity engines refused a sample of its plan.
+    #[error(transparent)]
+    Sample(#[from] touchdown_severity::SampleError),
+    /// The counter file a soak shares with its feed process cannot be
+    /// opened.
+    #[error("counter file {}", path.display())]
+    CounterFile {
+        /// The file.
+        path: std::path::PathBuf,
+        /// Why.
+        #[source]
+        source: std::io::Error,
+    },
+    /// The soak's feed process cannot read its plan.
+    #[error("soak plan {}", path.display())]
+    PlanFile {
+        /// The plan file.
+        path: std::path::PathBuf,
+        /// Why.
+        #[source]
+        source: std::io::Error,
+    },
+    /// The soak's feed process finds its plan is not the plan's JSON.
+    #[error("soak plan {}", path.display())]
+    PlanJson {
+        /// The plan file.
+        path: std::path::PathBuf,
+        /// Where and why.
+        #[source]
+        source: serde_json::Error,
+    },
     /// The benchmark's processes did not behave as expected (a monitor that
     /// does not report or subscribe in time, a bridge that does not start,
-    /// SCHED_FIFO refused); the message says which.
+    /// SCHED_FIFO refused; a soak's monitor config whose trips it cannot
+    /// predict, a monitor or feed that does not start); the message says
+    /// which.
     #[error("{0}")]
     Failed(String),
 }

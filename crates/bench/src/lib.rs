@@ -1,5 +1,10 @@
 //! # touchdown-bench: the live path measured on this machine
 //!
+//! Two engines: the live benchmark ([`run_live`], below) and the soak
+//! ([`run_soak`]: a monitor at its sampling rate for minutes under drops,
+//! glitch bursts and process faults, with every drop's trip known in
+//! advance; [`SoakReport`]).
+//!
 //! Latency, throughput and CPU of the live path with a real monitor
 //! process (the `touchdown` binary, whose path the caller gives) and real
 //! iceoryx2 services ([`run_live`], `touchdown bench live`):
@@ -42,6 +47,7 @@ mod realtime;
 mod relevitate;
 mod report;
 mod session;
+mod soak;
 mod spawn;
 mod udp;
 
@@ -50,6 +56,11 @@ pub use latency::Quantiles;
 pub use realtime::set_fifo;
 pub use report::{
     LiveReport, LosslessReport, ModeReport, PacedReport, PacedRun, UdpPacedRun, UdpReport,
+};
+pub use soak::{
+    run_soak, run_soak_feed, DropVerdict, FaultAt, FaultChoice, InjectedFault, MissedDrop,
+    MonitorSpan, RssReport, SoakDrops, SoakFaults, SoakFeedOptions, SoakOptions, SoakReport,
+    SoakResets, SoakSamples, SoakTrips, TripNotOnTime, CAUGHT_WITHIN, MONITOR_RESTART_MS,
 };
 pub use spawn::Monitor;
 

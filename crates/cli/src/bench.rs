@@ -1,5 +1,6 @@
 //! `touchdown bench live|soak`: the arguments and the printing; the
-//! benchmark engine is crates/bench (touchdown-bench).
+//! benchmark engines are crates/bench (touchdown-bench); the soak's
+//! arguments and table are in [`crate::soak`].
 
 use crate::Failure;
 use clap::{Args, Subcommand};
@@ -53,7 +54,7 @@ pub fn run(cmd: &BenchCommand) -> Result<(), Failure> {
             error: e,
         }),
         BenchCommand::Soak(args) => crate::soak::run(args),
-        BenchCommand::SoakFeed(args) => crate::soak::feed::run(args).map_err(|e| Failure {
+        BenchCommand::SoakFeed(args) => crate::soak::feed(args).map_err(|e| Failure {
             status: 1,
             error: e,
         }),

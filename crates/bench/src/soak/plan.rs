@@ -17,6 +17,9 @@ use touchdown_feed::{Sample, MAX_PLANES};
 use touchdown_severity::LiveSeverity;
 use touchdown_sim::SensorNoise;
 
+use crate::error::bail;
+use crate::Result;
+
 /// Levitated rotor speed, rpm (the shipped synthetic drop's).
 pub const SPEED_RPM: f64 = 5000.0;
 /// Sensor noise, standard deviation per axis, m (the shipped synthetic
@@ -207,7 +210,7 @@ pub struct TripRule {
 /// against the danger setpoint's threshold, the delay and the vote, as the
 /// monitor's alarm logic does. None: the drop never reaches the setpoint.
 /// Errs if the levitated baseline before the drop already does.
-pub fn expected_trip(plan: &Plan, rule: &TripRule, i: usize) -> anyhow::Result<Option<u64>> {
+pub fn expected_trip(plan: &Plan, rule: &TripRule, i: usize) -> Result<Option<u64>> {
     let content = Content::new(plan);
     let start = plan.drops[i];
     let from = if rule.arm_on_drop {
@@ -240,7 +243,7 @@ pub fn expected_trip(plan: &Plan, rule: &TripRule, i: usize) -> anyhow::Result<O
         }
         if raised.iter().filter(|&&r| r).count() >= rule.votes {
             if slot < start {
-                anyhow::bail!(
+                bail!(
                     "the levitated baseline reaches the danger setpoint ({} /s) at slot {slot}: \
                      the soak needs a setpoint above it",
                     rule.danger_per_s
@@ -272,11 +275,16 @@ pub struct Fault {
     pub kind: FaultKind,
 }
 
-/// A kind of process fault, as `--faults` names it.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+/// A kind of process fault the soak injects (`--faults publisher-kill,
+/// monitor-kill,stall`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum FaultChoice {
+    /// SIGKILL the feed process and start a new one 100-300 ms later, its
+    /// sequence continuing or restarting at 0.
     PublisherKill,
+    /// SIGKILL the monitor, restarted 200 ms after it is seen dead.
     MonitorKill,
+    /// SIGSTOP the feed for longer than the watchdog, then SIGCONT.
     Stall,
 }
 
@@ -300,7 +308,7 @@ pub fn draw(
     rule: &TripRule,
     rates: &Rates,
     slots: u64,
-) -> anyhow::Result<(Plan, Vec<Option<u64>>, Vec<Fault>)> {
+) -> Result<(Plan, Vec<Option<u64>>, Vec<Fault>)> {
     let fs = plan.fs_hz;
     let mut rng = ChaCha8Rng::seed_from_u64(plan.seed);
     let s = |sec: f64| (sec * fs).round() as u64;

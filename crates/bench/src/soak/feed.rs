@@ -4,27 +4,25 @@
 //! exactly which slots it sent even after a SIGKILL.
 
 use super::plan::{Content, Plan};
-use anyhow::Context as _;
-use clap::Args;
+use crate::error::{bail, failed};
+use crate::{BenchError, Result};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::time::{Duration, Instant};
 use touchdown_feed::{monotonic_ns, Backpressure, SamplePublisher, ServiceNames};
 
-#[derive(Args, Debug)]
-pub struct FeedArgs {
+/// How to run the soak's feed process (`touchdown bench soak-feed`, which
+/// `bench soak` starts).
+#[derive(Debug, Clone)]
+pub struct SoakFeedOptions {
     /// The plan (JSON, written by `touchdown bench soak`).
-    #[arg(long, value_name = "FILE")]
     pub plan: PathBuf,
     /// The shared counter file.
-    #[arg(long, value_name = "FILE")]
     pub counters: PathBuf,
     /// Start the sequence at 0 (a restarted source).
-    #[arg(long, conflicts_with = "seq_offset")]
     pub restart_seq: bool,
     /// Otherwise seq = slot - this (the offset of the feed before: the
     /// sequence goes on counting slots across the restart).
-    #[arg(long, value_name = "N", default_value_t = 0)]
     pub seq_offset: u64,
 }
 
@@ -45,7 +43,7 @@ pub mod counter {
     /// Set by the supervisor while it stalls the feed (and a moment after):
     /// lateness then is injected.
     pub const STALL_INJECTED: usize = 7;
-    /// Episodes of sends later than [`super::plan::Plan::late_ns`] that the
+    /// Episodes of sends later than the plan's `late_ns` that the
     /// supervisor did not inject (the feed process starved of CPU).
     pub const LATE_EPISODES: usize = 8;
     /// The latest of those sends, ns after its due time.
@@ -64,7 +62,7 @@ pub struct Counters {
 
 impl Counters {
     /// Maps `path` (created zeroed if `create`).
-    pub fn open(path: &Path, create: bool) -> anyhow::Result<Self> {
+    pub fn open(path: &Path, create: bool) -> Result<Self> {
         use std::os::fd::AsRawFd;
         let f = std::fs::OpenOptions::new()
             .read(true)
@@ -72,7 +70,10 @@ impl Counters {
             .create(create)
             .truncate(create)
             .open(path)
-            .with_context(|| format!("counter file {}", path.display()))?;
+            .map_err(|source| BenchError::CounterFile {
+                path: path.to_path_buf(),
+                source,
+            })?;
         let len = counter::LEN * 8;
         f.set_len(len as u64)?;
         // SAFETY: a fresh shared mapping of a file of `len` bytes; the
@@ -88,7 +89,7 @@ impl Counters {
             )
         };
         if p == libc::MAP_FAILED {
-            anyhow::bail!(
+            bail!(
                 "cannot map {}: {}",
                 path.display(),
                 std::io::Error::last_os_error()
@@ -120,15 +121,21 @@ impl Drop for Counters {
     }
 }
 
-/// The feed process: runs until killed.
-pub fn run(args: &FeedArgs) -> anyhow::Result<()> {
+/// The soak's feed process: publishes the plan's samples until killed
+/// (returns only on an error). A late episode (sends later than the plan's
+/// `late_ns` the supervisor did not inject) is told to `note` when it ends.
+pub fn run_soak_feed(args: &SoakFeedOptions, note: &mut dyn FnMut(&str)) -> Result<()> {
     // SAFETY: prctl(2) on this process only. A supervisor that dies
     // (SIGKILL, say) takes its feed with it.
     unsafe { libc::prctl(libc::PR_SET_PDEATHSIG, libc::SIGKILL) };
-    let text = std::fs::read_to_string(&args.plan)
-        .with_context(|| format!("soak plan {}", args.plan.display()))?;
-    let plan: Plan = serde_json::from_str(&text)
-        .with_context(|| format!("soak plan {}", args.plan.display()))?;
+    let text = std::fs::read_to_string(&args.plan).map_err(|source| BenchError::PlanFile {
+        path: args.plan.clone(),
+        source,
+    })?;
+    let plan: Plan = serde_json::from_str(&text).map_err(|source| BenchError::PlanJson {
+        path: args.plan.clone(),
+        source,
+    })?;
     let counters = Counters::open(&args.counters, false)?;
     touchdown_feed::quiet_iceoryx2_logs();
     let node = touchdown_feed::node(
@@ -158,10 +165,10 @@ pub fn run(args: &FeedArgs) -> anyhow::Result<()> {
         ((now - t0_ns) as f64 / period_ns).ceil() as u64
     };
     if slot < args.seq_offset {
-        anyhow::bail!(
+        return Err(failed!(
             "--seq-offset {} is past the first slot {slot}",
             args.seq_offset
-        );
+        ));
     }
     let offset = if args.restart_seq {
         slot
@@ -200,13 +207,13 @@ pub fn run(args: &FeedArgs) -> anyhow::Result<()> {
             }
             episode.1 = episode.1.max(late);
         } else if was_late {
-            noteln!(
+            note(&format!(
                 "soak feed: late by up to {:.1} ms at slots {}..{} (t = {:.3} s)",
                 episode.1 as f64 * 1e-6,
                 episode.0,
                 slot,
                 episode.0 as f64 / plan.fs_hz
-            );
+            ));
         }
         was_late = is_late;
         let mut s = content.sample(slot);
