@@ -4,7 +4,7 @@
 //! exactly which slots it sent even after a SIGKILL.
 
 use super::plan::{Content, Plan};
-use crate::error::{bail, failed};
+use crate::error::bail;
 use crate::{BenchError, Result};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicU64, Ordering};
@@ -165,10 +165,10 @@ pub fn run_soak_feed(args: &SoakFeedOptions, note: &mut dyn FnMut(&str)) -> Resu
         ((now - t0_ns) as f64 / period_ns).ceil() as u64
     };
     if slot < args.seq_offset {
-        return Err(failed!(
+        bail!(
             "--seq-offset {} is past the first slot {slot}",
             args.seq_offset
-        ));
+        );
     }
     let offset = if args.restart_seq {
         slot
