@@ -12,7 +12,7 @@ use std::collections::BTreeMap;
 use std::sync::atomic::Ordering;
 
 /// Everything a soak saw.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, Default, PartialEq, Serialize)]
 pub struct SoakReport {
     /// Length of the run, minutes (shorter than asked when interrupted).
     pub minutes: f64,
@@ -59,7 +59,7 @@ pub struct SoakReport {
 }
 
 /// The samples of a soak, counted per slot.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, Default, PartialEq, Serialize)]
 pub struct SoakSamples {
     /// Sample slots of the run.
     pub slots: u64,
@@ -107,7 +107,7 @@ pub struct SoakSamples {
 }
 
 /// What one monitor process watched, between its first and last status.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, Default, PartialEq, Serialize)]
 pub struct MonitorSpan {
     /// Its process id.
     pub pid: u32,
@@ -124,7 +124,7 @@ pub struct MonitorSpan {
 }
 
 /// The drops of a soak and their verdicts.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, Default, PartialEq, Serialize)]
 pub struct SoakDrops {
     /// Drops started within the run.
     pub total: usize,
@@ -153,7 +153,7 @@ pub struct SoakDrops {
 }
 
 /// A missed drop.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, Default, PartialEq, Serialize)]
 pub struct MissedDrop {
     /// Its index in the plan.
     pub drop: usize,
@@ -168,7 +168,7 @@ pub struct MissedDrop {
 }
 
 /// One drop and its verdict.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, Default, PartialEq, Serialize)]
 pub struct DropVerdict {
     /// Its index in the plan.
     pub drop: usize,
@@ -188,7 +188,7 @@ pub struct DropVerdict {
 }
 
 /// The relevitate trips of a soak, by class.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, Default, PartialEq, Serialize)]
 pub struct SoakTrips {
     /// Relevitate alerts read.
     pub total: usize,
@@ -211,7 +211,7 @@ pub struct SoakTrips {
 }
 
 /// A trip not on time.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, Default, PartialEq, Serialize)]
 pub struct TripNotOnTime {
     /// `late`, `early_refused`, `early`, `protective` or `spurious`.
     pub class: String,
@@ -238,7 +238,7 @@ pub struct TripNotOnTime {
 }
 
 /// A process fault before a trip.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, Default, PartialEq, Serialize)]
 pub struct InjectedFault {
     /// `publisher-kill, seq restarting`, `publisher-kill, seq continuing`,
     /// `monitor-kill` or `stall`.
@@ -248,7 +248,7 @@ pub struct InjectedFault {
 }
 
 /// The faults a soak injected.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, Default, PartialEq, Serialize)]
 pub struct SoakFaults {
     /// Glitch bursts within the run.
     pub glitch_bursts: usize,
@@ -281,7 +281,7 @@ pub struct SoakFaults {
 }
 
 /// A fault due.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, Default, PartialEq, Serialize)]
 pub struct FaultAt {
     /// When, s.
     pub at_s: f64,
@@ -290,7 +290,7 @@ pub struct FaultAt {
 }
 
 /// The `touchdown monitor reset` commands of a soak.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, Default, PartialEq, Serialize)]
 pub struct SoakResets {
     /// Sent and acknowledged.
     pub sent: u64,
@@ -299,7 +299,7 @@ pub struct SoakResets {
 }
 
 /// The monitor's VmRSS over a soak.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, Default, PartialEq, Serialize)]
 pub struct RssReport {
     /// Time between readings, s.
     pub every_s: f64,
@@ -829,5 +829,75 @@ fn rss_summary(rss: &[(f64, u32, u64)]) -> RssReport {
         warm_up_min: RSS_WARM_UP_MIN,
         longest_process_min: longest_min,
         series: rss.to_vec(),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The JSON keys of `bench soak --json`, in their order, with one item
+    /// in each list (the maps `not_scoreable` and `alerts` empty): those
+    /// scripts and the soak's tests read.
+    #[test]
+    fn the_json_keys_are_those_of_bench_soak_json_in_their_order() {
+        let r = SoakReport {
+            samples: SoakSamples {
+                by_monitor: vec![MonitorSpan::default()],
+                ..SoakSamples::default()
+            },
+            drops: SoakDrops {
+                missed_trips: vec![MissedDrop::default()],
+                list: vec![DropVerdict::default()],
+                ..SoakDrops::default()
+            },
+            trips: SoakTrips {
+                not_on_time: vec![TripNotOnTime {
+                    fault_injected_before: Some(InjectedFault::default()),
+                    ..TripNotOnTime::default()
+                }],
+                ..SoakTrips::default()
+            },
+            faults: SoakFaults {
+                list: vec![FaultAt::default()],
+                ..SoakFaults::default()
+            },
+            ..SoakReport::default()
+        };
+        let json = serde_json::to_string(&r).unwrap();
+        let keys: Vec<&str> = json
+            .split('"')
+            .collect::<Vec<_>>()
+            .windows(2)
+            .filter(|w| w[1].starts_with(':'))
+            .map(|w| w[0])
+            .collect();
+        let expected = concat!(
+            "minutes minutes_asked interrupted seed fs_hz config window_samples danger_per_s ",
+            "samples slots sent not_sent_publisher_down received_by_monitor monitor_missing ",
+            "monitor_feed_losses feed_lost_alerts feed_lost_alerts_not_injected ",
+            "feed_lost_not_injected_after_t_s feed_late_episodes_not_injected ",
+            "feed_late_max_ms feed_late_max_at_s feed_late_threshold_ms sent_while_observed ",
+            "received_while_observed lost_outside_injected sent_not_observed ",
+            "feed_count_mismatches by_monitor pid first_status_t_s last_status_t_s sent ",
+            "received lost statuses_on_the_slot_being_sent drops total scoreable ",
+            "tripped_early caught caught_early_refused protective ",
+            "caught_on_the_expected_sample missed missed_with_glitch_burst not_scoreable ",
+            "missed_trips drop expected_trip_seq expected_trip_t_s trip_delay_samples ",
+            "glitch_burst list drop start_t_s expected_trip_t_s expected_trip_seq verdict ",
+            "trip_delay_samples glitch_burst trips total on_time late early_refused early ",
+            "protective spurious not_on_time class seq slot t_s seen_at_s cause bearing value ",
+            "fault_bits refused_samples_in_window fault_injected_before kind at_s ",
+            "monitor_status_trips faults glitch_bursts glitch_bursts_during_drops ",
+            "glitch_bursts_one_in_8 glitch_runs glitched_samples publisher_kills ",
+            "publisher_restarts_seq_continuing publisher_restarts_seq_restarting ",
+            "publisher_kills_not_between_sends monitor_kills feed_stalls feed_stall_ms_total ",
+            "skipped_overlapping list at_s kind monitor_restarts monitor_unplanned_exits ",
+            "monitor_down_at_end feed_unplanned_exits feed_restarts ",
+            "feed_restarts_seq_restarting resets sent failed alerts rss every_s samples ",
+            "processes first_kb max_kb last_kb slope_kb_per_min slope_after_warm_up ",
+            "warm_up_min longest_process_min series ",
+        );
+        assert_eq!(keys.join(" "), expected.trim_end());
     }
 }
