@@ -21,15 +21,23 @@ pub struct Quantiles {
     pub max_us: f64,
 }
 
-/// The quantiles of histogram `h` (ns), in us.
-pub(crate) fn q_of(h: &Histogram) -> Quantiles {
-    Quantiles {
-        n: h.count(),
-        p50_us: h.quantile_ns(0.5) as f64 * 1e-3,
-        p99_us: h.quantile_ns(0.99) as f64 * 1e-3,
-        p999_us: h.quantile_ns(0.999) as f64 * 1e-3,
-        max_us: h.max_ns() as f64 * 1e-3,
+impl Quantiles {
+    /// The quantiles of histogram `h` (ns), in us: each the upper edge of
+    /// its 250 ns bucket (at most the maximum), the maximum exact.
+    pub fn of(h: &Histogram) -> Quantiles {
+        Quantiles {
+            n: h.count(),
+            p50_us: h.quantile_ns(0.5) as f64 * 1e-3,
+            p99_us: h.quantile_ns(0.99) as f64 * 1e-3,
+            p999_us: h.quantile_ns(0.999) as f64 * 1e-3,
+            max_us: h.max_ns() as f64 * 1e-3,
+        }
     }
+}
+
+/// The quantiles of histogram `h` (ns), in us ([`Quantiles::of`]).
+pub(crate) fn q_of(h: &Histogram) -> Quantiles {
+    Quantiles::of(h)
 }
 
 /// Latencies of the relevitate trips: the whole path and its two legs.

@@ -34,6 +34,30 @@
 //!
 //! Each of 1 and 2 runs with the monitor blocking and busy-polling. The
 //! figures come back as a [`LiveReport`]; progress goes to a callback.
+//!
+//! ## Example
+//!
+//! Every latency figure is a [`Quantiles`] of a fixed-bucket histogram
+//! (250 ns buckets, the maximum exact), the monitor's own:
+//!
+//! ```
+//! use touchdown_bench::Quantiles;
+//! use touchdown_feed::latency::Histogram;
+//!
+//! let mut h = Histogram::new();
+//! // 990 wake-ups 30-31 us after their send, 10 late ones of 400 us.
+//! for i in 0..990u64 {
+//!     h.add(30_000 + i);
+//! }
+//! for _ in 0..10 {
+//!     h.add(400_000);
+//! }
+//! let q = Quantiles::of(&h);
+//! assert_eq!(q.n, 1000);
+//! assert!((30.0..=31.0).contains(&q.p50_us), "{q:?}");
+//! assert!(q.p99_us <= 31.0, "{q:?}");
+//! assert_eq!(q.max_us, 400.0);
+//! ```
 
 #![warn(missing_docs)]
 
