@@ -87,6 +87,11 @@ impl MemoryLog {
         self.rows
     }
 
+    /// The values of column `c` (an index into [`MemoryLog::names`]).
+    pub(crate) fn column(&self, c: usize) -> &[f64] {
+        self.columns[c].as_ref().as_ref()
+    }
+
     /// The log as a source of rows (its header the column names).
     pub(crate) fn source(&self, delimiter: u8) -> LogSource {
         LogSource {

@@ -66,6 +66,13 @@ pub fn analyze(
 /// Analyses a log held in memory, exactly as a log file of the same columns
 /// (and the same options) is analysed; row numbers in the report and in
 /// messages count from 1.
+///
+/// With an observer that does not want the samples
+/// ([`SampleObserver::wants_samples`], [`NoObserver`]) each bearing's
+/// columns are scored on their own, the bearings on up to `opts.threads`
+/// threads, to the same figures bit for bit; a log with a bad row up to the
+/// end of the event is read row by row, which reports (or skips) the row as
+/// in a file.
 pub fn analyze_memory(
     log: &MemoryLog,
     opts: &AnalyzeOptions,
@@ -174,7 +181,33 @@ fn analyze_input(
         end_segments,
     };
     let names = src.header.names.clone();
+    let mut begun = false;
+    if let Input::Memory(log) = input {
+        if !observer.wants_samples() {
+            // Column by column; a log with a bad row (or a value the
+            // columnar scan does not take) goes through the rows instead,
+            // which say what is wrong where.
+            let mut scan = Scan::new(
+                path,
+                opts,
+                unit,
+                lay.clone(),
+                names.clone(),
+                plan,
+                warnings.clone(),
+                observer,
+            )?;
+            scan.begin();
+            begun = true;
+            if let Some(report) = scan.columnar(log) {
+                return report;
+            }
+        }
+    }
     let mut scan = Scan::new(path, opts, unit, lay, names, plan, warnings, observer)?;
+    if !begun {
+        scan.begin();
+    }
     let (read, lenient) = scan.columns();
     let read_plan = ReadPlan::with_lenient(&src.header, opts.delimiter, read, lenient);
     let stats = for_each_row(src, &read_plan, opts.threads, |row| scan.row(row))?;

@@ -123,6 +123,14 @@ pub trait SampleObserver {
     ///
     /// `amb_on` is the AMB-state column's reading (when the log has one).
     fn row(&mut self, _seq: u64, _t_s: f64, _speed_rpm: Option<f64>, _amb_on: Option<bool>) {}
+
+    /// Whether the observer looks at the samples and rows at all. One that
+    /// does not ([`NoObserver`]) lets an analysis of a log in memory score
+    /// each bearing's columns on their own, in parallel, without calling
+    /// [`SampleObserver::sample`] or [`SampleObserver::row`].
+    fn wants_samples(&self) -> bool {
+        true
+    }
 }
 
 /// An observer that ignores everything.
@@ -131,4 +139,8 @@ pub struct NoObserver;
 impl SampleObserver for NoObserver {
     #[inline]
     fn sample(&mut self, _: f64, _: usize, _: f64, _: f64, _: Option<f64>) {}
+
+    fn wants_samples(&self) -> bool {
+        false
+    }
 }

@@ -16,6 +16,8 @@ use touchdown_severity::{
 };
 use touchdown_severity::{RegimeClassifier, RegimeParams};
 
+mod columnar;
+
 /// [`PLAUSIBLE_RANGE_CLEARANCES`] squared: positions are compared by their
 /// squared distance in clearance radii (no root per sample).
 const PLAUSIBLE2: f64 = PLAUSIBLE_RANGE_CLEARANCES * PLAUSIBLE_RANGE_CLEARANCES;
@@ -158,8 +160,8 @@ pub(super) struct Scan<'a, O: SampleObserver> {
 
 impl<'a, O: SampleObserver> Scan<'a, O> {
     /// A scan of the log at `path` with layout `lay` (its column names
-    /// `names`), or why its engines cannot be set up. Tells `observer` the
-    /// rate and the bearings.
+    /// `names`), or why its engines cannot be set up; [`Scan::begin`] then
+    /// tells `observer` the rate and the bearings.
     #[allow(clippy::too_many_arguments)]
     pub(super) fn new(
         path: &'a Path,
@@ -209,10 +211,6 @@ impl<'a, O: SampleObserver> Scan<'a, O> {
         // confirmation before it counts as a gap.
         let max_jump = (4 * plan.window).max(fs_probe.ceil() as u64);
         let time = TimeBase::new(fs_probe, cols.t_pos.is_some() && plan.t_agrees, max_jump);
-        {
-            let bearing_names: Vec<&str> = lay.bearings.iter().map(|b| b.name.as_str()).collect();
-            observer.begin(fs_probe, &bearing_names);
-        }
         let inv_c2 = lay.clearances.iter().map(|c| 1.0 / (c * c)).collect();
         Ok(Scan {
             path,
@@ -251,6 +249,12 @@ impl<'a, O: SampleObserver> Scan<'a, O> {
             amb_was_on: false,
             lay,
         })
+    }
+
+    /// Tells the observer the rate and the bearings, before the first row.
+    pub(super) fn begin(&mut self) {
+        let bearing_names: Vec<&str> = self.lay.bearings.iter().map(|b| b.name.as_str()).collect();
+        self.observer.begin(self.plan.fs_probe, &bearing_names);
     }
 
     /// The log's columns to read, and those read leniently.
@@ -362,34 +366,50 @@ impl<'a, O: SampleObserver> Scan<'a, O> {
     /// A usable row before the event: whether the event starts on it; if
     /// not, its positions go to the noise estimate.
     fn lead_in(&mut self, v: &[f64], t: f64, slot: u64, line: u64) -> bool {
-        let starts = if self.opts.start_at_delevitation {
-            // The first sample with the AMBs off after one with them on,
-            // or the log's first if it starts with them off.
-            let amb = self.cols.amb(v);
+        if self.event_starts(self.cols.amb(v), t) {
+            self.start_event(slot, t, line, self.cols.speed(v));
+            return true;
+        }
+        if self.lead_in_gap(slot) {
+            self.baseline.iter_mut().for_each(NoiseEstimator::gap);
+        }
+        for (b, est) in self.baseline.iter_mut().enumerate() {
+            let (x, y) = self.cols.xy(v, b);
+            est.push(x, y);
+        }
+        false
+    }
+
+    /// Whether the event starts on a usable lead-in row at `t` whose AMB
+    /// state reads `amb`: at the first sample with the AMBs off after one
+    /// with them on (or the log's first if it starts with them off), or at
+    /// the first sample at or after the start time.
+    fn event_starts(&mut self, amb: Option<bool>, t: f64) -> bool {
+        if self.opts.start_at_delevitation {
             let off = amb == Some(false);
             let edge = off && (self.amb_was_on || self.prev_lead_in_slot.is_none());
             self.amb_was_on |= amb == Some(true);
             edge
         } else {
             self.opts.start_s.is_none_or(|s| t >= s)
-        };
-        if starts {
-            self.phase = Phase::Event { first_slot: slot };
-            self.info.start_s = t;
-            self.info.first_line = line;
-            self.info.speed_rpm_start = self.cols.speed(v);
-            return true;
         }
-        // A gap in the lead-in restarts the noise differences.
-        if self.prev_lead_in_slot.is_some_and(|p| slot != p + 1) {
-            self.baseline.iter_mut().for_each(NoiseEstimator::gap);
-        }
+    }
+
+    /// Starts the event at sample slot `slot` (time `t`, line `line`, rotor
+    /// speed `speed` rpm when known).
+    fn start_event(&mut self, slot: u64, t: f64, line: u64, speed: Option<f64>) {
+        self.phase = Phase::Event { first_slot: slot };
+        self.info.start_s = t;
+        self.info.first_line = line;
+        self.info.speed_rpm_start = speed;
+    }
+
+    /// Places a lead-in row that does not start the event in slot `slot`;
+    /// whether a gap before it restarts the noise differences.
+    fn lead_in_gap(&mut self, slot: u64) -> bool {
+        let gap = self.prev_lead_in_slot.is_some_and(|p| slot != p + 1);
         self.prev_lead_in_slot = Some(slot);
-        for (b, est) in self.baseline.iter_mut().enumerate() {
-            let (x, y) = self.cols.xy(v, b);
-            est.push(x, y);
-        }
-        false
+        gap
     }
 
     /// The first position of the row too far from its bearing to be read
