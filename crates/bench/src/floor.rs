@@ -2,7 +2,7 @@
 //! deadlines, and the CPU of a process that only wakes on a socket at 10 kHz.
 
 use crate::error::{bail, failed, Result};
-use crate::latency::{q_of, Quantiles};
+use crate::latency::Quantiles;
 use touchdown_feed::latency::Histogram;
 use touchdown_feed::monotonic_ns;
 
@@ -23,7 +23,7 @@ pub(crate) fn timer_floor(seconds: f64) -> Result<Quantiles> {
             touchdown_replay::sleep_until(deadline);
             late.add(monotonic_ns().saturating_sub(deadline));
         }
-        q_of(&late)
+        Quantiles::of(&late)
     })
     .join()
     .map_err(|_| failed!("timer floor thread panicked"))

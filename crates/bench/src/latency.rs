@@ -35,11 +35,6 @@ impl Quantiles {
     }
 }
 
-/// The quantiles of histogram `h` (ns), in us ([`Quantiles::of`]).
-pub(crate) fn q_of(h: &Histogram) -> Quantiles {
-    Quantiles::of(h)
-}
-
 /// Latencies of the relevitate trips: the whole path and its two legs.
 #[derive(Default)]
 pub(crate) struct Trips {
@@ -53,7 +48,11 @@ pub(crate) struct Trips {
 
 impl Trips {
     pub(crate) fn quantiles(&self) -> [Quantiles; 3] {
-        [q_of(&self.total), q_of(&self.monitor), q_of(&self.notify)]
+        [
+            Quantiles::of(&self.total),
+            Quantiles::of(&self.monitor),
+            Quantiles::of(&self.notify),
+        ]
     }
 }
 

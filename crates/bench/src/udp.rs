@@ -5,7 +5,7 @@
 //! carries with nothing lost.
 
 use crate::error::{bail, failed, Result};
-use crate::latency::{q_of, Quantiles};
+use crate::latency::Quantiles;
 use crate::report::{UdpPacedRun, UdpReport};
 use crate::session::{circle, relevitate_ports, step_sample, Session};
 use std::io::{BufRead, BufReader, Read};
@@ -123,7 +123,7 @@ fn relevitate_wakeup(b: &mut Session, trips: u64) -> Result<[Quantiles; 2]> {
         i += 1;
     }
     bridge.stop()?;
-    Ok([q_of(&total), q_of(&leg)])
+    Ok([Quantiles::of(&total), Quantiles::of(&leg)])
 }
 
 /// A paced feed through the bridge at `rate_hz` for `seconds`: one
