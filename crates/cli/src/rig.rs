@@ -23,7 +23,7 @@ use serde_json::{json, Value};
 use touchdown_sim::Method;
 use touchdown_sim::MAX_SPEED_RPM;
 use touchdown_sim::OVERDAMPED_ZETA;
-use touchdown_sim::{backup_planes, BackupSupportError};
+use touchdown_sim::{backup_planes_held, BackupSupportError, ContactHold};
 use touchdown_sim::{
     ClosedLoop, DampedOptions, Machine, MachineOptions, Rig, RigSummary, RotorModel, Scenario,
     Simulation, UnbalanceLoad, Whirl,
@@ -152,6 +152,12 @@ pub struct ModesArgs {
     /// the contact more, and a Hertz contact stiffens as its cube root).
     #[arg(long, value_name = "N", requires = "on_backup_bearings")]
     pub contact_load_n: Option<f64>,
+    /// With --on-backup-bearings: the rotor resting at the bottom of its
+    /// clearance instead of held all round: the contact acts along gravity
+    /// only, and across it the rotor swings on the pendulum spring N / c
+    /// (its load over the radial clearance), in series with the support.
+    #[arg(long, requires = "on_backup_bearings")]
+    pub resting: bool,
 }
 
 #[derive(Args, Debug)]
@@ -497,7 +503,12 @@ fn modes(args: &ModesArgs) -> Result<(), Failure> {
     let rig = load_rig(&args.rig, &args.set)?;
     let model = RotorModel::from_rig(&rig).map_err(bad)?;
     let backup = if args.on_backup_bearings {
-        let planes = backup_planes(&rig, args.contact_load_n).map_err(|e| {
+        let hold = if args.resting {
+            ContactHold::Resting
+        } else {
+            ContactHold::AllRound
+        };
+        let planes = backup_planes_held(&rig, args.contact_load_n, hold).map_err(|e| {
             bad(format!(
                 "{}: --on-backup-bearings: {e}{}",
                 args.rig.display(),
@@ -573,6 +584,7 @@ fn modes(args: &ModesArgs) -> Result<(), Failure> {
                 None
             },
             on_backup_bearings: backup.as_ref().map(|planes| BackupJson {
+                hold: if args.resting { "resting" } else { "all_round" },
                 bearings: planes
                     .iter()
                     .map(|p| BackupPlaneJson {
@@ -632,6 +644,28 @@ fn modes(args: &ModesArgs) -> Result<(), Failure> {
                     )?;
                 }
             }
+            Some(planes) if args.resting => {
+                outln!(
+                    "rig {name}: modes on the backup bearings, resting, up to {} Hz (AMBs off; each bearing the contact at its load along gravity and the pendulum spring load / clearance across it, each in series with its support, housing massless; overdamped roots with zeta >= {OVERDAMPED_ZETA} left out)",
+                    args.max_freq_hz
+                )?;
+                for p in planes {
+                    outln!(
+                        "  {} (z = {} m): load {:.1} N, contact {:.4e} N/m; x: support {:.4e} N/m -> {:.4e} N/m, damping {:.4e} N*s/m; y: support {:.4e} N/m -> {:.4e} N/m, damping {:.4e} N*s/m",
+                        p.name,
+                        p.z_m,
+                        p.load_n,
+                        p.contact_stiffness_n_m,
+                        p.support_stiffness_n_m[0],
+                        p.stiffness_n_m[0],
+                        p.damping_n_s_m[0],
+                        p.support_stiffness_n_m[1],
+                        p.stiffness_n_m[1],
+                        p.damping_n_s_m[1]
+                    )?;
+                }
+                print_backup_criticals(&critical_rpm, args.max_freq_hz)?;
+            }
             Some(planes) => {
                 outln!(
                     "rig {name}: modes on the backup bearings up to {} Hz (AMBs off; each bearing the contact at its load in series with its support, housing massless; overdamped roots with zeta >= {OVERDAMPED_ZETA} left out)",
@@ -649,18 +683,7 @@ fn modes(args: &ModesArgs) -> Result<(), Failure> {
                         p.damping_n_s_m[0]
                     )?;
                 }
-                let list: Vec<String> = critical_rpm
-                    .iter()
-                    .map(|rpm| format!("{rpm:.0} rpm ({:.2} Hz)", rpm / 60.0))
-                    .collect();
-                outln!(
-                    "forward critical speeds: {}",
-                    if list.is_empty() {
-                        format!("none up to {} Hz", args.max_freq_hz)
-                    } else {
-                        list.join(", ")
-                    }
-                )?;
+                print_backup_criticals(&critical_rpm, args.max_freq_hz)?;
             }
         }
         for (rpm, m) in speeds.iter().zip(&results) {
@@ -767,10 +790,29 @@ struct ModesJson {
     modes: Vec<Vec<ModeJson>>,
 }
 
+/// The forward critical speeds on the backup bearings, one line.
+fn print_backup_criticals(critical_rpm: &[f64], max_freq_hz: f64) -> Result<(), Failure> {
+    let list: Vec<String> = critical_rpm
+        .iter()
+        .map(|rpm| format!("{rpm:.0} rpm ({:.2} Hz)", rpm / 60.0))
+        .collect();
+    outln!(
+        "forward critical speeds: {}",
+        if list.is_empty() {
+            format!("none up to {max_freq_hz} Hz")
+        } else {
+            list.join(", ")
+        }
+    )?;
+    Ok(())
+}
+
 /// `rig modes --on-backup-bearings --json`: the supports and the forward
 /// critical speeds.
 #[derive(serde::Serialize)]
 struct BackupJson {
+    /// "all_round" or "resting".
+    hold: &'static str,
     bearings: Vec<BackupPlaneJson>,
     forward_critical_speeds_rpm: Vec<f64>,
 }

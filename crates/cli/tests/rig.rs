@@ -504,6 +504,67 @@ fn modes_on_the_backup_bearings_give_the_forward_critical_speeds() {
 }
 
 #[test]
+fn modes_of_the_rotor_resting_on_its_backup_bearings_swing_across_gravity() {
+    let rig_s = DEFAULT_RIG;
+    let o = touchdown(&[
+        "rig",
+        "modes",
+        rig_s,
+        "--on-backup-bearings",
+        "--resting",
+        "--speeds-rpm",
+        "0",
+        "--max-freq-hz",
+        "400",
+        "--json",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let v: Value = serde_json::from_str(&stdout(&o)).unwrap();
+    let b = &v["on_backup_bearings"];
+    assert_eq!(b["hold"], "resting");
+    let rig = touchdown_sim::Rig::from_file(rig_s).unwrap();
+    for (p, bb) in b["bearings"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .zip(&rig.backup_bearings)
+    {
+        // Across gravity (x): the pendulum spring N / c in series with the
+        // support; along it (y): the contact in series with the support.
+        let f = |k: &str, i: usize| p[k][i].as_f64().unwrap();
+        let load = p["load_n"].as_f64().unwrap();
+        let kg = load / bb.radial_clearance_m;
+        let kc = p["contact_stiffness_n_m"].as_f64().unwrap();
+        let series = |a: f64, b: f64| 1.0 / (1.0 / a + 1.0 / b);
+        let (kx, ky) = (f("stiffness_n_m", 0), f("stiffness_n_m", 1));
+        assert!(
+            (kx / series(kg, f("support_stiffness_n_m", 0)) - 1.0).abs() < 1e-12,
+            "{p}"
+        );
+        assert!(
+            (ky / series(kc, f("support_stiffness_n_m", 1)) - 1.0).abs() < 1e-12,
+            "{p}"
+        );
+    }
+    // The lowest mode is the sideways swing, near the pendulum sqrt(g / c)
+    // (the shaft bends a little and the supports give a little).
+    let c = rig.backup_bearings[0].radial_clearance_m;
+    let pendulum_hz = (9.81 / c).sqrt() / (2.0 * std::f64::consts::PI);
+    let lowest = v["modes"][0][0]["freq_hz"].as_f64().unwrap();
+    assert!(
+        lowest < pendulum_hz && lowest > 0.9 * pendulum_hz,
+        "{lowest} vs {pendulum_hz}"
+    );
+    // All round, for comparison: every bearing the contact on both axes.
+    let o = touchdown(&["rig", "modes", rig_s, "--on-backup-bearings", "--json"]);
+    let v: Value = serde_json::from_str(&stdout(&o)).unwrap();
+    assert_eq!(v["on_backup_bearings"]["hold"], "all_round");
+    // Only with --on-backup-bearings.
+    let o = touchdown(&["rig", "modes", rig_s, "--resting"]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+}
+
+#[test]
 fn sensitivity_gives_every_axis_its_peak_and_zone() {
     let dir = tempfile::tempdir().unwrap();
     let plot = dir.path().join("s.png");

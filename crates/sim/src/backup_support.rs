@@ -29,6 +29,22 @@
 //! whirl loads the contact more (the unbalance force and the centripetal
 //! force of the whirl), which stiffens a Hertz contact as `N^(1/3)`, so
 //! [`backup_planes`] takes a load for each bearing as an option.
+//!
+//! Held all round ([`ContactHold::AllRound`]), the contact acts in every
+//! direction, as it does on a rotor that whirls round the clearance with
+//! the contact force turning with it. A rotor resting at the bottom of its
+//! clearance ([`ContactHold::Resting`]) is held that way only along
+//! gravity; across it, its centre moves on the clearance circle of radius
+//! `c`, and the contact force `N` leans by the angle `u / c` of a sideways
+//! displacement `u`, a restoring force `N u / c`: the pendulum spring
+//! ```text
+//! k_g = N / c
+//! ```
+//! (frictionless; a rigid rotor on it swings at `sqrt(g / c)`), again in
+//! series with the support across gravity. Whether a mode of the resting
+//! rotor grows (rotating internal damping feeding a forward whirl, say)
+//! is a question for this linearisation, not for the one held all round,
+//! whose lateral stiffness a resting rotor does not have.
 
 use crate::assembly::{LinearSystem, ModelError, RotorModel};
 use crate::closed_loop::ClosedLoop;
@@ -51,6 +67,20 @@ pub enum BackupSupportError {
     /// The static load cannot be found: give one.
     #[error("{0}; give the contact load")]
     NoStaticLoad(String),
+    /// Resting needs lateral gravity along the x or the y axis.
+    #[error("a rotor resting in its backup bearings needs lateral gravity along x or y, got gravity_m_s2 = {0:?}")]
+    NoRestingAxis([f64; 3]),
+}
+
+/// How the linearised contact holds the rotor (see the module's page).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum ContactHold {
+    /// In every direction: a rotor whirling round the clearance.
+    #[default]
+    AllRound,
+    /// Along gravity only, with the pendulum spring `N / c` across it: a
+    /// rotor resting at the bottom of its clearance.
+    Resting,
 }
 
 /// One backup bearing as a linear support of the dropped rotor.
@@ -70,16 +100,43 @@ pub struct BackupPlane {
     pub stiffness_n_m: [f64; 2],
     /// The support's damping as seen through the contact `[x, y]`, N*s/m.
     pub damping_n_s_m: [f64; 2],
+    /// How the contact holds the rotor.
+    pub hold: ContactHold,
 }
 
-/// The rig's backup bearings as linear supports, each linearised at
-/// `load_n` (N), or, when `None`, at its share of the rotor's weight on two
-/// bearings by the lever rule (all of it on one); more than two bearings,
-/// no gravity or a centre of gravity outside the bearings need a load.
+/// The rig's backup bearings as linear supports held all round
+/// ([`ContactHold::AllRound`]), each linearised at `load_n` (N), or, when
+/// `None`, at its share of the rotor's weight on two bearings by the lever
+/// rule (all of it on one); more than two bearings, no gravity or a centre
+/// of gravity outside the bearings need a load.
 pub fn backup_planes(
     rig: &Rig,
     load_n: Option<f64>,
 ) -> Result<Vec<BackupPlane>, BackupSupportError> {
+    backup_planes_held(rig, load_n, ContactHold::AllRound)
+}
+
+/// The rig's backup bearings as linear supports held as `hold` says: for
+/// [`ContactHold::Resting`], the planes of [`backup_planes`] with the axis
+/// across gravity on the pendulum spring `N / c` (the bearing's radial
+/// clearance `c`) in series with the support, and the support's damping
+/// seen through that spring, `c_s (k_g / (k_g + k_s))^2`.
+pub fn backup_planes_held(
+    rig: &Rig,
+    load_n: Option<f64>,
+    hold: ContactHold,
+) -> Result<Vec<BackupPlane>, BackupSupportError> {
+    let across = match hold {
+        ContactHold::AllRound => None,
+        ContactHold::Resting => {
+            let g = rig.gravity_m_s2;
+            match (g[0] != 0.0, g[1] != 0.0) {
+                (false, true) => Some(0),
+                (true, false) => Some(1),
+                _ => return Err(BackupSupportError::NoRestingAxis(g)),
+            }
+        }
+    };
     let bbs = &rig.backup_bearings;
     if bbs.is_empty() {
         return Err(BackupSupportError::NoBackupBearings);
@@ -94,18 +151,29 @@ pub fn backup_planes(
         .zip(loads)
         .map(|(b, load_n)| {
             let k_c = b.contact.law().tangent_stiffness_at_load(load_n);
+            let k_g = load_n / b.radial_clearance_m;
             let k_s = b.support_stiffness();
             let c_s = b.support_damping();
-            let series = |k_s: f64| k_c * k_s / (k_c + k_s);
-            let through = |k_s: f64, c_s: f64| c_s * (k_c / (k_c + k_s)).powi(2);
+            // The contact's own spring on each axis: the pendulum across
+            // gravity when resting.
+            let spring = |axis: usize| if across == Some(axis) { k_g } else { k_c };
+            let series = |axis: usize| {
+                let k = spring(axis);
+                k * k_s[axis] / (k + k_s[axis])
+            };
+            let through = |axis: usize| {
+                let k = spring(axis);
+                c_s[axis] * (k / (k + k_s[axis])).powi(2)
+            };
             BackupPlane {
                 name: b.name.clone(),
                 z_m: b.z_m,
                 load_n,
                 contact_stiffness_n_m: k_c,
                 support_stiffness_n_m: k_s,
-                stiffness_n_m: [series(k_s[0]), series(k_s[1])],
-                damping_n_s_m: [through(k_s[0], c_s[0]), through(k_s[1], c_s[1])],
+                stiffness_n_m: [series(0), series(1)],
+                damping_n_s_m: [through(0), through(1)],
+                hold,
             }
         })
         .collect())

@@ -106,7 +106,9 @@ mod unbalance;
 pub use amb::{AmbAxis, BiasLinearisedGains, MIN_GAP_FRACTION, MU0_H_M};
 pub use angle_switch::{wrap_pi, AngleSwitch, CentreOfMassOrbit, Reach, SEARCH_REVOLUTIONS};
 pub use assembly::{dof_index, Dof, LinearSystem, ModelError, RotorModel, DOF_PER_NODE};
-pub use backup_support::{backup_planes, BackupPlane, BackupSupportError};
+pub use backup_support::{
+    backup_planes, backup_planes_held, BackupPlane, BackupSupportError, ContactHold,
+};
 pub use beam::{BeamSection, ElementMatrix, TimoshenkoElement};
 pub use bearing::{BackupContact, ContactForces, ContactKinematics, InnerRace, Palmgren, RaceDrag};
 pub use brake::Brake;

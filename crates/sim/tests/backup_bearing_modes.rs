@@ -3,13 +3,14 @@
 //! rotor's weight in series with the support), with its gyroscopic
 //! conical mode and its forward critical speeds; and a slender uniform
 //! shaft on stiff backup bearings at its ends, a pinned-pinned
-//! Euler-Bernoulli beam.
+//! Euler-Bernoulli beam; and a rigid rotor resting at the bottom of its
+//! clearances, a pendulum across gravity.
 
 mod common;
 
 use common::*;
 use std::f64::consts::PI;
-use touchdown_sim::{backup_planes, BackupSupportError};
+use touchdown_sim::{backup_planes, backup_planes_held, BackupSupportError, ContactHold};
 use touchdown_sim::{ClosedLoop, DampedOptions, RigSummary, RotorModel};
 
 fn options() -> DampedOptions {
@@ -207,4 +208,67 @@ fn a_load_is_needed_where_the_weight_gives_none() {
     // The stiffer contact at a whirl's load: N^(1/3).
     let at = |n: f64| backup_planes(&rig, Some(n)).unwrap()[0].contact_stiffness_n_m;
     assert!((at(800.0) / at(100.0) - 2.0).abs() < 1e-9);
+}
+
+#[test]
+fn a_rigid_rotor_resting_in_its_clearances_swings_as_a_pendulum_across_gravity() {
+    for support in [1.0e7, 1.0e12] {
+        let rig = rigid_default(support);
+        let s = RigSummary::of(&rig).unwrap();
+        let (m, id) = (s.total_mass_kg, s.diametral_inertia_cg_kg_m2);
+        let c = rig.backup_bearings[0].radial_clearance_m;
+        let held = backup_planes(&rig, None).unwrap();
+        let planes = backup_planes_held(&rig, None, ContactHold::Resting).unwrap();
+        // Along gravity (y) the contact as held all round; across it (x)
+        // the pendulum spring N / c in series with the support.
+        let load = 0.5 * m * 9.81;
+        let k_g = load / c;
+        let k_x = 1.0 / (1.0 / k_g + 1.0 / support);
+        for (p, h) in planes.iter().zip(&held) {
+            assert_eq!(p.hold, ContactHold::Resting);
+            assert_eq!(p.stiffness_n_m[1], h.stiffness_n_m[1]);
+            assert!((p.stiffness_n_m[0] / k_x - 1.0).abs() < 1e-12, "{p:?}");
+        }
+        let model = RotorModel::from_rig(&rig).unwrap();
+        let cl = ClosedLoop::on_backup_bearings(&rig, &model, &planes).unwrap();
+        let k_y = planes[0].stiffness_n_m[1];
+        let a = 0.32;
+        // Standing: sideways translation sqrt(2 k_x / m) and tilt
+        // sqrt(2 k_x a^2 / Id), the bounce and tilt along gravity on k_y.
+        let want = [
+            (2.0 * k_x / m).sqrt(),
+            (2.0 * k_x * a * a / id).sqrt(),
+            (2.0 * k_y / m).sqrt(),
+            (2.0 * k_y * a * a / id).sqrt(),
+        ];
+        let modes = cl.modes(0.0, &options()).unwrap();
+        let w: Vec<f64> = modes
+            .modes
+            .iter()
+            .map(|md| 2.0 * PI * md.frequency_hz)
+            .collect();
+        let mut lowest = w[..4].to_vec();
+        lowest.sort_by(f64::total_cmp);
+        let mut sorted = want.to_vec();
+        sorted.sort_by(f64::total_cmp);
+        for (got, want) in lowest.iter().zip(&sorted) {
+            assert!(
+                (got / want - 1.0).abs() < 1e-3,
+                "support {support}: {w:?} vs {sorted:?}"
+            );
+        }
+        if support > 1e11 {
+            // On a rigid support the sideways swing is the pendulum of
+            // length c: sqrt(g / c), 31.5 Hz at 0.25 mm.
+            let pendulum = (9.81 / c).sqrt();
+            assert!(
+                (lowest[0] / pendulum - 1.0).abs() < 1e-3,
+                "{lowest:?} vs {pendulum}"
+            );
+        }
+    }
+    // Resting needs gravity along an axis.
+    let rig = default_rig_with(&[("gravity_m_s2", "[6.0, -6.0, 0.0]")]);
+    let e = backup_planes_held(&rig, None, ContactHold::Resting).unwrap_err();
+    assert!(matches!(e, BackupSupportError::NoRestingAxis(_)), "{e}");
 }
