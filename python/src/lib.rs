@@ -433,6 +433,7 @@ fn simulate<'py>(
         seed,
         window: touchdown_sim::DEFAULT_WINDOW,
         rtol,
+        displacement_atol_m: None,
         delevitation_jitter_s,
         start,
         angle_deg,

@@ -234,6 +234,14 @@ pub struct BenchArgs {
     /// `rosenbrock`.
     #[arg(long, default_value = "auto", value_parser = ["auto", "dopri5", "rosenbrock"])]
     pub method: String,
+    /// Relative tolerance of the drop's integration, from delevitation on,
+    /// as `simulate --rtol` (default: the simulator's drop tolerance, 3e-4).
+    #[arg(long)]
+    pub rtol: Option<f64>,
+    /// Absolute tolerance of a displacement in the drop's integration, m,
+    /// as `simulate --displacement-atol-m` (default 3e-8 m).
+    #[arg(long, value_name = "M")]
+    pub displacement_atol_m: Option<f64>,
     /// Print one JSON object.
     #[arg(long)]
     pub json: bool,
@@ -1201,12 +1209,24 @@ fn bench(args: &BenchArgs) -> Result<(), Failure> {
         "rosenbrock" => Method::RosenbrockW,
         _ => Method::Auto,
     };
-    let scenario = Scenario {
+    let mut scenario = Scenario {
         amb_off_s: args.drop_at_s,
         drive_off_s: args.drop_at_s,
         method,
         ..Scenario::levitated(args.speed_rpm, args.duration_s)
     };
+    if let Some(r) = args.rtol {
+        if !(r > 0.0 && r < 1.0) {
+            return Err(bad(format!("--rtol: must be in (0, 1), got {r}")));
+        }
+        scenario.drop_tolerances.rtol = r;
+    }
+    if let Some(a) = args.displacement_atol_m {
+        if !(a > 0.0 && a.is_finite()) {
+            return Err(bad(format!("--displacement-atol-m: must be > 0, got {a}")));
+        }
+        scenario.drop_tolerances.displacement_atol_m = a;
+    }
     let mut walls = Vec::with_capacity(args.repeat);
     let mut samples = 0u64;
     let mut stats = None;
@@ -1240,6 +1260,8 @@ fn bench(args: &BenchArgs) -> Result<(), Failure> {
                 "duration_s": args.duration_s,
                 "delevitation_s": args.drop_at_s,
                 "method": args.method,
+                "drop_rtol": scenario.drop_tolerances.rtol,
+                "drop_displacement_atol_m": scenario.drop_tolerances.displacement_atol_m,
                 "samples": samples,
                 "modes": layout.modes,
                 "states": layout.dim(),
@@ -1256,7 +1278,17 @@ fn bench(args: &BenchArgs) -> Result<(), Failure> {
         )?;
     } else {
         let what = match args.drop_at_s {
-            Some(t) => format!("drop (AMBs and drive off at {t} s, method {})", args.method),
+            Some(t) => format!(
+                "drop (AMBs and drive off at {t} s, method {}{})",
+                args.method,
+                match (args.rtol, args.displacement_atol_m) {
+                    (None, None) => String::new(),
+                    _ => format!(
+                        ", drop rtol {:e}, displacement atol {:e} m",
+                        scenario.drop_tolerances.rtol, scenario.drop_tolerances.displacement_atol_m
+                    ),
+                }
+            ),
             None => format!("levitated (method {})", args.method),
         };
         outln!(

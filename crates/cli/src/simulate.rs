@@ -101,6 +101,11 @@ pub struct ScenarioOptions {
     /// (default: the simulator's drop tolerance, 3e-4).
     #[arg(long)]
     pub rtol: Option<f64>,
+    /// Absolute tolerance of a displacement in the drop's integration, m
+    /// (default: the simulator's drop tolerance, 3e-8 m; the other states'
+    /// follow from it).
+    #[arg(long, value_name = "M")]
+    pub displacement_atol_m: Option<f64>,
 }
 
 /// `--start`.
@@ -128,6 +133,7 @@ impl DropOptions {
             seed: o.seed,
             window: DEFAULT_WINDOW,
             rtol: o.rtol,
+            displacement_atol_m: o.displacement_atol_m,
             delevitation_jitter_s: o.delevitation_jitter_s,
             start: match self.start {
                 StartArg::Equilibrium => DropStart::Equilibrium,

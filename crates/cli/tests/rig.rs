@@ -342,6 +342,53 @@ fn bench_runs_a_short_drop_and_refuses_a_drop_after_the_end() {
     ]);
     assert_eq!(o.status.code(), Some(2));
     assert!(stderr(&o).contains("--delevitation-s"));
+    // The drop's tolerance: the simulator's by default, or --rtol; a looser
+    // one takes no more steps on the same drop.
+    let steps = |rtol: Option<&str>| {
+        let mut args = vec![
+            "rig",
+            "bench",
+            rig,
+            "--speed-rpm",
+            "5000",
+            "--duration-s",
+            "0.06",
+            "--delevitation-s",
+            "0.02",
+            "--repeat",
+            "1",
+            "--json",
+        ];
+        if let Some(r) = rtol {
+            args.extend(["--rtol", r]);
+        }
+        let o = touchdown(&args);
+        assert!(o.status.success(), "{}", stderr(&o));
+        let v: Value = serde_json::from_slice(&o.stdout).unwrap();
+        (
+            v["drop_rtol"].as_f64().unwrap(),
+            v["steps_accepted"].as_u64().unwrap(),
+        )
+    };
+    let (default_rtol, default_steps) = steps(None);
+    assert_eq!(default_rtol, 3e-4);
+    let (loose_rtol, loose_steps) = steps(Some("3e-3"));
+    assert_eq!(loose_rtol, 3e-3);
+    assert!(
+        loose_steps <= default_steps,
+        "{loose_steps} vs {default_steps}"
+    );
+    let o = touchdown(&[
+        "rig",
+        "bench",
+        rig,
+        "--delevitation-s",
+        "0.5",
+        "--rtol",
+        "0",
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("--rtol"), "{}", stderr(&o));
 }
 
 /// `--set` on the rig subcommands gives what the edited file gives: the

@@ -60,6 +60,14 @@ pub struct DropSpec {
     /// a convergence check halves it.
     #[serde(default)]
     pub rtol: Option<f64>,
+    /// Absolute tolerance of a displacement in the drop's integration, m,
+    /// from the switch-off on (default: the simulator's,
+    /// [`crate::machine::SimTolerances::DROP`], 3e-8 m); the other states'
+    /// absolute tolerances follow from it. With `rtol`, the drop's stated
+    /// accuracy: a looser one takes fewer steps (docs/simulate.md measures
+    /// what it costs in the figures).
+    #[serde(default)]
+    pub displacement_atol_m: Option<f64>,
     /// Standard deviation of a seeded random shift of the delevitation
     /// instant, s (default 0: none). A real switch-off is never timed to
     /// the microsecond against the rotor's angle and orbit, and a drop that
@@ -144,6 +152,7 @@ impl DropSpec {
             seed: 0,
             window: DEFAULT_WINDOW,
             rtol: None,
+            displacement_atol_m: None,
             delevitation_jitter_s: 0.0,
             start: DropStart::Equilibrium,
             angle_deg: None,
@@ -219,6 +228,11 @@ impl DropSpec {
         if let Some(r) = self.rtol {
             if !(r > 0.0 && r < 1.0) {
                 return Err(format!("rtol must be in (0, 1), got {r}"));
+            }
+        }
+        if let Some(a) = self.displacement_atol_m {
+            if !(a > 0.0 && a.is_finite()) {
+                return Err(format!("displacement_atol_m must be > 0 m, got {a}"));
             }
         }
         if let Some(a) = self.angle_deg {
@@ -331,6 +345,9 @@ impl DropSpec {
             // The drop's integration (from the switch-off on); the levitated
             // second keeps its own tolerances.
             s.drop_tolerances.rtol = r;
+        }
+        if let Some(a) = self.displacement_atol_m {
+            s.drop_tolerances.displacement_atol_m = a;
         }
         s.start = match self.start {
             DropStart::Equilibrium => crate::machine::Start::Equilibrium,
@@ -824,6 +841,22 @@ mod tests {
         let missing: toml::Table = toml::from_str("duration_s = 1.0").unwrap();
         let e = DropSpec::from_table(&missing).unwrap_err();
         assert!(e.contains("speed_rpm"), "{e}");
+        // The drop's stated accuracy, from the table into the scenario.
+        let t: toml::Table =
+            toml::from_str("speed_rpm = 3000.0\nrtol = 2.4e-3\ndisplacement_atol_m = 2.4e-7")
+                .unwrap();
+        let s = DropSpec::from_table(&t).unwrap();
+        let tol = s.scenario().unwrap().drop_tolerances;
+        assert_eq!((tol.rtol, tol.displacement_atol_m), (2.4e-3, 2.4e-7));
+        let tol = DropSpec::at_speed(3000.0)
+            .scenario()
+            .unwrap()
+            .drop_tolerances;
+        assert_eq!(tol, crate::machine::SimTolerances::DROP);
+        let bad: toml::Table =
+            toml::from_str("speed_rpm = 3000.0\ndisplacement_atol_m = 0.0").unwrap();
+        let e = DropSpec::from_table(&bad).unwrap_err();
+        assert!(e.contains("displacement_atol_m"), "{e}");
     }
 
     #[test]
