@@ -2,7 +2,7 @@
 
 use crate::error::{ConfigError, SampleError};
 use crate::fixed::FixedRadii;
-use crate::segment::{SegmentTracker, Step};
+use crate::segment::{SegmentTracker, Step, BLOCK};
 use crate::window::{SlidingWindow, TumblingWindows};
 use crate::{check_clearance, check_sampling_rate, vval_from_dval};
 
@@ -118,6 +118,51 @@ impl EventSeverity {
             window_full: self.sliding.is_full(),
             step,
         })
+    }
+
+    /// Adds the samples `(xs[j], ys[j])` metres with the sequence numbers
+    /// `seq + j` (the shorter slice's length), as [`EventSeverity::push`]
+    /// of each in turn does, to the same figures bit for bit: a block of
+    /// samples at a time, each step (the segment lengths, their fixed
+    /// point, the tumbling sums, the sliding sums and their maximum) over
+    /// the whole block before the next. At a refused sample the ones
+    /// before it are added and its error is returned.
+    pub fn push_run(&mut self, seq: u64, xs: &[f64], ys: &[f64]) -> Result<(), SampleError> {
+        let n = xs.len().min(ys.len());
+        let mut j = 0;
+        // One at a time the first sample (it may start the event or end a
+        // gap) and, after a start, the sample that first sets the sliding
+        // maximum.
+        while j < n && (j == 0 || self.sliding_max_slot.is_none()) {
+            self.push(seq + j as u64, xs[j], ys[j])?;
+            j += 1;
+        }
+        let mut lengths = [FixedRadii::ZERO; BLOCK];
+        while j < n {
+            let end = (j + BLOCK).min(n);
+            let m = end - j;
+            if self
+                .tracker
+                .push_block(&xs[j..end], &ys[j..end], &mut lengths)
+            {
+                let lengths = &lengths[..m];
+                let sum = self.tumbling.push_block(lengths);
+                self.total = self.total.saturating_add(sum);
+                if let Some((k, max)) = self.sliding.push_block_max(lengths, self.sliding_max) {
+                    self.sliding_max = max;
+                    self.sliding_max_slot = Some(self.slots + k as u64);
+                }
+                self.slots += m as u64;
+            } else {
+                // A refused sample in the block (or a length out of the
+                // block's range): one at a time, which says which.
+                for k in j..end {
+                    self.push(seq + k as u64, xs[k], ys[k])?;
+                }
+            }
+            j = end;
+        }
+        Ok(())
     }
 
     /// Segment slots so far.

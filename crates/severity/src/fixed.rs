@@ -14,6 +14,10 @@ const INV_SCALE: f64 = 1.0 / SCALE;
 const INV_SCALE_63: f64 = 2.0 / SCALE;
 /// 2^63 radii: the largest length held (saturating above).
 const SATURATE: f64 = 9_223_372_036_854_775_808.0;
+/// 2^32.
+const HALF_SCALE: f64 = 4_294_967_296.0;
+/// 2^31 radii: the largest length [`FixedRadii::from_f64_below_2_31`] takes.
+pub(crate) const BELOW_2_31: f64 = 2_147_483_648.0;
 
 /// A non-negative length in clearance radii as an exact fixed-point number:
 /// units of 2^-64 radius in a `u128` (integer radii in the high word,
@@ -55,6 +59,27 @@ impl FixedRadii {
         } else {
             0 // below 2^-64 radius (subnormals included)
         })
+    }
+
+    /// [`FixedRadii::from_f64`] of a length `radii` in `[0, 2^31)` radii
+    /// (any segment between two positions in range is, at most
+    /// `2 sqrt(2)` [`MAX_POSITION_RADII`]), without a branch: with
+    /// `a = radii * 2^32` (exact, a power of two), `floor(radii * 2^64) =
+    /// floor(a) * 2^32 + floor((a - floor(a)) * 2^32)`, where `a - floor(a)`
+    /// and its product with `2^32` are exact too, and both floors are
+    /// truncations of numbers below 2^63 (one instruction each).
+    ///
+    /// # Safety
+    ///
+    /// `radii` must be in `[0, 2^31)` (not NaN).
+    #[inline(always)]
+    pub(crate) unsafe fn from_f64_below_2_31(radii: f64) -> Self {
+        let a = radii * HALF_SCALE;
+        // SAFETY: 0 <= a < 2^63, so its truncation is an i64, and so is
+        // that of (a - floor(a)) * 2^32 < 2^32.
+        let hi: i64 = unsafe { a.to_int_unchecked() };
+        let lo: i64 = unsafe { ((a - hi as f64) * HALF_SCALE).to_int_unchecked() };
+        FixedRadii(((hi as u64 as u128) << 32) | lo as u64 as u128)
     }
 
     /// This value as an `f64`, within one ulp (high and low words converted
@@ -147,6 +172,45 @@ mod tests {
                 );
             }
             v *= 1.37;
+        }
+    }
+
+    #[test]
+    fn the_branch_free_conversion_is_the_reference() {
+        let mut v = 1e-300;
+        while v < BELOW_2_31 {
+            for k in [1.0, 1.000_000_1, 1.5, 1.999_999_9] {
+                let x = v * k;
+                if x < BELOW_2_31 {
+                    // SAFETY: in range.
+                    assert_eq!(
+                        unsafe { FixedRadii::from_f64_below_2_31(x) },
+                        FixedRadii::from_f64(x),
+                        "{x}"
+                    );
+                }
+            }
+            v *= 1.37;
+        }
+        let edges = [
+            0.0,
+            f64::MIN_POSITIVE,
+            f64::from_bits(1),
+            1.0 / SCALE,
+            0.5 / SCALE,
+            1.0 - f64::EPSILON / 2.0,
+            1.0,
+            0.5,
+            BELOW_2_31 - 1.0,
+            BELOW_2_31 * (1.0 - f64::EPSILON / 2.0),
+        ];
+        for x in edges {
+            // SAFETY: in range.
+            assert_eq!(
+                unsafe { FixedRadii::from_f64_below_2_31(x) },
+                FixedRadii::from_f64(x),
+                "{x}"
+            );
         }
     }
 

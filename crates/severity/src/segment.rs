@@ -1,7 +1,12 @@
 //! From position samples to segment lengths in sample slots.
 
 use crate::error::{Axis, SampleError};
-use crate::fixed::{FixedRadii, MAX_POSITION_RADII};
+use crate::fixed::{FixedRadii, BELOW_2_31, MAX_POSITION_RADII};
+
+/// Samples per block of the block paths ([`crate::EventSeverity::push_run`],
+/// [`crate::RegimeClassifier::push_run`]): each step (lengths, their fixed
+/// point, the sums) runs over a block before the next starts.
+pub(crate) const BLOCK: usize = 1024;
 
 /// What one accepted sample contributes to the windows.
 ///
@@ -159,6 +164,61 @@ impl SegmentTracker {
         self.last_seq = seq;
         self.last_xy = [x, y];
         Ok(step)
+    }
+
+    /// The segments of the samples `(xs[j], ys[j])` (at most [`BLOCK`]),
+    /// the ones with the sequence numbers after the last accepted sample,
+    /// into `lengths[j]`: the lengths of the [`Step::Segment`]s (no missing
+    /// slot) that [`SegmentTracker::push`] of each in turn gives, by the
+    /// same operations. `false`, and nothing changed, unless every one of
+    /// them is such a step: a sample has been accepted before, every
+    /// position is in range and every length is below 2^31 radii (so the
+    /// fixed point is [`FixedRadii::from_f64_below_2_31`]).
+    pub(crate) fn push_block(
+        &mut self,
+        xs: &[f64],
+        ys: &[f64],
+        lengths: &mut [FixedRadii],
+    ) -> bool {
+        let m = xs.len();
+        if m == 0 || m > BLOCK || ys.len() != m || lengths.len() < m || !self.started {
+            return false;
+        }
+        let (max, inv) = (self.max_abs_m, self.inv_clearance);
+        // The positions' range and the lengths in one pass.
+        let in_range = |x: f64, y: f64| (x.abs() <= max) & (y.abs() <= max);
+        let length = |px: f64, py: f64, x: f64, y: f64| {
+            let dx = x - px;
+            let dy = y - py;
+            (dx * dx + dy * dy).sqrt() * inv
+        };
+        let mut s = [0.0f64; BLOCK];
+        let s = &mut s[..m];
+        let [lx, ly] = self.last_xy;
+        s[0] = length(lx, ly, xs[0], ys[0]);
+        let mut ok = in_range(xs[0], ys[0]);
+        for ((o, (&x, &y)), (&px, &py)) in s[1..]
+            .iter_mut()
+            .zip(xs[1..].iter().zip(&ys[1..]))
+            .zip(xs.iter().zip(ys))
+        {
+            ok &= in_range(x, y);
+            *o = length(px, py, x, y);
+        }
+        if !ok {
+            return false;
+        }
+        if !s.iter().fold(true, |ok, &v| ok & (v < BELOW_2_31)) {
+            return false;
+        }
+        for (l, &v) in lengths.iter_mut().zip(s.iter()) {
+            // SAFETY: every length is below 2^31 (checked above) and >= 0
+            // (a root times 1/r > 0).
+            *l = unsafe { FixedRadii::from_f64_below_2_31(v) };
+        }
+        self.last_seq += m as u64;
+        self.last_xy = [xs[m - 1], ys[m - 1]];
+        true
     }
 }
 

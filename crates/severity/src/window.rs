@@ -78,6 +78,43 @@ impl SlidingWindow {
         self.sum
     }
 
+    /// Puts `lengths` in the next slots, as [`SlidingWindow::push`] of each
+    /// in turn; of the sums after each, the largest above `above` and the
+    /// index of the first push that gave it (`None`: none above `above`).
+    pub fn push_block_max(
+        &mut self,
+        lengths: &[FixedRadii],
+        above: FixedRadii,
+    ) -> Option<(usize, FixedRadii)> {
+        let mut best: Option<(usize, FixedRadii)> = None;
+        let mut max = above;
+        let mut sum = self.sum;
+        let mut done = 0;
+        while done < lengths.len() {
+            // The ring from `head` to its end, or the rest of `lengths`.
+            let take = (self.ring.len() - self.head).min(lengths.len() - done);
+            let ring = &mut self.ring[self.head..self.head + take];
+            for (k, (slot, &length)) in ring.iter_mut().zip(&lengths[done..done + take]).enumerate()
+            {
+                let old = *slot;
+                *slot = length;
+                sum = sum - old + length;
+                if sum > max {
+                    max = sum;
+                    best = Some((done + k, sum));
+                }
+            }
+            done += take;
+            self.head += take;
+            if self.head == self.ring.len() {
+                self.head = 0;
+                self.full = true;
+            }
+        }
+        self.sum = sum;
+        best
+    }
+
     /// Advances by `k` empty slots. O(min(k, n)).
     pub fn push_empty(&mut self, k: u64) {
         if k >= self.len() {
@@ -171,6 +208,27 @@ impl TumblingWindows {
         if self.filled == self.n {
             self.close();
         }
+    }
+
+    /// Puts `lengths` in the next slots, as [`TumblingWindows::push`] of
+    /// each in turn (the sums are exact, so adding them a window's part at
+    /// a time gives the same bits); returns their sum.
+    pub fn push_block(&mut self, lengths: &[FixedRadii]) -> FixedRadii {
+        let mut total = FixedRadii::ZERO;
+        let mut rest = lengths;
+        while !rest.is_empty() {
+            let room = (self.n - self.filled).min(rest.len() as u64) as usize;
+            let (part, after) = rest.split_at(room);
+            let sum = part.iter().fold(FixedRadii::ZERO, |a, &l| a + l);
+            self.current += sum;
+            total += sum;
+            self.filled += room as u64;
+            if self.filled == self.n {
+                self.close();
+            }
+            rest = after;
+        }
+        total
     }
 
     /// Advances by `k` empty slots (O(1) per window completed).

@@ -2,8 +2,19 @@
 //! from the [`run`](super::run) tracker, joined into the regimes when the
 //! event is finished.
 
-use super::run::{RunTracker, SpinAngle, WhirlRun};
+use super::run::{turn, turn_by_series, RunTracker, SpinAngle, WhirlRun};
 use super::{Regime, RegimeParams, RegimeSummary, RegimeTimes, WhirlRunRecord};
+use crate::segment::BLOCK;
+
+/// The block path's work space ([`RegimeClassifier::push_run`]): per
+/// sample of a block, the eccentricity squared, the turn from the sample
+/// before (NaN: to be found by `turn`), the spin angle's step (NaN:
+/// unknown).
+struct Scratch {
+    e2: [f64; BLOCK],
+    turns: [f64; BLOCK],
+    spin_step: [f64; BLOCK],
+}
 
 /// Streaming regime classification of one bearing, O(1) work per sample,
 /// memory O(1) plus one entry per change of regime (of the windows' contact
@@ -111,6 +122,206 @@ impl RegimeClassifier {
         }
     }
 
+    /// The samples `(xs[j], ys[j])` metres (the shortest slice's length),
+    /// as [`RegimeClassifier::push`] of each in turn gives them, to the same
+    /// regimes bit for bit; with `spin_rad_s`, as
+    /// [`RegimeClassifier::set_spin`]`(Some(spin_rad_s[j]))` before each
+    /// (a non-finite spin is unknown), else at the spin set before. A block
+    /// of samples at a time: their eccentricities, the turns between them
+    /// (the series of [`RegimeClassifier::push`], `atan2` only where it
+    /// takes it) and the spin steps for the whole block, then the contact
+    /// and the runs sample by sample.
+    pub fn push_run(&mut self, xs: &[f64], ys: &[f64], spin_rad_s: Option<&[f64]>) {
+        let mut n = xs.len().min(ys.len());
+        if let Some(w) = spin_rad_s {
+            n = n.min(w.len());
+        }
+        let mut scratch = Scratch {
+            e2: [0.0; BLOCK],
+            turns: [0.0; BLOCK],
+            spin_step: [0.0; BLOCK],
+        };
+        let mut j = 0;
+        while j < n {
+            let end = (j + BLOCK).min(n);
+            let (bx, by) = (&xs[j..end], &ys[j..end]);
+            let bw = spin_rad_s.map(|w| &w[j..end]);
+            let finite = bx
+                .iter()
+                .zip(by)
+                .fold(true, |ok, (x, y)| ok & x.is_finite() & y.is_finite());
+            if finite {
+                // The sample before the block, when it is one of this run.
+                let before = (j > 0).then(|| (xs[j - 1], ys[j - 1]));
+                self.push_block(bx, by, bw, before, &mut scratch);
+            } else {
+                for k in j..end {
+                    if let Some(w) = spin_rad_s {
+                        self.set_spin(Some(w[k]));
+                    }
+                    self.push(xs[k], ys[k]);
+                }
+            }
+            j = end;
+        }
+    }
+
+    /// [`RegimeClassifier::push_run`] of a block of finite samples (at most
+    /// [`BLOCK`]); `before`: the sample pushed just before `xs[0]`, when
+    /// it is known here.
+    fn push_block(
+        &mut self,
+        xs: &[f64],
+        ys: &[f64],
+        spin_rad_s: Option<&[f64]>,
+        before: Option<(f64, f64)>,
+        scratch: &mut Scratch,
+    ) {
+        let m = xs.len();
+        let inv = self.inv_clearance;
+        let fs = self.fs_hz;
+        // The eccentricities squared and the turns from the sample before
+        // (NaN: ask `turn`, where it takes `atan2` or the sample before
+        // is not known here), as `push` and `RunTracker::contact` compute
+        // them.
+        let Scratch {
+            e2,
+            turns,
+            spin_step,
+        } = scratch;
+        for ((e, &x), &y) in e2.iter_mut().zip(xs).zip(ys) {
+            *e = (x * x + y * y) * inv * inv;
+        }
+        turns[0] = before.map_or(f64::NAN, |(px, py)| turn_by_series(px, py, xs[0], ys[0]));
+        for ((t, (&x, &y)), (&px, &py)) in turns[1..m]
+            .iter_mut()
+            .zip(xs[1..].iter().zip(&ys[1..]))
+            .zip(xs.iter().zip(ys))
+        {
+            *t = turn_by_series(px, py, x, y);
+        }
+        // The spin angle's steps, NaN where the spin is unknown.
+        match spin_rad_s {
+            Some(w) => {
+                for (d, &w) in spin_step.iter_mut().zip(w) {
+                    *d = if w.is_finite() {
+                        w.abs() / fs
+                    } else {
+                        f64::NAN
+                    };
+                }
+                self.set_spin(w.last().copied());
+            }
+            None => {
+                let d = self.spin_rad_s.map_or(f64::NAN, |w| w.abs() / fs);
+                spin_step[..m].fill(d);
+            }
+        }
+        let ec = self.params.contact_eccentricity;
+        let lift = (ec - 0.1).max(0.0);
+        let (contact2, lift2) = (ec * ec, lift * lift);
+        let window = self.params.window;
+        let mut runs = self.runs.clone();
+        let mut spin = self.spin;
+        let (mut slot, mut samples, mut contact, mut liftoffs, mut landings, mut held) = (
+            self.slot,
+            self.samples,
+            self.contact,
+            self.liftoffs,
+            self.landings,
+            self.held,
+        );
+        let mut in_contact = self.in_contact;
+        let mut k = 0;
+        while k < m {
+            if in_contact {
+                // A run travelling on: the samples up to the next event
+                // (or the end of the window) at once.
+                let end = ((window - samples) as usize).min(m - k) + k;
+                let taken = runs.go_on(
+                    &e2[k..end],
+                    &turns[k..end],
+                    &spin_step[k..end],
+                    &xs[k..end],
+                    &ys[k..end],
+                    contact2,
+                    lift2,
+                    slot,
+                    &mut spin,
+                    &mut contact,
+                );
+                if taken > 0 {
+                    let t = taken as u64;
+                    held += t;
+                    slot += t;
+                    samples += t;
+                    k += taken;
+                    if samples == window {
+                        let r = Self::regime_of(samples, contact, liftoffs, landings, held);
+                        self.window_closed(r);
+                        (samples, contact, liftoffs, landings, held) = (0, 0, 0, 0, 0);
+                    }
+                    continue;
+                }
+            }
+            let d = spin_step[k];
+            if d.is_nan() {
+                spin.unknown += 1;
+            } else {
+                spin.rad += d;
+            }
+            // `push`'s contact, lift-off and landing, without a branch (a
+            // rotor at the contact radius crosses it on every other sample).
+            let e2 = e2[k];
+            let touching = e2 >= contact2;
+            let landing = touching & !in_contact;
+            let liftoff = !touching & in_contact & (e2 < lift2);
+            contact += touching as u64;
+            landings += landing as u64;
+            liftoffs += liftoff as u64;
+            in_contact = (in_contact | touching) & !liftoff;
+            if liftoff {
+                runs.end(&mut self.whirls);
+            }
+            if in_contact {
+                held += 1;
+                let (x, y, t) = (xs[k], ys[k], turns[k]);
+                runs.contact_turning(
+                    slot,
+                    x,
+                    y,
+                    |px, py| {
+                        debug_assert!(t.is_nan() || t.to_bits() == turn(px, py, x, y).to_bits());
+                        if t.is_nan() {
+                            turn(px, py, x, y)
+                        } else {
+                            t
+                        }
+                    },
+                    spin,
+                    &mut self.whirls,
+                );
+            }
+            slot += 1;
+            samples += 1;
+            if samples == window {
+                let r = Self::regime_of(samples, contact, liftoffs, landings, held);
+                self.window_closed(r);
+                (samples, contact, liftoffs, landings, held) = (0, 0, 0, 0, 0);
+            }
+            k += 1;
+        }
+        self.runs = runs;
+        self.spin = spin;
+        self.slot = slot;
+        self.samples = samples;
+        self.contact = contact;
+        self.liftoffs = liftoffs;
+        self.landings = landings;
+        self.held = held;
+        self.in_contact = in_contact;
+    }
+
     /// A missing sample: time goes on.
     pub fn gap(&mut self) {
         self.gaps(1);
@@ -147,22 +358,31 @@ impl RegimeClassifier {
     /// lift-off and a landing) and contact under 90 % of it, else rocking
     /// when in contact at least half of it, else free.
     fn contact_regime(&self) -> Regime {
-        if self.contact == 0 {
+        Self::regime_of(
+            self.samples,
+            self.contact,
+            self.liftoffs,
+            self.landings,
+            self.held,
+        )
+    }
+
+    /// The contact regime of a window of `samples` slots with these counts.
+    #[inline]
+    fn regime_of(samples: u64, contact: u64, liftoffs: u64, landings: u64, held: u64) -> Regime {
+        if contact == 0 {
             Regime::Free
-        } else if self.liftoffs > 0
-            && self.landings > 0
-            && (self.contact as f64) < 0.9 * self.samples as f64
-        {
+        } else if liftoffs > 0 && landings > 0 && (contact as f64) < 0.9 * samples as f64 {
             Regime::Bouncing
-        } else if 2 * self.held >= self.samples {
+        } else if 2 * held >= samples {
             Regime::Rocking
         } else {
             Regime::Free
         }
     }
 
-    fn close_window(&mut self) {
-        let r = self.contact_regime();
+    /// Records the contact regime `r` of the window just closed.
+    fn window_closed(&mut self, r: Regime) {
         if self
             .contact_changes
             .last()
@@ -171,6 +391,11 @@ impl RegimeClassifier {
             self.contact_changes.push((self.windows, r));
         }
         self.windows += 1;
+    }
+
+    fn close_window(&mut self) {
+        let r = self.contact_regime();
+        self.window_closed(r);
         self.samples = 0;
         self.contact = 0;
         self.liftoffs = 0;

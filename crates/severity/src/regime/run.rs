@@ -52,6 +52,29 @@ pub(super) fn turn(px: f64, py: f64, x: f64, y: f64) -> f64 {
     }
 }
 
+/// [`turn`] where it takes the series, else NaN (where it takes `atan2`),
+/// without a branch: the block path computes it for a block of samples at
+/// once and [`turn`] only where this is NaN.
+#[inline(always)]
+pub(super) fn turn_by_series(px: f64, py: f64, x: f64, y: f64) -> f64 {
+    let cross = px * y - py * x;
+    let dot = px * x + py * y;
+    let u = cross / dot;
+    let u2 = u * u;
+    // Constants as products: a literal division stays a division.
+    const C3: f64 = 1.0 / 3.0;
+    const C5: f64 = 1.0 / 5.0;
+    const C7: f64 = 1.0 / 7.0;
+    let t = u * (1.0 - u2 * (C3 - u2 * (C5 - u2 * C7)));
+    // `&`, not `&&`: both tests on every sample, so the compiler selects
+    // instead of branching (and vectorises a block).
+    if (dot > 0.0) & (cross.abs() < 0.3 * dot) {
+        t
+    } else {
+        f64::NAN
+    }
+}
+
 /// A whirl run: samples `start..end` of the event.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub(super) struct WhirlRun {
@@ -184,6 +207,22 @@ impl RunTracker {
     /// up to it; a whirl run that ends here goes to `out`.
     #[inline]
     pub fn contact(&mut self, k: u64, x: f64, y: f64, spin: SpinAngle, out: &mut Vec<WhirlRun>) {
+        self.contact_turning(k, x, y, |px, py| turn(px, py, x, y), spin, out);
+    }
+
+    /// [`RunTracker::contact`] with the turn from the run's previous
+    /// sample `(px, py)` to `(x, y)` given by `turned(px, py)`, which must
+    /// be [`turn`]`(px, py, x, y)` (the block path has it already).
+    #[inline(always)]
+    pub fn contact_turning(
+        &mut self,
+        k: u64,
+        x: f64,
+        y: f64,
+        turned: impl FnOnce(f64, f64) -> f64,
+        spin: SpinAngle,
+        out: &mut Vec<WhirlRun>,
+    ) {
         let Some(run) = &mut self.run else {
             self.run = Some(Run {
                 prev: (x, y),
@@ -193,7 +232,7 @@ impl RunTracker {
             });
             return;
         };
-        run.theta += turn(run.prev.0, run.prev.1, x, y) * self.spin_sign;
+        run.theta += turned(run.prev.0, run.prev.1) * self.spin_sign;
         run.prev = (x, y);
         run.smooth += self.alpha * (run.theta - run.smooth);
         let s = run.smooth;
@@ -267,6 +306,109 @@ impl RunTracker {
         }
     }
 
+    /// The samples of a block in contact while the run goes on in one
+    /// direction and nothing else happens, as [`RunTracker::contact`] (and
+    /// the classifier's contact count) of each in turn: per sample `j`, the
+    /// eccentricity squared `e2[j]`, the turn from the sample before
+    /// `turns[j]`, the spin angle's step `spin_step[j]` (NaN: unknown), the
+    /// position `(xs[j], ys[j])`, at sample `k0 + j` of the event. Stops
+    /// before the first sample that lifts off (below `lift2`), whose turn
+    /// is not given (NaN), or that ends the run or turns it back; returns
+    /// how many it took, and counts those at or above `contact2` in
+    /// `contact`. Nothing is taken unless the run is travelling.
+    #[allow(clippy::too_many_arguments)]
+    #[inline(always)]
+    pub fn go_on(
+        &mut self,
+        e2: &[f64],
+        turns: &[f64],
+        spin_step: &[f64],
+        xs: &[f64],
+        ys: &[f64],
+        contact2: f64,
+        lift2: f64,
+        k0: u64,
+        spin: &mut SpinAngle,
+        contact: &mut u64,
+    ) -> usize {
+        let Some(Run {
+            prev,
+            theta,
+            smooth,
+            phase:
+                Phase::Going {
+                    dir,
+                    start,
+                    far,
+                    step,
+                    whirl,
+                },
+        }) = &mut self.run
+        else {
+            return 0;
+        };
+        let (sign, alpha, reversal, step_rad, whirl_angle, stall) = (
+            self.spin_sign,
+            self.alpha,
+            self.reversal,
+            self.step,
+            self.whirl_angle,
+            self.stall,
+        );
+        let (dir, start) = (*dir, *start);
+        let (mut th, mut sm, mut fa, mut st, mut wh) = (*theta, *smooth, *far, *step, *whirl);
+        let (mut sp, mut n_contact) = (*spin, 0u64);
+        let n = e2
+            .len()
+            .min(turns.len())
+            .min(spin_step.len())
+            .min(xs.len())
+            .min(ys.len());
+        let mut j = 0;
+        while j < n {
+            let (e, t, d) = (e2[j], turns[j], spin_step[j]);
+            let touching = e >= contact2;
+            if (!touching & (e < lift2)) | t.is_nan() {
+                break;
+            }
+            let k = k0 + j as u64;
+            let th1 = th + t * sign;
+            let sm1 = sm + alpha * (th1 - sm);
+            let p = dir * sm1;
+            // `contact`'s tests on the farthest point and the last step
+            // after their update, from the values before it: a point
+            // updated here is `p` at `k`, so neither a reversal (> 0 back
+            // from it) nor a stall.
+            let farther = p > fa.p;
+            let stepped = p > st.p + step_rad;
+            if (!farther & (fa.p - p > reversal)) | (!stepped & (k - st.k > stall)) {
+                break;
+            }
+            // The spin angle's step: `d` or, unknown (NaN), none (adding
+            // 0 to the angle, which is never -0, leaves its bits).
+            let known = !d.is_nan();
+            sp.rad += if known { d } else { 0.0 };
+            sp.unknown += !known as u64;
+            (th, sm) = (th1, sm1);
+            if farther {
+                fa = Point { p, k, spin: sp };
+            }
+            if stepped {
+                st = Point { p, k, spin: sp };
+            }
+            wh |= fa.p - start.p >= whirl_angle;
+            n_contact += touching as u64;
+            j += 1;
+        }
+        if j > 0 {
+            *prev = (xs[j - 1], ys[j - 1]);
+            (*theta, *smooth, *far, *step, *whirl) = (th, sm, fa, st, wh);
+            *spin = sp;
+            *contact += n_contact;
+        }
+        j
+    }
+
     /// The contact ended (lift-off, a break in the samples, the end of the
     /// event): the run ends at its last step of progress.
     pub fn end(&mut self, out: &mut Vec<WhirlRun>) {
@@ -302,6 +444,27 @@ fn going(dir: f64, start: Point, p: f64, k: u64, spin: SpinAngle) -> Phase {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_series_and_its_fallback_are_the_turn() {
+        let mut k = 0u64;
+        for a in 0..720 {
+            let a0 = a as f64 * 0.00873;
+            for d in [
+                -3.0, -0.31, -0.29, -1e-3, 0.0, 1e-9, 0.07, 0.299, 0.3, 0.301, 1.6, 3.1,
+            ] {
+                k += 1;
+                let (r0, r1) = (1e-4 * (1.0 + 0.01 * (k % 13) as f64), 0.97e-4);
+                let (px, py) = (r0 * a0.cos(), r0 * a0.sin());
+                let (x, y) = (r1 * (a0 + d).cos(), r1 * (a0 + d).sin());
+                let series = turn_by_series(px, py, x, y);
+                let atan2 = (px * y - py * x).atan2(px * x + py * y);
+                let t = if series.is_nan() { atan2 } else { series };
+                assert_eq!(t.to_bits(), turn(px, py, x, y).to_bits(), "{a0} {d}");
+            }
+        }
+        assert!(turn_by_series(0.0, 0.0, 1.0, 0.0).is_nan());
+    }
 
     #[test]
     fn turns_match_atan2() {

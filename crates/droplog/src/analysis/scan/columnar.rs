@@ -17,6 +17,10 @@ use crate::memory::MemoryLog;
 use crate::reader::ReadStats;
 use touchdown_severity::{EventSeverity, NoiseEstimator, RegimeClassifier};
 
+/// Rows per block of the event's scan (the engines work through a block in
+/// blocks of their own; the buffers of a block stay in the core's cache).
+const BLOCK: usize = 8192;
+
 // Analyses this thread scored column by column (for the tests, which check
 // that clean logs do not fall back to the rows).
 #[cfg(test)]
@@ -301,33 +305,70 @@ impl Bearing<'_> {
         let Some(first) = rows.first else {
             return Some(());
         };
-        // The event: severity, regimes, implausible positions.
+        // The event: severity, regimes, implausible positions, a block of
+        // rows at a time (no missing slot inside a block but before its
+        // first row).
         let mut gaps = rows.gaps.iter().copied().peekable();
+        let mut xs = [0.0f64; BLOCK];
+        let mut ys = [0.0f64; BLOCK];
+        let mut spin = [0.0f64; BLOCK];
         let mut seq = 0u64;
-        for i in first..=rows.last {
+        let mut i = first;
+        while i <= rows.last {
             let missing = gaps.next_if(|&(r, _)| r == i).map_or(0, |(_, m)| m);
+            let next_gap = gaps.peek().map_or(rows.last + 1, |&(r, _)| r);
+            let end = next_gap.min(i + BLOCK).min(rows.last + 1);
+            let m = end - i;
             seq += missing;
-            let (x, y) = (self.x[i] * sx, self.y[i] * sy);
-            if !(x.abs() <= self.limit_m && y.abs() <= self.limit_m) {
+            let (xs, ys) = (&mut xs[..m], &mut ys[..m]);
+            // Scaled to metres, checked against the range and the
+            // plausible range, in one pass.
+            let (limit, inv_c2) = (self.limit_m, self.inv_c2);
+            let e2 = |x: f64, y: f64| (x * x + y * y) * inv_c2;
+            let (mut in_range, mut far) = (true, false);
+            for ((o, &v), (p, &w)) in xs
+                .iter_mut()
+                .zip(&self.x[i..end])
+                .zip(ys.iter_mut().zip(&self.y[i..end]))
+            {
+                let (x, y) = (v * sx, w * sy);
+                in_range &= (x.abs() <= limit) & (y.abs() <= limit);
+                far |= e2(x, y) > PLAUSIBLE2;
+                *o = x;
+                *p = y;
+            }
+            if !in_range {
                 return None;
             }
-            self.engine.push(seq, x, y).ok()?;
+            self.engine.push_run(seq, xs, ys).ok()?;
             if missing > 0 {
                 self.regime.gaps(missing);
             }
             // Without a speed column the spin stays unknown, as it starts.
-            if shared.speed.is_some() {
-                let speed = shared.speed(i);
-                self.regime
-                    .set_spin(speed.map(|rpm| rpm * std::f64::consts::PI / 30.0));
+            let spin = shared.speed.map(|c| {
+                let spin = &mut spin[..m];
+                for (o, &rpm) in spin.iter_mut().zip(&c[i..end]) {
+                    *o = if rpm.is_finite() {
+                        rpm * std::f64::consts::PI / 30.0
+                    } else {
+                        f64::NAN
+                    };
+                }
+                &*spin
+            });
+            self.regime.push_run(xs, ys, spin);
+            if far {
+                for (k, (&x, &y)) in xs.iter().zip(ys.iter()).enumerate() {
+                    let e2 = e2(x, y);
+                    if e2 > PLAUSIBLE2 {
+                        let row = i + k;
+                        self.implausible
+                            .add(e2, self.index, row as u64 + 1, shared.t(row));
+                    }
+                }
             }
-            self.regime.push(x, y);
-            let e2 = (x * x + y * y) * self.inv_c2;
-            if e2 > PLAUSIBLE2 {
-                self.implausible
-                    .add(e2, self.index, i as u64 + 1, shared.t(i));
-            }
-            seq += 1;
+            seq += m as u64;
+            i = end;
         }
         // Rows read after the event's last (a gap past its end): usable.
         for i in rows.last + 1..rows.read {
@@ -363,7 +404,7 @@ impl Implausible {
 
 #[cfg(test)]
 mod tests {
-    use super::TAKEN;
+    use super::{BLOCK, TAKEN};
     use crate::{
         analyze_memory, AnalysisReport, AnalyzeOptions, Clearances, LogError, MemoryColumn,
         MemoryLog, NoObserver, SampleObserver,
@@ -604,6 +645,39 @@ mod tests {
             taken && report.contains("more than 3 clearances"),
             "{report}"
         );
+    }
+
+    #[test]
+    fn blocks_of_rows_and_of_samples_give_the_row_scans_report() {
+        // Longer than a block of rows (gaps and faults at its edges), a
+        // window that divides neither the event nor a block.
+        let mut opts = options();
+        opts.window = 333;
+        opts.start_s = Some(0.05);
+        let edges = [BLOCK - 1, BLOCK, BLOCK + 1, 2 * BLOCK + 17];
+        let log = drop_log(3 * BLOCK + 5, 800, &edges, &[], true);
+        let (report, taken) = both(&log, &opts);
+        assert!(taken && report.contains("vval_per_s: Some("), "{report}");
+        let log = drop_log(3 * BLOCK + 5, 800, &[], &[Fault::Implausible(BLOCK)], false);
+        opts.fs_hz = Some(FS);
+        assert!(both(&log, &opts).1);
+        for fault in [
+            Fault::NanX(BLOCK - 1),
+            Fault::OutOfRange(BLOCK),
+            Fault::InfY(2 * BLOCK + 1),
+        ] {
+            let log = drop_log(3 * BLOCK + 5, 800, &[], &[fault], true);
+            let (report, taken) = both(&log, &opts);
+            assert!(!taken && report.contains("row"), "{fault:?}: {report}");
+        }
+        // Events shorter than a block of samples of the engines (1024).
+        opts.start_s = None;
+        opts.fs_hz = None;
+        opts.window = 200;
+        for rows in [201, 450, 1023, 1025] {
+            let log = drop_log(rows, 0, &[100], &[], true);
+            assert!(both(&log, &opts).1, "{rows}");
+        }
     }
 
     fn fault() -> impl Strategy<Value = Fault> {
