@@ -33,6 +33,9 @@
 //! simulated event (tumbling Vval with the list of Dval values, Vvala, the
 //! maximum sliding Vval); [`LiveSeverity`] is the allocation-free per-sample
 //! engine of the live monitor (sliding Vval and running Vvala, O(1)).
+//! [`EventSeverity::push_run`] and [`RegimeClassifier::push_run`] take the
+//! samples of a log a block at a time, to the figures of one sample after
+//! another bit for bit.
 //!
 //! # Example
 //!
