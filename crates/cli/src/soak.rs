@@ -8,7 +8,7 @@ use clap::Args;
 use std::collections::BTreeMap;
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, Ordering};
-use touchdown_bench::{BenchError, FaultChoice, SoakFeedOptions, SoakOptions};
+use touchdown_bench::{BenchError, FaultChoice, SoakFeedOptions, SoakOptions, SoakReport};
 
 #[derive(Args, Debug)]
 pub struct SoakArgs {
@@ -160,7 +160,7 @@ fn soak(args: &SoakArgs) -> anyhow::Result<()> {
     if args.json {
         outln!("{}", serde_json::to_string_pretty(&report)?)?;
     } else {
-        out!("{}", table(&serde_json::to_value(&report)?))?;
+        out!("{}", table(&report))?;
     }
     Ok(())
 }
@@ -177,93 +177,90 @@ pub fn feed(args: &FeedArgs) -> anyhow::Result<()> {
     Ok(touchdown_bench::run_soak_feed(&opts, &mut note)?)
 }
 
+/// A float as the JSON report writes it (shortest round trip, with a
+/// `.0` on whole numbers; `null` when not finite), so that the table and
+/// `--json` show a setting alike.
+fn json_float(v: f64) -> String {
+    serde_json::Number::from_f64(v).map_or("null".to_string(), |n| n.to_string())
+}
+
+/// An optional count as the JSON report writes it (`null`: none).
+fn json_opt<T: std::fmt::Display>(v: Option<T>) -> String {
+    v.map_or("null".to_string(), |v| v.to_string())
+}
+
 /// The report as a table.
-fn table(r: &serde_json::Value) -> String {
+fn table(r: &SoakReport) -> String {
     use std::fmt::Write as _;
     let mut s = String::new();
-    let (sm, d, t, f, rss) = (
-        &r["samples"],
-        &r["drops"],
-        &r["trips"],
-        &r["faults"],
-        &r["rss"],
-    );
-    let mb = |v: &serde_json::Value| {
-        v.as_f64()
-            .map_or("-".to_string(), |kb| format!("{:.1} MB", kb / 1024.0))
+    let (sm, d, t, f, rss) = (&r.samples, &r.drops, &r.trips, &r.faults, &r.rss);
+    let mb = |kb: Option<u64>| {
+        kb.map_or("-".to_string(), |kb| {
+            format!("{:.1} MB", kb as f64 / 1024.0)
+        })
     };
+    let fs = r.fs_hz;
     let _ = writeln!(
         s,
         "soak: {:.2} min at {:.0} Hz, seed {}{}, monitor config {} (window {}, danger {} /s)",
-        r["minutes"].as_f64().unwrap_or(0.0),
-        r["fs_hz"].as_f64().unwrap_or(f64::NAN),
-        r["seed"],
-        if r["interrupted"] == true {
-            " (interrupted)"
-        } else {
-            ""
-        },
-        r["config"].as_str().unwrap_or("?"),
-        r["window_samples"],
-        r["danger_per_s"],
+        r.minutes,
+        fs,
+        r.seed,
+        if r.interrupted { " (interrupted)" } else { "" },
+        r.config,
+        r.window_samples,
+        json_float(r.danger_per_s),
     );
     let _ = writeln!(
         s,
         "samples      sent {} of {} slots ({} not sent while the publisher was down); received by the monitor {} (missing {}, feed losses {}, of which {} not injected)",
-        sm["sent"], sm["slots"], sm["not_sent_publisher_down"], sm["received_by_monitor"], sm["monitor_missing"], sm["monitor_feed_losses"], sm["feed_lost_alerts_not_injected"]
+        sm.sent, sm.slots, sm.not_sent_publisher_down, sm.received_by_monitor, sm.monitor_missing, sm.monitor_feed_losses, sm.feed_lost_alerts_not_injected
     );
     let _ = writeln!(
         s,
         "             the feed itself late by more than {} ms (not injected): {} times, at most {:.1} ms",
-        sm["feed_late_threshold_ms"], sm["feed_late_episodes_not_injected"], sm["feed_late_max_ms"].as_f64().unwrap_or(0.0)
+        json_float(sm.feed_late_threshold_ms), sm.feed_late_episodes_not_injected, sm.feed_late_max_ms
     );
     let _ = writeln!(
         s,
         "             lost outside the injected losses: {} (of {} sent between a monitor's first and last status; {} sent outside them: monitor killed, restarting)",
-        sm["lost_outside_injected"], sm["sent_while_observed"], sm["sent_not_observed"]
+        sm.lost_outside_injected, sm.sent_while_observed, sm.sent_not_observed
     );
-    let ns = &d["not_scoreable"];
-    let reasons: Vec<String> = ns
-        .as_object()
-        .map(|o| {
-            o.iter()
-                .filter(|(_, v)| v.as_u64().unwrap_or(0) > 0)
-                .map(|(k, v)| format!("{k} {v}"))
-                .collect()
-        })
-        .unwrap_or_default();
+    let reasons: Vec<String> = d
+        .not_scoreable
+        .iter()
+        .filter(|(_, &n)| n > 0)
+        .map(|(k, n)| format!("{k} {n}"))
+        .collect();
     let _ = writeln!(
         s,
         "drops        {}: {} scoreable, caught {} ({} on the expected sample), caught early, samples refused in its window {}, protective {}, tripped early {}, MISSED {} ({} with a glitch burst); not scoreable {}",
-        d["total"],
-        d["scoreable"],
-        d["caught"],
-        d["caught_on_the_expected_sample"],
-        d["caught_early_refused"],
-        d["protective"],
-        d["tripped_early"],
-        d["missed"],
-        d["missed_with_glitch_burst"],
+        d.total,
+        d.scoreable,
+        d.caught,
+        d.caught_on_the_expected_sample,
+        d.caught_early_refused,
+        d.protective,
+        d.tripped_early,
+        d.missed,
+        d.missed_with_glitch_burst,
         if reasons.is_empty() {
             "0".to_string()
         } else {
             reasons.join(", ")
         }
     );
-    for m in d["missed_trips"].as_array().into_iter().flatten() {
-        let fs = r["fs_hz"].as_f64().unwrap_or(f64::NAN);
-        let delay = m["trip_delay_samples"]
-            .as_i64()
-            .map_or("no trip".to_string(), |n| {
-                format!("tripped {n} samples ({:.1} ms) off", n as f64 * 1e3 / fs)
-            });
+    for m in &d.missed_trips {
+        let delay = m.trip_delay_samples.map_or("no trip".to_string(), |n| {
+            format!("tripped {n} samples ({:.1} ms) off", n as f64 * 1e3 / fs)
+        });
         let _ = writeln!(
             s,
             "  missed     drop {} at {:.3} s: expected trip seq {}, {delay}{}",
-            m["drop"],
-            m["expected_trip_t_s"].as_f64().unwrap_or(0.0),
-            m["expected_trip_seq"],
-            if m["glitch_burst"] == true {
+            m.drop,
+            m.expected_trip_t_s,
+            json_opt(m.expected_trip_seq),
+            if m.glitch_burst {
                 "; glitch burst in its window"
             } else {
                 ""
@@ -271,19 +268,18 @@ fn table(r: &serde_json::Value) -> String {
         );
     }
     // The scoreable drops not caught on time, with why.
-    for x in d["list"].as_array().into_iter().flatten() {
-        let v = x["verdict"].as_str().unwrap_or("?");
+    for x in &d.list {
+        let v = x.verdict.as_str();
         if !(v == "early" || v.starts_with("protective") || v.starts_with("caught early")) {
             continue;
         }
-        let fs = r["fs_hz"].as_f64().unwrap_or(f64::NAN);
-        let n = x["trip_delay_samples"].as_i64().unwrap_or(0);
+        let n = x.trip_delay_samples.unwrap_or(0);
         let _ = writeln!(
             s,
             "  early      drop {} at {:.3} s: expected trip {:.4} s, tripped {} samples ({:.1} ms) before it: {v}",
-            x["drop"],
-            x["start_t_s"].as_f64().unwrap_or(0.0),
-            x["expected_trip_t_s"].as_f64().unwrap_or(0.0),
+            x.drop,
+            x.start_t_s,
+            x.expected_trip_t_s.unwrap_or(0.0),
             -n,
             -n as f64 * 1e3 / fs,
         );
@@ -291,30 +287,22 @@ fn table(r: &serde_json::Value) -> String {
     let _ = writeln!(
         s,
         "trips        {}: on time {}, late {}, early with samples refused in the window {}, protective {}, early {}, spurious {}; the monitors' own count {}",
-        t["total"], t["on_time"], t["late"], t["early_refused"], t["protective"], t["early"], t["spurious"], t["monitor_status_trips"]
+        t.total, t.on_time, t.late, t.early_refused, t.protective, t.early, t.spurious, t.monitor_status_trips
     );
-    for x in t["not_on_time"].as_array().into_iter().flatten() {
-        if x["class"] == "on_time" || x["class"] == "late" {
+    for x in &t.not_on_time {
+        if x.class == "on_time" || x.class == "late" {
             continue;
         }
-        let fault = x["fault_injected_before"]
-            .as_object()
-            .map_or(String::new(), |f| {
-                format!(
-                    "; {} injected at {:.3} s",
-                    f["kind"].as_str().unwrap_or("?"),
-                    f["at_s"].as_f64().unwrap_or(0.0)
-                )
-            });
+        let fault = x.fault_injected_before.as_ref().map_or(String::new(), |f| {
+            format!("; {} injected at {:.3} s", f.kind, f.at_s)
+        });
         let _ = writeln!(
             s,
             "  {:<10} at {}: {}{}{}",
-            x["class"].as_str().unwrap_or("?").replace('_', " "),
-            x["t_s"]
-                .as_f64()
-                .map_or("?".to_string(), |t| format!("{t:.4} s")),
-            x["cause"].as_str().unwrap_or("?"),
-            if x["refused_samples_in_window"] == true {
+            x.class.replace('_', " "),
+            x.t_s.map_or("?".to_string(), |t| format!("{t:.4} s")),
+            x.cause,
+            if x.refused_samples_in_window {
                 "; samples refused in its window"
             } else {
                 ""
@@ -325,45 +313,42 @@ fn table(r: &serde_json::Value) -> String {
     let _ = writeln!(
         s,
         "faults       glitch bursts {} ({} one-in-8, {} runs; {} on drops; {} samples), publisher kills {} (seq continuing {}, restarting {}), monitor kills {}, feed stalls {} ({} ms in all); {} skipped (overlapping)",
-        f["glitch_bursts"], f["glitch_bursts_one_in_8"], f["glitch_runs"], f["glitch_bursts_during_drops"], f["glitched_samples"],
-        f["publisher_kills"], f["publisher_restarts_seq_continuing"], f["publisher_restarts_seq_restarting"],
-        f["monitor_kills"], f["feed_stalls"], f["feed_stall_ms_total"], f["skipped_overlapping"]
+        f.glitch_bursts, f.glitch_bursts_one_in_8, f.glitch_runs, f.glitch_bursts_during_drops, f.glitched_samples,
+        f.publisher_kills, f.publisher_restarts_seq_continuing, f.publisher_restarts_seq_restarting,
+        f.monitor_kills, f.feed_stalls, f.feed_stall_ms_total, f.skipped_overlapping
     );
     let _ = writeln!(
         s,
         "processes    monitor restarts {} (unplanned exits {}), feed restarts {} (unplanned exits {}); resets sent {}, failed {}",
-        r["monitor_restarts"], r["monitor_unplanned_exits"], r["feed_restarts"], r["feed_unplanned_exits"], r["resets"]["sent"], r["resets"]["failed"]
+        r.monitor_restarts, r.monitor_unplanned_exits, r.feed_restarts, r.feed_unplanned_exits, r.resets.sent, r.resets.failed
     );
     let _ = writeln!(
         s,
         "monitor RSS  first {}, max {}, last {}, slope {} within processes{} ({} readings every {} s, {} processes, longest {:.2} min)",
-        mb(&rss["first_kb"]),
-        mb(&rss["max_kb"]),
-        mb(&rss["last_kb"]),
-        rss["slope_kb_per_min"]
-            .as_f64()
+        mb(rss.first_kb),
+        mb(rss.max_kb),
+        mb(rss.last_kb),
+        rss.slope_kb_per_min
             .map_or("-".to_string(), |k| format!("{:+.3} MB/min", k / 1024.0)),
-        if rss["slope_after_warm_up"] == true {
-            format!(", after each one's first {} min", rss["warm_up_min"])
+        if rss.slope_after_warm_up {
+            format!(", after each one's first {} min", json_float(rss.warm_up_min))
         } else {
             ", warm-up included".to_string()
         },
-        rss["samples"],
-        rss["every_s"],
-        rss["processes"],
-        rss["longest_process_min"].as_f64().unwrap_or(0.0),
+        rss.samples,
+        json_float(rss.every_s),
+        rss.processes,
+        rss.longest_process_min,
     );
     // Over time: the last reading of each minute.
-    let mut by_minute: BTreeMap<u64, f64> = BTreeMap::new();
-    for p in rss["series"].as_array().into_iter().flatten() {
-        if let (Some(t), Some(kb)) = (p[0].as_f64(), p[2].as_f64()) {
-            by_minute.insert((t / 60.0) as u64, kb);
-        }
+    let mut by_minute: BTreeMap<u64, u64> = BTreeMap::new();
+    for &(t, _, kb) in rss.series.iter().filter(|p| p.0.is_finite()) {
+        by_minute.insert((t / 60.0) as u64, kb);
     }
     if by_minute.len() > 1 {
         let row: Vec<String> = by_minute
             .iter()
-            .map(|(m, kb)| format!("{}: {:.1}", m + 1, kb / 1024.0))
+            .map(|(m, &kb)| format!("{}: {:.1}", m + 1, kb as f64 / 1024.0))
             .collect();
         let _ = writeln!(s, "             MB at the end of minute {}", row.join(", "));
     }
