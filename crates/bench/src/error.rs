@@ -79,6 +79,28 @@ pub enum BenchError {
         #[source]
         source: serde_json::Error,
     },
+    /// A soak feed process told to go on counting the sequence from an
+    /// offset past its first slot (`seq = slot - offset` would be
+    /// negative).
+    #[error("sequence offset {offset} is past the first slot {first_slot}")]
+    SeqOffset {
+        /// The offset given.
+        offset: u64,
+        /// The feed's first slot.
+        first_slot: u64,
+    },
+    /// A process of the soak did not come up: the monitor did not report,
+    /// or the feed process exited before it started.
+    #[error("{what} (its log: {}{})", .log.display(), if *.log_kept { "" } else { ", removed with the run's temporary directory" })]
+    NotStarted {
+        /// What happened (`the monitor did not report within 10 s`).
+        what: String,
+        /// The process's log file.
+        log: std::path::PathBuf,
+        /// Whether the log stays after the run (the run's directory was
+        /// given, [`crate::SoakOptions::dir`]).
+        log_kept: bool,
+    },
     /// The benchmark's processes did not behave as expected (a monitor that
     /// does not report or subscribe in time, a bridge that does not start,
     /// SCHED_FIFO refused; a soak's monitor config whose trips it cannot

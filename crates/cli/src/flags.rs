@@ -2,9 +2,11 @@
 //! setting names the flag that sets it (`--fs`, `--clearance`, ...), where the
 //! library's own message names the quantity.
 
+use touchdown_bench::BenchError;
 use touchdown_droplog::{delimiter_name, LogError, Setting, SettingError};
 use touchdown_replay::ReplayError;
 use touchdown_severity::{clip, list, quote};
+use touchdown_study::{ResultsError, ShardError, K8S_INDEX, SLURM_INDEX};
 
 /// The flag that sets `setting`.
 pub fn flag(setting: Setting) -> &'static str {
@@ -156,11 +158,72 @@ pub fn message(error: &anyhow::Error) -> String {
     if let Some(e) = setting.filter(|e| e.to_string() == error.to_string()) {
         return setting_message(e);
     }
+    if let Some(m) = error
+        .downcast_ref::<BenchError>()
+        .filter(|e| e.to_string() == error.to_string())
+        .and_then(bench_message)
+    {
+        return m;
+    }
     match error.downcast_ref::<ReplayError>() {
         Some(ReplayError::Rate(rate)) => format!("--rate {rate}: must be a finite number > 0"),
         Some(ReplayError::NoSubscriber { service, waited_s }) => format!(
             "no subscriber on {service} within {waited_s} s: start the monitor first, or pass --wait-for 0"
         ),
-        _ => format!("{error:#}"),
+        _ => match error.downcast_ref::<ResultsError>() {
+            Some(e @ ResultsError::OtherResults { .. }) if e.to_string() == error.to_string() => {
+                format!("{e}: use another --out")
+            }
+            _ => format!("{error:#}"),
+        },
+    }
+}
+
+/// The errors of `bench soak` and `bench soak-feed` that a flag of theirs
+/// answers, in the command line's words (`None`: the library's own).
+fn bench_message(e: &BenchError) -> Option<String> {
+    match e {
+        BenchError::SeqOffset { offset, first_slot } => Some(format!(
+            "--seq-offset {offset} is past the first slot {first_slot}"
+        )),
+        BenchError::NotStarted {
+            what,
+            log,
+            log_kept: false,
+        } => Some(format!(
+            "{what} (its log: {}, removed: run with --dir DIR to keep it)",
+            log.display()
+        )),
+        _ => None,
+    }
+}
+
+/// A `--shard` the study cannot use, in the command line's words.
+pub fn shard_message(e: &ShardError) -> String {
+    use touchdown_study::ShardError as E;
+    match e {
+        E::NotIOfN { text } => format!("--shard {text:?}: expected I/N with 1 <= I <= N"),
+        E::NotAutoN { text } => format!("--shard {text:?}: expected auto/N with N >= 1"),
+        E::InArrayTask { variable, value } => format!(
+            "{variable}={value} is set (a task of a job array): give --shard auto/N with N the number of shards (the array's size), or --shard 1/1 to run the whole study in this task"
+        ),
+        E::BothIndices { text } => format!(
+            "--shard {text}: both {SLURM_INDEX} and {K8S_INDEX} are set; give the shard as --shard I/N"
+        ),
+        E::NoIndex { text } => format!(
+            "--shard {text} takes the shard index from {SLURM_INDEX} (Slurm job array) or {K8S_INDEX} (Kubernetes Indexed Job), and neither is set"
+        ),
+        E::IndexNotANumber { variable, value } => {
+            format!("{variable}={value:?} is not a whole number >= 0")
+        }
+        E::IndexOutOfRange {
+            text,
+            variable,
+            value,
+            index,
+            count,
+        } => format!(
+            "--shard {text}: {variable}={value}: shard index {index} is not in 0..{count} (the array's indices are 0..N-1)"
+        ),
     }
 }

@@ -365,7 +365,8 @@ fn instead(spec: &StudySpec) -> String {
 fn run_cmd(a: &RunArgs) -> Result<(), Failure> {
     let spec = read_study(&a.study, a.rig.as_deref())?;
     let env = |k: &str| std::env::var(k).ok();
-    let (shard, source) = Shard::resolve(a.shard.as_deref(), &env).map_err(bad)?;
+    let (shard, source) = Shard::resolve(a.shard.as_deref(), &env)
+        .map_err(|e| bad(crate::flags::shard_message(&e)))?;
     let out = out_dir(&a.out, shard)?;
     let mut plan = Plan::of(&spec);
     let prepared = prepare(&spec, &plan).map_err(|e| bad(format!("{}: {e}", a.study.display())))?;

@@ -17,8 +17,8 @@ use crate::{Counters, Event, IngestError};
 use std::io::BufRead;
 use std::path::Path;
 use touchdown_droplog::parse_number;
-use touchdown_droplog::AnalyzeOptions;
 use touchdown_droplog::LogSource;
+use touchdown_droplog::{AnalyzeOptions, LogError, SettingError};
 use touchdown_feed::{sample_flags, Backpressure, Sample, SamplePublisher, ServiceNames};
 
 /// Reads the header and rows of `path` (`-`: standard input) and publishes
@@ -45,15 +45,11 @@ pub fn run(
             touchdown_feed::MAX_PLANES
         )));
     }
+    // `layout` refused a log with neither a time column nor a rate.
     let fs = opts.fs_hz;
-    if lay.t_col.is_none() && fs.is_none() {
-        return Err(IngestError::Input(
-            "no time column: give --fs (or --time-column)".into(),
-        ));
-    }
     if let Some(f) = fs {
-        if !(f.is_finite() && f > 0.0) {
-            return Err(IngestError::Input(format!("--fs {f}: must be > 0 Hz")));
+        if !(f.is_finite() && (1e-3..=1e9).contains(&f)) {
+            return Err(LogError::from(SettingError::SampleRate(f)).into());
         }
     }
     let header = src.header.clone();

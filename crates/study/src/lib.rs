@@ -61,7 +61,7 @@ pub use ensemble::{
     check_ensemble_size, run_ensemble, run_ensemble_with, BearingSpread, EnsembleSpread, Stats,
 };
 pub use figures::{figure_scale, metric_label, plot_study, FigureError};
-pub use plan::{Plan, Run, Shard, ShardSource, K8S_INDEX, SLURM_INDEX};
+pub use plan::{Plan, Run, Shard, ShardError, ShardSource, K8S_INDEX, SLURM_INDEX};
 pub use progress::{Progress, ProgressMode, PROGRESS_INTERVAL_S};
 pub use results::{
     merge, read_results, value_text, write_results_parquet, Manifest, MergeSummary, ResultsError,

@@ -37,8 +37,10 @@ impl Shard {
     pub const WHOLE: Shard = Shard { index: 1, count: 1 };
 
     /// Parses `I/N` with `1 <= I <= N`.
-    pub fn parse(text: &str) -> Result<Shard, String> {
-        let bad = || format!("--shard {text:?}: expected I/N with 1 <= I <= N");
+    pub fn parse(text: &str) -> Result<Shard, ShardError> {
+        let bad = || ShardError::NotIOfN {
+            text: text.to_string(),
+        };
         let (i, n) = text.split_once('/').ok_or_else(bad)?;
         let (index, count): (usize, usize) = (
             i.trim().parse().map_err(|_| bad())?,
@@ -74,6 +76,67 @@ impl Shard {
 pub const SLURM_INDEX: &str = "SLURM_ARRAY_TASK_ID";
 /// Kubernetes' Indexed Job completion index variable.
 pub const K8S_INDEX: &str = "JOB_COMPLETION_INDEX";
+
+/// A shard that cannot be told: its text (`I/N`, `auto/N`) or the batch
+/// system's array index.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum ShardError {
+    /// Not `I/N` with `1 <= I <= N`.
+    #[error("shard {text:?}: expected I/N with 1 <= I <= N")]
+    NotIOfN {
+        /// The shard as given.
+        text: String,
+    },
+    /// `auto/` with no count >= 1 after it.
+    #[error("shard {text:?}: expected auto/N with N >= 1")]
+    NotAutoN {
+        /// The shard as given.
+        text: String,
+    },
+    /// No shard given inside a task of a job array (running the whole
+    /// study in every task is surely a mistake).
+    #[error("{variable}={value} is set (a task of a job array): give the shard as auto/N with N the number of shards (the array's size), or as 1/1 to run the whole study in this task")]
+    InArrayTask {
+        /// The array-index variable set ([`SLURM_INDEX`] or [`K8S_INDEX`]).
+        variable: &'static str,
+        /// Its value.
+        value: String,
+    },
+    /// `auto/N` with both array-index variables set.
+    #[error("shard {text}: both {SLURM_INDEX} and {K8S_INDEX} are set; give the shard as I/N")]
+    BothIndices {
+        /// The shard as given.
+        text: String,
+    },
+    /// `auto/N` with neither array-index variable set.
+    #[error("shard {text} takes the shard index from {SLURM_INDEX} (Slurm job array) or {K8S_INDEX} (Kubernetes Indexed Job), and neither is set")]
+    NoIndex {
+        /// The shard as given.
+        text: String,
+    },
+    /// An array index that is not a whole number >= 0.
+    #[error("{variable}={value:?} is not a whole number >= 0")]
+    IndexNotANumber {
+        /// The array-index variable.
+        variable: &'static str,
+        /// Its value.
+        value: String,
+    },
+    /// An array index `>= N` for `auto/N`.
+    #[error("shard {text}: {variable}={value}: shard index {index} is not in 0..{count} (the array's indices are 0..N-1)")]
+    IndexOutOfRange {
+        /// The shard as given.
+        text: String,
+        /// The array-index variable.
+        variable: &'static str,
+        /// Its value.
+        value: String,
+        /// The 0-based index it holds.
+        index: usize,
+        /// The shards, N.
+        count: usize,
+    },
+}
 
 /// Where a shard came from (for the message a run prints).
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -111,7 +174,7 @@ impl Shard {
     pub fn resolve(
         arg: Option<&str>,
         env: &dyn Fn(&str) -> Option<String>,
-    ) -> Result<(Shard, ShardSource), String> {
+    ) -> Result<(Shard, ShardSource), ShardError> {
         let var = |k: &'static str| {
             env(k)
                 .map(|v| v.trim().to_string())
@@ -126,9 +189,10 @@ impl Shard {
             };
             return match task {
                 None => Ok((Shard::WHOLE, ShardSource::Whole)),
-                Some((name, v)) => Err(format!(
-                    "{name}={v} is set (a task of a job array): give --shard auto/N with N the number of shards (the array's size), or --shard 1/1 to run the whole study in this task"
-                )),
+                Some((variable, v)) => Err(ShardError::InArrayTask {
+                    variable,
+                    value: v.clone(),
+                }),
             };
         };
         let Some(count) = text.strip_prefix("auto/") else {
@@ -139,27 +203,35 @@ impl Shard {
             .parse()
             .ok()
             .filter(|&c| c > 0)
-            .ok_or_else(|| format!("--shard {text:?}: expected auto/N with N >= 1"))?;
+            .ok_or_else(|| ShardError::NotAutoN {
+                text: text.to_string(),
+            })?;
         let (variable, value) = match (slurm, k8s) {
             (Some(_), Some(_)) => {
-                return Err(format!(
-                    "--shard {text}: both {SLURM_INDEX} and {K8S_INDEX} are set; give the shard as --shard I/N"
-                ))
+                return Err(ShardError::BothIndices {
+                    text: text.to_string(),
+                })
             }
             (Some(v), None) => (SLURM_INDEX, v),
             (None, Some(v)) => (K8S_INDEX, v),
             (None, None) => {
-                return Err(format!(
-                    "--shard {text} takes the shard index from {SLURM_INDEX} (Slurm job array) or {K8S_INDEX} (Kubernetes Indexed Job), and neither is set"
-                ))
+                return Err(ShardError::NoIndex {
+                    text: text.to_string(),
+                })
             }
         };
-        let index0: usize = value
-            .parse()
-            .map_err(|_| format!("{variable}={value:?} is not a whole number >= 0"))?;
-        let shard = Shard::from_zero_based(index0, count).map_err(|e| {
-            format!("--shard {text}: {variable}={value}: {e} (the array's indices are 0..N-1)")
-        })?;
+        let Ok(index0) = value.parse::<usize>() else {
+            return Err(ShardError::IndexNotANumber { variable, value });
+        };
+        let Ok(shard) = Shard::from_zero_based(index0, count) else {
+            return Err(ShardError::IndexOutOfRange {
+                text: text.to_string(),
+                variable,
+                value,
+                index: index0,
+                count,
+            });
+        };
         Ok((shard, ShardSource::Env { variable, value }))
     }
 }
@@ -272,7 +344,9 @@ mod tests {
     }
 
     fn resolve(arg: Option<&str>, pairs: &[(&str, &str)]) -> Result<Shard, String> {
-        Shard::resolve(arg, &env_of(pairs)).map(|(s, _)| s)
+        Shard::resolve(arg, &env_of(pairs))
+            .map(|(s, _)| s)
+            .map_err(|e| e.to_string())
     }
 
     #[test]
@@ -303,7 +377,7 @@ mod tests {
         // An array task without --shard is refused, naming the variable.
         for var in [SLURM_INDEX, K8S_INDEX] {
             let e = resolve(None, &[(var, "0")]).unwrap_err();
-            assert!(e.contains(var) && e.contains("--shard auto/N"), "{e}");
+            assert!(e.contains(var) && e.contains("auto/N"), "{e}");
         }
         // Neither, both, nonsense.
         assert!(resolve(Some("auto/3"), &[])

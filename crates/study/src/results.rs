@@ -27,6 +27,18 @@ pub enum ResultsError {
         /// What the system said.
         error: std::io::Error,
     },
+    /// The folder holds the results of another study, rig or shard.
+    #[error("{path}: this folder holds results of {what} {found}, not {wanted}")]
+    OtherResults {
+        /// The folder's manifest.
+        path: PathBuf,
+        /// What differs (`another study or rig`, `shard`).
+        what: &'static str,
+        /// The folder's (fingerprint, shard).
+        found: String,
+        /// This run's.
+        wanted: String,
+    },
     /// The folder holds something else (another study, a malformed row).
     #[error("{path}: {message}")]
     Invalid {
@@ -293,12 +305,13 @@ impl ResultsTable {
         let mpath = dir.join("manifest.toml");
         if mpath.exists() {
             let old = Manifest::read(&mpath)?;
-            let clash = |what: &str, a: &str, b: &str| ResultsError::Invalid {
-                path: mpath.clone(),
-                message: format!(
-                    "this folder holds results of {what} {a}, not {b}: use another --out"
-                ),
-            };
+            let clash =
+                |what: &'static str, found: &str, wanted: &str| ResultsError::OtherResults {
+                    path: mpath.clone(),
+                    what,
+                    found: found.to_string(),
+                    wanted: wanted.to_string(),
+                };
             if old.fingerprint != manifest.fingerprint {
                 return Err(clash(
                     "another study or rig",

@@ -165,10 +165,10 @@ pub fn run_soak_feed(args: &SoakFeedOptions, note: &mut dyn FnMut(&str)) -> Resu
         ((now - t0_ns) as f64 / period_ns).ceil() as u64
     };
     if slot < args.seq_offset {
-        bail!(
-            "--seq-offset {} is past the first slot {slot}",
-            args.seq_offset
-        );
+        return Err(BenchError::SeqOffset {
+            offset: args.seq_offset,
+            first_slot: slot,
+        });
     }
     let offset = if args.restart_seq {
         slot

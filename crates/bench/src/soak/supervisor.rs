@@ -12,7 +12,7 @@ use super::plan::{Content, Fault, FaultKind, Plan, TripRule};
 use super::report::Verdict;
 use super::{SoakOptions, MONITOR_RESTART_MS};
 use crate::error::bail;
-use crate::{Monitor, Result};
+use crate::{BenchError, Monitor, Result};
 use std::collections::BTreeMap;
 use std::os::unix::process::CommandExt as _;
 use std::path::{Path, PathBuf};
@@ -434,15 +434,11 @@ impl Supervisor<'_> {
                 }
             }
             if monotonic_ns() - start > 10_000_000_000 {
-                bail!(
-                    "the monitor did not report within 10 s (its log: {}{})",
-                    self.dir.join("monitor.log").display(),
-                    if self.opts.dir.is_none() {
-                        ", removed: run with --dir DIR to keep it"
-                    } else {
-                        ""
-                    }
-                );
+                return Err(BenchError::NotStarted {
+                    what: "the monitor did not report within 10 s".into(),
+                    log: self.dir.join("monitor.log"),
+                    log_kept: self.opts.dir.is_some(),
+                });
             }
             std::thread::sleep(Duration::from_millis(5));
         }
@@ -455,15 +451,11 @@ impl Supervisor<'_> {
         while self.epochs[0].counters.get(counter::READY) != 1 {
             if let Some((c, _)) = &mut self.feed {
                 if let Ok(Some(st)) = c.try_wait() {
-                    bail!(
-                        "the feed process exited ({st}) before it started (its log: {}{})",
-                        self.dir.join("feed.log").display(),
-                        if self.opts.dir.is_none() {
-                            ", removed: run with --dir DIR to keep it"
-                        } else {
-                            ""
-                        }
-                    );
+                    return Err(BenchError::NotStarted {
+                        what: format!("the feed process exited ({st}) before it started"),
+                        log: self.dir.join("feed.log"),
+                        log_kept: self.opts.dir.is_some(),
+                    });
                 }
             }
             if monotonic_ns() - started > 10_000_000_000 {
