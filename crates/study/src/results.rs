@@ -49,6 +49,14 @@ pub enum ResultsError {
     },
 }
 
+/// A path written in a manifest, normalised as written
+/// ([`crate::spec::lexical_normal`]).
+fn normal_path_text(p: &str) -> String {
+    crate::spec::lexical_normal(Path::new(p))
+        .display()
+        .to_string()
+}
+
 fn io(path: &Path) -> impl FnOnce(std::io::Error) -> ResultsError + '_ {
     move |error| ResultsError::Io {
         path: path.to_path_buf(),
@@ -551,6 +559,9 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<MergeSummary, ResultsError>
     }
     std::fs::create_dir_all(out).map_err(io(out))?;
     m.shard = "merged".into();
+    // As a study run of this code writes them.
+    m.rig_path = normal_path_text(&m.rig_path);
+    m.study_rig_path = m.study_rig_path.as_deref().map(normal_path_text);
     m.write(&out.join("manifest.toml"))?;
     let path = out.join("results.csv");
     let mut bytes = csv_line(&header(&m.axes, &m.metrics));

@@ -345,13 +345,9 @@ impl StudySpec {
             let path = e.path().to_string();
             format!("{}: {}", clip(&path), clip(e.inner().message()))
         })?;
-        let named = if file.rig.is_absolute() {
-            file.rig.clone()
-        } else {
-            base_dir.join(&file.rig)
-        };
+        let named = lexical_normal(&base_dir.join(&file.rig));
         let (rig_path, replaced_rig_path) = match rig {
-            Some(r) => (r.to_path_buf(), Some(named)),
+            Some(r) => (lexical_normal(r), Some(named)),
             None => (named, None),
         };
         let rig_text = std::fs::read_to_string(&rig_path).map_err(|e| match rig {
@@ -439,8 +435,52 @@ impl StudySpec {
     }
 }
 
+/// `path` with its `.` components dropped and each `..` taking away the
+/// name before it, as written (no file system access, so symbolic links
+/// are not followed; a relative path stays relative): the rig
+/// `configs/studies/../rigs/default.toml` is `configs/rigs/default.toml`.
+/// A `..` with no name before it stays (`../rigs`); above the root is the
+/// root; nothing left is `.`.
+pub(crate) fn lexical_normal(path: &Path) -> PathBuf {
+    use std::path::Component;
+    let mut out: Vec<Component> = Vec::new();
+    for c in path.components() {
+        match c {
+            Component::CurDir => {}
+            Component::ParentDir => match out.last() {
+                Some(Component::Normal(_)) => {
+                    out.pop();
+                }
+                Some(Component::RootDir | Component::Prefix(_)) => {}
+                _ => out.push(c),
+            },
+            c => out.push(c),
+        }
+    }
+    if out.is_empty() {
+        PathBuf::from(".")
+    } else {
+        out.iter().collect()
+    }
+}
+
 #[cfg(test)]
 mod tests {
+    #[test]
+    fn rig_paths_are_normalised_as_written() {
+        let n = |p: &str| lexical_normal(Path::new(p)).display().to_string();
+        assert_eq!(
+            n("configs/studies/../rigs/default.toml"),
+            "configs/rigs/default.toml"
+        );
+        assert_eq!(n("./a/./b/../c.toml"), "a/c.toml");
+        assert_eq!(n("../rigs/x.toml"), "../rigs/x.toml");
+        assert_eq!(n("a/../../x.toml"), "../x.toml");
+        assert_eq!(n("/../x.toml"), "/x.toml");
+        assert_eq!(n("/work/golden/../main/r.toml"), "/work/main/r.toml");
+        assert_eq!(n("a/.."), ".");
+    }
+
     use super::*;
 
     fn axis(range: &str) -> Vec<f64> {
