@@ -495,8 +495,9 @@ typedef struct td_sample {
  */
 typedef struct td_alert {
   /**
-   * Sequence number of the sample that caused it (for feed-lost: the last
-   * sample received).
+   * Sequence number of the sample that caused it (for an alert raised
+   * by the watchdog, feed lost, or by a command: the last sample
+   * received).
    */
   uint64_t seq;
   /**
@@ -504,13 +505,15 @@ typedef struct td_alert {
    */
   double t_s;
   /**
-   * That sample's `sent_ns` (latency measurement).
+   * That sample's `sent_ns` (latency measurement); 0 for an alert no
+   * sample raised (the watchdog's, a command's).
    */
   uint64_t sample_sent_ns;
   /**
    * CLOCK_MONOTONIC when the monitor decided, just before publishing this
-   * alert (and, for a trip, notifying `relevitate`), ns; 0 for alerts
-   * raised by a command. `decided_ns - sample_sent_ns` is the monitor's
+   * alert (and, for a trip, notifying `relevitate`), ns; for an alert
+   * raised by a command, when the monitor acted on the command. For an
+   * alert a sample raised, `decided_ns - sample_sent_ns` is the monitor's
    * share of a relevitate's latency, the rest is the notification.
    */
   uint64_t decided_ns;

@@ -184,16 +184,19 @@ pub mod alert_kind {
 #[repr(C)]
 #[type_name("touchdown::Alert/v2")]
 pub struct Alert {
-    /// Sequence number of the sample that caused it (for feed-lost: the last
-    /// sample received).
+    /// Sequence number of the sample that caused it (for an alert raised
+    /// by the watchdog, feed lost, or by a command: the last sample
+    /// received).
     pub seq: u64,
     /// That sample's acquisition time, s.
     pub t_s: f64,
-    /// That sample's `sent_ns` (latency measurement).
+    /// That sample's `sent_ns` (latency measurement); 0 for an alert no
+    /// sample raised (the watchdog's, a command's).
     pub sample_sent_ns: u64,
     /// CLOCK_MONOTONIC when the monitor decided, just before publishing this
-    /// alert (and, for a trip, notifying `relevitate`), ns; 0 for alerts
-    /// raised by a command. `decided_ns - sample_sent_ns` is the monitor's
+    /// alert (and, for a trip, notifying `relevitate`), ns; for an alert
+    /// raised by a command, when the monitor acted on the command. For an
+    /// alert a sample raised, `decided_ns - sample_sent_ns` is the monitor's
     /// share of a relevitate's latency, the rest is the notification.
     pub decided_ns: u64,
     /// The figure's value, 1/s (channel faults: the offending coordinate, m).
