@@ -19,6 +19,7 @@
 use numpy::{PyArray1, PyReadonlyArray1, PyUntypedArrayMethods};
 use pyo3::exceptions::{PyOSError, PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
+use pyo3::types::PyDict;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use touchdown_droplog::{
@@ -85,16 +86,20 @@ fn parse_delimiter(text: &str) -> PyResult<u8> {
     }
 }
 
-/// The analysis options of the keywords of `touchdown.analyze`.
-#[allow(clippy::too_many_arguments)]
-fn options(
+/// The keywords of `touchdown.analyze` as `_native.analyze` takes them
+/// (python/touchdown/__init__.py passes every one): the flags of
+/// `touchdown analyze`, clearances split into one for all bearings and
+/// per-bearing ones, the start into a time and a start at delevitation.
+#[derive(FromPyObject)]
+#[pyo3(from_item_all)]
+struct AnalyzeKeywords {
     bearings: Option<Vec<(String, String, String)>>,
     clearance_all: Option<f64>,
     clearance_per: Vec<(String, f64)>,
     rig: Option<PathBuf>,
     fs: Option<f64>,
     time_column: Option<String>,
-    length_unit: &str,
+    length_unit: String,
     start: Option<f64>,
     start_at_delevitation: bool,
     amb_column: Option<String>,
@@ -102,141 +107,107 @@ fn options(
     window: u64,
     window_s: Option<f64>,
     noise_sigma_m: Option<f64>,
-    spin: &str,
+    spin: String,
     skip_bad_rows: bool,
     regime_window_s: f64,
     whirl_turns: f64,
-    delimiter: &str,
+    delimiter: String,
     threads: usize,
-) -> PyResult<AnalyzeOptions> {
-    let mut clearances = Clearances::default();
-    if let Some(c) = clearance_all {
-        clearances.add_arg(&format!("{c}")).map_err(value_error)?;
-    }
-    for (name, c) in &clearance_per {
-        clearances
-            .add_arg(&format!("{name}={c}"))
-            .map_err(value_error)?;
-    }
-    if let Some(rig) = &rig {
-        let r = Rig::from_file(rig).map_err(|e| {
-            let msg = format!("rig {}: {e}", rig.display());
-            if matches!(e, RigError::Io { .. }) {
-                PyOSError::new_err(msg)
-            } else {
-                PyValueError::new_err(msg)
-            }
-        })?;
-        clearances.defaults_m = r
-            .backup_bearings
-            .iter()
-            .map(|b| (b.name.clone(), b.radial_clearance_m))
-            .collect();
-    }
-    if window == 0 {
-        return Err(value_error("window 0: a window needs at least one segment"));
-    }
-    let spin_sign = match spin.to_ascii_lowercase().as_str() {
-        "ccw" => 1.0,
-        "cw" => -1.0,
-        s => {
-            return Err(value_error(format!(
-                "spin {s:?}: must be \"ccw\" (counter-clockwise, the convention) or \"cw\""
-            )))
+}
+
+impl AnalyzeKeywords {
+    /// The analysis options they give, checked.
+    fn options(self) -> PyResult<AnalyzeOptions> {
+        let mut clearances = Clearances::default();
+        if let Some(c) = self.clearance_all {
+            clearances.add_arg(&format!("{c}")).map_err(value_error)?;
         }
-    };
-    let length_unit: LengthUnit = length_unit
-        .parse()
-        .map_err(|e: String| value_error(format!("length_unit: {e}")))?;
-    let delimiter = parse_delimiter(delimiter)?;
-    Ok(AnalyzeOptions {
-        bearings: bearings
-            .unwrap_or_default()
-            .into_iter()
-            .map(|(name, x_column, y_column)| BearingSpec {
-                name,
-                x_column,
-                y_column,
-            })
-            .collect(),
-        clearances,
-        length_unit,
-        fs_hz: fs,
-        time_column,
-        start_s: start,
-        start_at_delevitation,
-        amb_column,
-        duration_s: duration,
-        window,
-        window_s,
-        skip_bad_rows,
-        noise_sigma_m,
-        delimiter,
-        threads,
-        spin_sign,
-        regime_window_s,
-        whirl_turns,
-    })
+        for (name, c) in &self.clearance_per {
+            clearances
+                .add_arg(&format!("{name}={c}"))
+                .map_err(value_error)?;
+        }
+        if let Some(rig) = &self.rig {
+            let r = Rig::from_file(rig).map_err(|e| {
+                let msg = format!("rig {}: {e}", rig.display());
+                if matches!(e, RigError::Io { .. }) {
+                    PyOSError::new_err(msg)
+                } else {
+                    PyValueError::new_err(msg)
+                }
+            })?;
+            clearances.defaults_m = r
+                .backup_bearings
+                .iter()
+                .map(|b| (b.name.clone(), b.radial_clearance_m))
+                .collect();
+        }
+        if self.window == 0 {
+            return Err(value_error("window 0: a window needs at least one segment"));
+        }
+        let spin_sign = match self.spin.to_ascii_lowercase().as_str() {
+            "ccw" => 1.0,
+            "cw" => -1.0,
+            s => {
+                return Err(value_error(format!(
+                    "spin {s:?}: must be \"ccw\" (counter-clockwise, the convention) or \"cw\""
+                )))
+            }
+        };
+        let length_unit: LengthUnit = self
+            .length_unit
+            .parse()
+            .map_err(|e: String| value_error(format!("length_unit: {e}")))?;
+        let delimiter = parse_delimiter(&self.delimiter)?;
+        Ok(AnalyzeOptions {
+            bearings: self
+                .bearings
+                .unwrap_or_default()
+                .into_iter()
+                .map(|(name, x_column, y_column)| BearingSpec {
+                    name,
+                    x_column,
+                    y_column,
+                })
+                .collect(),
+            clearances,
+            length_unit,
+            fs_hz: self.fs,
+            time_column: self.time_column,
+            start_s: self.start,
+            start_at_delevitation: self.start_at_delevitation,
+            amb_column: self.amb_column,
+            duration_s: self.duration,
+            window: self.window,
+            window_s: self.window_s,
+            skip_bad_rows: self.skip_bad_rows,
+            noise_sigma_m: self.noise_sigma_m,
+            delimiter,
+            threads: self.threads,
+            spin_sign,
+            regime_window_s: self.regime_window_s,
+            whirl_turns: self.whirl_turns,
+        })
+    }
 }
 
 /// Analyses named float64 columns (`names[k]` is `arrays[k]`), or the log
-/// file at `path` when `arrays` is None; returns the report as JSON text
-/// (`touchdown analyze --json`'s object).
+/// file at `path` when `arrays` is None, with the options of the keywords
+/// ([`AnalyzeKeywords`]); returns the report as JSON text (`touchdown
+/// analyze --json`'s object).
 #[pyfunction]
-#[pyo3(signature = (
-    name, names, arrays, *, bearings, clearance_all, clearance_per, rig, fs, time_column,
-    length_unit, start, start_at_delevitation, amb_column, duration, window, window_s,
-    noise_sigma_m, spin, skip_bad_rows, regime_window_s, whirl_turns, delimiter, threads
-))]
-#[allow(clippy::too_many_arguments)]
+#[pyo3(signature = (name, names, arrays, **keywords))]
 fn analyze(
     py: Python<'_>,
     name: PathBuf,
     names: Vec<String>,
     arrays: Option<Vec<PyReadonlyArray1<'_, f64>>>,
-    bearings: Option<Vec<(String, String, String)>>,
-    clearance_all: Option<f64>,
-    clearance_per: Vec<(String, f64)>,
-    rig: Option<PathBuf>,
-    fs: Option<f64>,
-    time_column: Option<String>,
-    length_unit: &str,
-    start: Option<f64>,
-    start_at_delevitation: bool,
-    amb_column: Option<String>,
-    duration: Option<f64>,
-    window: u64,
-    window_s: Option<f64>,
-    noise_sigma_m: Option<f64>,
-    spin: &str,
-    skip_bad_rows: bool,
-    regime_window_s: f64,
-    whirl_turns: f64,
-    delimiter: &str,
-    threads: usize,
+    keywords: Option<&Bound<'_, PyDict>>,
 ) -> PyResult<String> {
-    let opts = options(
-        bearings,
-        clearance_all,
-        clearance_per,
-        rig,
-        fs,
-        time_column,
-        length_unit,
-        start,
-        start_at_delevitation,
-        amb_column,
-        duration,
-        window,
-        window_s,
-        noise_sigma_m,
-        spin,
-        skip_bad_rows,
-        regime_window_s,
-        whirl_turns,
-        delimiter,
-        threads,
-    )?;
+    let opts = keywords
+        .ok_or_else(|| value_error("analyze: the analysis keywords are missing"))?
+        .extract::<AnalyzeKeywords>()?
+        .options()?;
     let report = match &arrays {
         None => py.detach(|| touchdown_droplog::analyze(&name, &opts, &mut NoObserver)),
         Some(arrays) => {
