@@ -22,7 +22,7 @@ use std::path::{Path, PathBuf};
 use std::sync::Mutex;
 
 /// The cache file's name in the report folder.
-pub const CACHE_FILE: &str = "evaluations.jsonl";
+pub(crate) const CACHE_FILE: &str = "evaluations.jsonl";
 
 #[derive(Serialize, Deserialize)]
 struct Line {
@@ -50,7 +50,7 @@ fn hash_hex(bytes: &[u8]) -> String {
 }
 
 /// The part of every key that the candidate's values do not change.
-pub fn context(cal: &Calibration) -> String {
+pub(crate) fn context(cal: &Calibration) -> String {
     let keys: Vec<&str> = cal.parameters.iter().map(|p| p.key.as_str()).collect();
     let drops: Vec<String> = cal
         .observations
@@ -69,7 +69,7 @@ pub fn context(cal: &Calibration) -> String {
 }
 
 /// The key of `values` in `context`.
-pub fn key(context: &str, values: &[f64]) -> String {
+pub(crate) fn key(context: &str, values: &[f64]) -> String {
     let mut text = context.to_string();
     for v in values {
         text.push_str(&format!(" {:016x}", v.to_bits()));
@@ -78,13 +78,11 @@ pub fn key(context: &str, values: &[f64]) -> String {
 }
 
 /// The evaluations on disk and the file they are appended to.
-pub struct Cache {
+pub(crate) struct Cache {
     path: PathBuf,
     context: String,
     known: Mutex<HashMap<String, Evaluation>>,
     file: Mutex<File>,
-    /// Lines that did not parse when the cache was opened.
-    pub skipped_lines: usize,
 }
 
 impl Cache {
@@ -134,7 +132,6 @@ impl Cache {
             path,
             known: Mutex::new(known),
             file: Mutex::new(file),
-            skipped_lines,
         })
     }
 

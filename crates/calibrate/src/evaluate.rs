@@ -25,7 +25,7 @@ pub struct Evaluation {
 
 /// The distinct drops of a calibration (observations at one speed and
 /// scenario share their drops) and which one each observation reads.
-pub fn distinct_drops(cal: &Calibration) -> (Vec<DropSpec>, Vec<usize>) {
+pub(crate) fn distinct_drops(cal: &Calibration) -> (Vec<DropSpec>, Vec<usize>) {
     let mut drops: Vec<DropSpec> = Vec::new();
     let mut of = Vec::new();
     for o in &cal.observations {
@@ -43,7 +43,7 @@ pub fn distinct_drops(cal: &Calibration) -> (Vec<DropSpec>, Vec<usize>) {
 
 /// Simulates one drop and takes its figures, the impacts from the measured
 /// positions from delevitation on.
-pub fn drop_figures(rig: &Rig, spec: &DropSpec) -> Result<DropFigures, String> {
+pub(crate) fn drop_figures(rig: &Rig, spec: &DropSpec) -> Result<DropFigures, String> {
     let fs = rig.fs_hz;
     let mut impacts: Vec<Impacts> = rig
         .backup_bearings

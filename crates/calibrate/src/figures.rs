@@ -164,7 +164,7 @@ impl Impacts {
 }
 
 /// Regime times in the order of [`Regime::ALL`].
-pub fn regime_times(t: &touchdown_severity::RegimeTimes) -> [f64; 5] {
+pub(crate) fn regime_times(t: &touchdown_severity::RegimeTimes) -> [f64; 5] {
     Regime::ALL.map(|r| t.get(r))
 }
 

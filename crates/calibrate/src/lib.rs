@@ -11,19 +11,22 @@
 //! seeded ensemble ([`touchdown_study::run_ensemble_with`]). CMA-ES searches the
 //! parameters in normalised coordinates (0 to 1 across the bounds, in each
 //! parameter's scale), candidates in parallel; every evaluation is kept on
-//! disk ([`cache`]) so that an interrupted calibration resumes. After the
+//! disk (`evaluations.jsonl` in the output folder) so that an interrupted calibration resumes. After the
 //! fit each parameter's profile (the objective along it with the others
 //! fixed) says whether the observations constrain it at all.
 //!
-//! * [`file`]: calibration files, checked before anything runs;
-//! * [`parameter`]: parameters and normalised coordinates;
-//! * [`sequence`]: the graded distance of a drop from a regime sequence;
-//! * [`figures`]: a drop's figures, from a log or a simulation alike;
-//! * [`observation`]: observations and their residuals;
-//! * [`evaluate`]: one candidate, all its drops;
-//! * [`cache`]: evaluations on disk;
-//! * [`fit`]: the optimiser and the profiles;
-//! * [`report`]: the calibrated rig, `report.json` and the plots.
+//! * [`Calibration`]: a calibration file, checked before anything runs
+//!   ([`Optimiser`], its [`Observation`]s);
+//! * [`Parameter`]: a parameter and its normalised coordinate ([`Scale`]);
+//! * [`distance`]: the graded distance of a drop from a regime sequence
+//!   ([`Step`]s, a drop's [`timeline`]);
+//! * [`DropFigures`]: a drop's figures, from a log or a simulation alike;
+//! * [`Observation::fit`]: an observation's residuals ([`ObservationFit`]);
+//! * [`evaluate`]: one candidate, all its drops ([`Evaluation`]);
+//! * [`calibrate`]: the optimiser, the evaluations kept on disk and the
+//!   profiles ([`Outcome`]);
+//! * [`write_rig`], [`write_report`], [`report_json`]: the calibrated rig,
+//!   `report.json` and the plots.
 //!
 //! ## Example
 //!
@@ -51,19 +54,28 @@
 
 #![warn(missing_docs)]
 
-pub mod cache;
-pub mod error;
-pub mod evaluate;
-pub mod figures;
-pub mod file;
-pub mod fit;
-pub mod observation;
-pub mod parameter;
-pub mod report;
-pub mod sequence;
+mod cache;
+mod error;
+mod evaluate;
+mod figures;
+mod file;
+mod fit;
+mod observation;
+mod parameter;
+mod report;
+mod sequence;
 
 pub use error::CalibrationError;
 pub use evaluate::{evaluate, Evaluation};
+pub use figures::{BearingDrop, DropFigures, Impacts};
 pub use file::{Calibration, Optimiser};
-pub use fit::{calibrate, Outcome, Profile, RunOptions};
+pub use fit::{calibrate, HistoryPoint, Outcome, Profile, RunOptions};
+pub use observation::{
+    Figure, FigureFit, FigureMatch, Observation, ObservationFit, Observed, Tolerance,
+    FAILED_RESIDUAL, MISSING_Z,
+};
 pub use parameter::{Parameter, Scale};
+pub use report::{
+    calibrated_rig_text, parameter_text, report_json, write_report, write_rig, ReportFiles,
+};
+pub use sequence::{distance, timeline, timeline_text, Step, ANY};

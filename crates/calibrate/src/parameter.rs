@@ -103,7 +103,7 @@ impl Parameter {
 /// the bounds (a triangle wave): continuous, so that a candidate beyond a
 /// bound scores like its mirror image inside, and the optimiser never
 /// leaves the bounds.
-pub fn reflect(u: f64) -> f64 {
+pub(crate) fn reflect(u: f64) -> f64 {
     if !u.is_finite() {
         return 0.5;
     }

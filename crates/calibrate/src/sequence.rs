@@ -49,7 +49,7 @@ pub const ANY: &str = "any";
 
 /// A step's regime by its name: a regime's (`forward_whirl`, as in
 /// `analyze --json`) or `any`.
-pub fn step_regime(name: &str) -> Result<Option<Regime>, String> {
+pub(crate) fn step_regime(name: &str) -> Result<Option<Regime>, String> {
     if name == ANY {
         return Ok(None);
     }
@@ -59,7 +59,7 @@ pub fn step_regime(name: &str) -> Result<Option<Regime>, String> {
 }
 
 /// A regime by its name (`forward_whirl`, as in `analyze --json`).
-pub fn regime_named(name: &str) -> Result<Regime, String> {
+pub(crate) fn regime_named(name: &str) -> Result<Regime, String> {
     Regime::ALL
         .into_iter()
         .find(|r| r.name() == name)

@@ -158,14 +158,13 @@ start = 6e-5
     }
     // The report and the calibrated rig are written and read back.
     let files =
-        touchdown_calibrate::report::write_report(&cal, &out, &dir.path().join("report"), "png")
-            .unwrap();
+        touchdown_calibrate::write_report(&cal, &out, &dir.path().join("report"), "png").unwrap();
     let report: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(&files.json).unwrap()).unwrap();
     assert_eq!(report["parameters"].as_array().unwrap().len(), 3);
     assert!(std::fs::metadata(&files.profile_plot).unwrap().len() > 1000);
     let rig_path = dir.path().join("calibrated.toml");
-    touchdown_calibrate::report::write_rig(&cal, &out, &rig_path).unwrap();
+    touchdown_calibrate::write_rig(&cal, &out, &rig_path).unwrap();
     let rig = Rig::from_file(&rig_path).unwrap();
     assert_eq!(
         rig.backup_bearings[1].support_stiffness_n_m,

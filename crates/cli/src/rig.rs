@@ -322,7 +322,9 @@ fn calibration_failure(e: touchdown_calibrate::CalibrationError) -> Failure {
 }
 
 fn calibrate(args: &CalibrateArgs) -> Result<(), Failure> {
-    use touchdown_calibrate::{report, Calibration, RunOptions};
+    use touchdown_calibrate::{
+        parameter_text, report_json, write_report, write_rig, Calibration, RunOptions,
+    };
     let cal = Calibration::from_file(&args.calibration).map_err(calibration_failure)?;
     let report_dir = args
         .report
@@ -345,13 +347,13 @@ fn calibrate(args: &CalibrateArgs) -> Result<(), Failure> {
         max_evaluations: args.max_evaluations,
     };
     let out = touchdown_calibrate::calibrate(&cal, &opts).map_err(calibration_failure)?;
-    report::write_rig(&cal, &out, &out_rig).map_err(calibration_failure)?;
-    let files = report::write_report(&cal, &out, &report_dir, &args.plot_format)
-        .map_err(calibration_failure)?;
+    write_rig(&cal, &out, &out_rig).map_err(calibration_failure)?;
+    let files =
+        write_report(&cal, &out, &report_dir, &args.plot_format).map_err(calibration_failure)?;
     if args.json {
         outln!(
             "{}",
-            serde_json::to_string_pretty(&report::report_json(&cal, &out))?
+            serde_json::to_string_pretty(&report_json(&cal, &out))?
         )?;
         return Ok(());
     }
@@ -377,7 +379,7 @@ fn calibrate(args: &CalibrateArgs) -> Result<(), Failure> {
     )?;
     outln!("parameters:")?;
     for i in 0..cal.parameters.len() {
-        outln!("  {}", report::parameter_text(&cal, &out, i))?;
+        outln!("  {}", parameter_text(&cal, &out, i))?;
     }
     outln!("observations (residual at the start -> fitted; what the fitted ensemble did):")?;
     for (o, (s, b)) in cal
