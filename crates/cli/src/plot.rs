@@ -51,6 +51,10 @@ pub struct DropArgs {
     /// Figure title (default: the log's file name).
     #[arg(long)]
     pub title: Option<String>,
+    /// Also print one JSON object: the file written and the bearings
+    /// plotted.
+    #[arg(long)]
+    pub json: bool,
 }
 
 #[derive(Args, Debug)]
@@ -431,6 +435,13 @@ fn run_drop(a: &DropArgs) -> Result<(), Failure> {
         &extras.events,
     )?;
     errln!("touchdown: wrote {}", a.out.display())?;
+    if a.json {
+        let v = serde_json::json!({
+            "out": a.out.display().to_string(),
+            "bearings": lay.bearings.iter().map(|b| b.name.as_str()).collect::<Vec<_>>(),
+        });
+        outln!("{}", serde_json::to_string_pretty(&v)?)?;
+    }
     Ok(())
 }
 

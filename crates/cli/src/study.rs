@@ -127,6 +127,10 @@ pub struct PlotArgs {
     /// Plot only this metric (repeatable; default all).
     #[arg(long = "metric", value_name = "NAME")]
     pub metrics: Vec<String>,
+    /// Also print one JSON object: the results folder and the files
+    /// written.
+    #[arg(long)]
+    pub json: bool,
 }
 
 fn bad(msg: impl std::fmt::Display) -> Failure {
@@ -508,8 +512,16 @@ pub fn run(cmd: &StudyCommand) -> Result<(), Failure> {
             }
         }
         StudyCommand::Plot(a) => {
-            for f in touchdown_study::plot_study(&a.dir, &a.out, &a.metrics)? {
+            let files = touchdown_study::plot_study(&a.dir, &a.out, &a.metrics)?;
+            for f in &files {
                 errln!("touchdown: wrote {}", f.display())?;
+            }
+            if a.json {
+                let v = serde_json::json!({
+                    "dir": a.dir.display().to_string(),
+                    "files": files.iter().map(|f| f.display().to_string()).collect::<Vec<_>>(),
+                });
+                outln!("{}", serde_json::to_string_pretty(&v)?)?;
             }
         }
     }
