@@ -5,7 +5,7 @@ use crate::latency::Quantiles;
 use crate::procstat::cpu_s;
 use crate::session::{circle, publisher, Session};
 use std::time::{Duration, Instant};
-use touchdown_feed::latency::Histogram;
+use touchdown_feed::Histogram;
 use touchdown_feed::{monotonic_ns, Backpressure};
 
 /// What a 10 kHz feed run measured.

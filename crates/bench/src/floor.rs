@@ -3,8 +3,8 @@
 
 use crate::error::{bail, failed, Result};
 use crate::latency::Quantiles;
-use touchdown_feed::latency::Histogram;
 use touchdown_feed::monotonic_ns;
+use touchdown_feed::Histogram;
 
 /// Phase 0, the machine's own floor: a thread that only sleeps to absolute
 /// deadlines 100 us apart (timer slack 1 ns) and records how late it wakes,

@@ -2,7 +2,7 @@
 //! relevitate trips' latencies with their two legs.
 
 use serde::Serialize;
-use touchdown_feed::latency::Histogram;
+use touchdown_feed::Histogram;
 use touchdown_feed::{alert_kind, Ipc};
 
 /// Quantiles of a latency, us.

@@ -42,7 +42,7 @@
 //!
 //! ```
 //! use touchdown_bench::Quantiles;
-//! use touchdown_feed::latency::Histogram;
+//! use touchdown_feed::Histogram;
 //!
 //! let mut h = Histogram::new();
 //! // 990 wake-ups 30-31 us after their send, 10 late ones of 400 us.

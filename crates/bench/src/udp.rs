@@ -13,8 +13,8 @@ use std::net::{SocketAddr, UdpSocket};
 use std::path::Path;
 use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
-use touchdown_feed::latency::Histogram;
 use touchdown_feed::wire::encode_samples;
+use touchdown_feed::Histogram;
 use touchdown_feed::{alert_kind, monotonic_ns, ServiceNames};
 
 /// A `touchdown ingest udp` child on a free loopback port.

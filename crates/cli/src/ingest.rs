@@ -114,8 +114,7 @@ pub fn run(cmd: &IngestCommand) -> Result<(), Failure> {
         IngestCommand::Udp(a) => {
             let report_every = Duration::try_from_secs_f64(a.report_s)
                 .map_err(|_| anyhow::anyhow!("--report-s {}: must be >= 0 s", a.report_s))?;
-            let mut bridge =
-                touchdown_ingest::udp::UdpBridge::bind(&a.bind, &names).map_err(failure)?;
+            let mut bridge = touchdown_ingest::UdpBridge::bind(&a.bind, &names).map_err(failure)?;
             errln!(
                 "{what}: listening on {} (receive buffer {} bytes), publishing into {}",
                 bridge.local_addr(),
@@ -136,7 +135,7 @@ pub fn run(cmd: &IngestCommand) -> Result<(), Failure> {
                 delimiter: crate::logargs::delimiter(&a.delimiter)?,
                 ..AnalyzeOptions::default()
             };
-            touchdown_ingest::stdin::run(
+            touchdown_ingest::run_stdin(
                 Path::new("-"),
                 &opts,
                 &names,

@@ -13,11 +13,11 @@ use clap::{Args, Subcommand, ValueEnum};
 use std::path::{Path, PathBuf};
 use touchdown_droplog::SampleObserver;
 use touchdown_droplog::{analyze, for_each_row, AnalyzeOptions, Flow, LogSource, ReadPlan};
-use touchdown_plot::decimate::{PeakDecimator, StrideDecimator};
 use touchdown_plot::{
     DropEvent, DropEventKind, DropTrace, OrbitOptions, OrbitTrace, OrbitUnits, TumblingWindow,
     VvalTrace,
 };
+use touchdown_plot::{PeakDecimator, StrideDecimator};
 
 /// Points kept per bearing and trace, however long the log.
 const MAX_POINTS: usize = 200_000;

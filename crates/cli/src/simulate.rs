@@ -18,7 +18,7 @@ use anyhow::{anyhow, Context};
 use clap::Args;
 use serde_json::{json, Value};
 use touchdown_droplog::{LogWriter, WriteFormat};
-use touchdown_plot::decimate::StrideDecimator;
+use touchdown_plot::StrideDecimator;
 use touchdown_plot::{DropEvent, DropEventKind, OrbitOptions, OrbitTrace, OrbitUnits};
 use touchdown_severity::Regime;
 use touchdown_sim::{parse_set, rig_with_overrides};

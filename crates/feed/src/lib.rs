@@ -91,13 +91,12 @@
 #![warn(missing_docs)]
 
 // `wire` is a namespace: the UDP datagram format (`wire::encode_samples`,
-// `wire::MAX_DATAGRAM`). `latency` is reachable as a path too, since
-// crates/bench imports `latency::Histogram`.
-pub mod latency;
+// `wire::MAX_DATAGRAM`).
+mod latency;
 mod msg;
 pub mod wire;
 
-pub use latency::Histogram;
+pub use latency::{Histogram, BUCKET_NS};
 pub use msg::{
     alert_kind, bearing_flags, command_kind, figure, level, name_field, name_str, sample_flags,
     status_flags, Alert, BearingStatus, Sample, Status, ALERT_TYPE, MAX_PLANES, NAME_LEN,

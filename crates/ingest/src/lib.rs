@@ -2,9 +2,9 @@
 //!
 //! For sources that cannot link `touchdown-feed` (or its C library): a
 //! PLC-style controller or a DAQ on another machine that can only send UDP
-//! ([`udp`], datagrams in the [`touchdown_feed::wire`] format), and
-//! scripts or LabVIEW pipes that write CSV lines ([`stdin`], with the drop
-//! log's column mapping of `touchdown analyze`).
+//! ([`UdpBridge`], datagrams in the [`touchdown_feed::wire`] format), and
+//! scripts or LabVIEW pipes that write CSV lines ([`run_stdin`], with the
+//! drop log's column mapping of `touchdown analyze`).
 //!
 //! Both publish into `<prefix>/samples` (and notify `<prefix>/wake`) as a
 //! paced source does: with [`touchdown_feed::Backpressure::Discard`], so a
@@ -41,8 +41,11 @@
 
 #![warn(missing_docs)]
 
-pub mod stdin;
-pub mod udp;
+mod stdin;
+mod udp;
+
+pub use stdin::run_stdin;
+pub use udp::{UdpBridge, RECEIVE_BUFFER};
 
 use touchdown_feed::FeedError;
 

@@ -23,7 +23,7 @@ use touchdown_feed::{sample_flags, Backpressure, Sample, SamplePublisher, Servic
 
 /// Reads the header and rows of `path` (`-`: standard input) and publishes
 /// them into `names` until the end of the input or `stop()`.
-pub fn run(
+pub fn run_stdin(
     path: &Path,
     opts: &AnalyzeOptions,
     names: &ServiceNames,

@@ -12,7 +12,7 @@
 
 /// The smallest capacity the decimators accept; smaller requests are raised
 /// to it.
-pub const MIN_CAPACITY: usize = 2;
+pub(crate) const MIN_CAPACITY: usize = 2;
 
 /// Keeps every k-th pushed item in a buffer of at most `capacity` items.
 ///
@@ -30,8 +30,7 @@ pub struct StrideDecimator<T: Copy> {
 }
 
 impl<T: Copy> StrideDecimator<T> {
-    /// A decimator holding at most `capacity` items (at least
-    /// [`MIN_CAPACITY`]).
+    /// A decimator holding at most `capacity` items (at least 2).
     pub fn new(capacity: usize) -> Self {
         let capacity = capacity.max(MIN_CAPACITY);
         Self {
@@ -133,9 +132,8 @@ fn beats(candidate: f64, best: f64) -> bool {
 }
 
 impl PeakDecimator {
-    /// A decimator holding at most `capacity` points (at least
-    /// [`MIN_CAPACITY`]; an odd capacity is rounded down to even so that
-    /// buckets merge in pairs).
+    /// A decimator holding at most `capacity` points (at least 2; an odd
+    /// capacity is rounded down to even so that buckets merge in pairs).
     pub fn new(capacity: usize) -> Self {
         let capacity = (capacity.max(MIN_CAPACITY) / 2) * 2;
         Self {

@@ -30,7 +30,8 @@
 //!
 //! Long traces (hundreds of thousands of samples) are thinned to what the
 //! pixels can show before drawing; for callers that stream a log of unknown
-//! length, [`decimate`] offers bounded-memory decimators.
+//! length, [`StrideDecimator`] and [`PeakDecimator`] keep a bounded number
+//! of them.
 //!
 //! ```no_run
 //! use std::path::Path;
@@ -58,7 +59,7 @@
 #![warn(missing_docs)]
 
 mod campbell;
-pub mod decimate;
+mod decimate;
 mod draw;
 mod droptime;
 mod error;
@@ -72,6 +73,7 @@ mod vval;
 use std::path::Path;
 
 pub use campbell::{campbell_plot, unbalance_plot, CampbellPoint, ResponseTrace, WhirlDirection};
+pub use decimate::{PeakDecimator, StrideDecimator};
 pub use droptime::{drop_canvas_size, drop_plot, DropTrace};
 pub use error::PlotError;
 pub use font::register_embedded_font;
@@ -187,7 +189,7 @@ impl DropEventKind {
 
 /// An instant of a drop marked on its figures: a vertical line on time
 /// axes, a marker on the orbit at the sample nearest to it, each with a
-/// legend entry "<what>, t = <t_s> s".
+/// legend entry `<what>, t = <t_s> s`.
 #[derive(Debug, Clone, PartialEq)]
 pub struct DropEvent {
     /// What happened.

@@ -249,7 +249,7 @@ fn is_section(name: &str) -> bool {
 }
 
 /// The label of a metric's axis, in words with its unit (see
-/// [`quantity_label`]).
+/// `quantity_label`).
 pub fn metric_label(name: &str) -> String {
     quantity_label(name)
 }
