@@ -16,6 +16,7 @@ use touchdown_droplog::{analyze, AnalyzeOptions, BearingSpec, Clearances, Length
 use touchdown_droplog::{LogError, SampleObserver};
 use touchdown_sim::rig_with_overrides;
 use touchdown_sim::{DropSpec, Rig};
+use touchdown_study::lexical_normal;
 
 /// The optimiser's settings (`[optimiser]`).
 #[derive(Debug, Clone, PartialEq, Deserialize)]
@@ -232,7 +233,7 @@ impl Calibration {
             .map_err(|e: toml::de::Error| invalid("", format!("not TOML: {}", e.message())))?;
         let raw: RawFile = typed(Value::Table(doc), "").map_err(|(k, r)| invalid(&k, r))?;
         let dir = path.parent().unwrap_or(Path::new("."));
-        let rig_path = dir.join(&raw.rig);
+        let rig_path = lexical_normal(&dir.join(&raw.rig));
         let rig_text = std::fs::read_to_string(&rig_path)
             .map_err(|e| invalid("rig", format!("cannot read {}: {e}", rig_path.display())))?;
         let rig = Rig::from_toml_str(&rig_text)
@@ -336,8 +337,8 @@ impl Calibration {
             }),
             rig_path,
             rig_text,
-            output_rig: raw.output_rig.map(|p| dir.join(p)),
-            report: raw.report.map(|p| dir.join(p)),
+            output_rig: raw.output_rig.map(|p| lexical_normal(&dir.join(p))),
+            report: raw.report.map(|p| lexical_normal(&dir.join(p))),
             ensemble: raw.ensemble,
             optimiser: raw.optimiser,
             parameters,
@@ -517,7 +518,7 @@ fn log_observation(
 ) -> Result<Observation, CalibrationError> {
     let e = |(k, r): (String, String)| invalid(&k, r);
     let key = |k: &str| format!("{at}.{k}");
-    let path = dir.join(&r.log);
+    let path = lexical_normal(&dir.join(&r.log));
     if !path.is_file() {
         return Err(invalid(
             &key("log"),

@@ -68,4 +68,6 @@ pub use results::{
     ResultsTable, RunRecord, RunStatus,
 };
 pub use runner::{run_study, RunOutcome, StudySummary};
-pub use spec::{Axis, AxisValues, Combine, Range, StudyError, StudySpec, SCENARIO_PREFIX};
+pub use spec::{
+    lexical_normal, Axis, AxisValues, Combine, Range, StudyError, StudySpec, SCENARIO_PREFIX,
+};

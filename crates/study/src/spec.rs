@@ -441,7 +441,7 @@ impl StudySpec {
 /// `configs/studies/../rigs/default.toml` is `configs/rigs/default.toml`.
 /// A `..` with no name before it stays (`../rigs`); above the root is the
 /// root; nothing left is `.`.
-pub(crate) fn lexical_normal(path: &Path) -> PathBuf {
+pub fn lexical_normal(path: &Path) -> PathBuf {
     use std::path::Component;
     let mut out: Vec<Component> = Vec::new();
     for c in path.components() {
