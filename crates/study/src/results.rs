@@ -27,6 +27,18 @@ pub enum ResultsError {
         /// What the system said.
         error: std::io::Error,
     },
+    /// The folder holds the results of another study, rig or shard.
+    #[error("{path}: this folder holds results of {what} {found}, not {wanted}")]
+    OtherResults {
+        /// The folder's manifest.
+        path: PathBuf,
+        /// What differs (`another study or rig`, `shard`).
+        what: &'static str,
+        /// The folder's (fingerprint, shard).
+        found: String,
+        /// This run's.
+        wanted: String,
+    },
     /// The folder holds something else (another study, a malformed row).
     #[error("{path}: {message}")]
     Invalid {
@@ -35,6 +47,14 @@ pub enum ResultsError {
         /// What is wrong.
         message: String,
     },
+}
+
+/// A path written in a manifest, normalised as written
+/// ([`crate::spec::lexical_normal`]).
+fn normal_path_text(p: &str) -> String {
+    crate::spec::lexical_normal(Path::new(p))
+        .display()
+        .to_string()
 }
 
 fn io(path: &Path) -> impl FnOnce(std::io::Error) -> ResultsError + '_ {
@@ -293,12 +313,13 @@ impl ResultsTable {
         let mpath = dir.join("manifest.toml");
         if mpath.exists() {
             let old = Manifest::read(&mpath)?;
-            let clash = |what: &str, a: &str, b: &str| ResultsError::Invalid {
-                path: mpath.clone(),
-                message: format!(
-                    "this folder holds results of {what} {a}, not {b}: use another --out"
-                ),
-            };
+            let clash =
+                |what: &'static str, found: &str, wanted: &str| ResultsError::OtherResults {
+                    path: mpath.clone(),
+                    what,
+                    found: found.to_string(),
+                    wanted: wanted.to_string(),
+                };
             if old.fingerprint != manifest.fingerprint {
                 return Err(clash(
                     "another study or rig",
@@ -538,6 +559,9 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<MergeSummary, ResultsError>
     }
     std::fs::create_dir_all(out).map_err(io(out))?;
     m.shard = "merged".into();
+    // As a study run of this code writes them.
+    m.rig_path = normal_path_text(&m.rig_path);
+    m.study_rig_path = m.study_rig_path.as_deref().map(normal_path_text);
     m.write(&out.join("manifest.toml"))?;
     let path = out.join("results.csv");
     let mut bytes = csv_line(&header(&m.axes, &m.metrics));
