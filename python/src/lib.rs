@@ -367,7 +367,8 @@ impl Recorder {
 #[pyfunction]
 #[pyo3(signature = (
     rig, *, speed_rpm, set, duration, delevitation_s, start, angle_deg, offset,
-    offset_angle_deg, sensor_noise_m, adc_resolution_m, seed, delevitation_jitter_s, rtol
+    offset_angle_deg, sensor_noise_m, adc_resolution_m, seed, delevitation_jitter_s, rtol,
+    displacement_atol_m
 ))]
 #[allow(clippy::too_many_arguments, clippy::type_complexity)]
 fn simulate<'py>(
@@ -386,6 +387,7 @@ fn simulate<'py>(
     seed: u64,
     delevitation_jitter_s: f64,
     rtol: Option<f64>,
+    displacement_atol_m: Option<f64>,
 ) -> PyResult<(String, Vec<(String, Bound<'py, PyArray1<f64>>)>)> {
     let rig = load_rig(&rig, &set)?;
     let start = match start {
@@ -404,7 +406,7 @@ fn simulate<'py>(
         seed,
         window: touchdown_sim::DEFAULT_WINDOW,
         rtol,
-        displacement_atol_m: None,
+        displacement_atol_m,
         delevitation_jitter_s,
         start,
         angle_deg,

@@ -198,6 +198,14 @@ def test_simulate_gives_the_cli_summary_and_log():
     # Overrides by key path, as --set.
     _, softer = touchdown.simulate(RIG, set={"backup_bearings[*].friction_coefficient": 0.05}, **args)
     assert softer["bearings"][0]["vval"] != summary["bearings"][0]["vval"]
+    # The drop's tolerances, as --rtol and --displacement-atol-m.
+    want = cli("simulate", "--rig", RIG, "--speed-rpm", 5000, "--delevitation-s", 0.2,
+               "--duration", 0.2, "--rtol", 2.4e-3, "--displacement-atol-m", 2.4e-7,
+               "--json", "--no-progress")
+    _, looser = touchdown.simulate(RIG, rtol=2.4e-3, displacement_atol_m=2.4e-7, **args)
+    looser.pop("wall_s")
+    want.pop("wall_s")
+    assert_same(looser, want)
 
 
 def test_bad_input_says_what_and_where():
@@ -228,5 +236,7 @@ def test_bad_input_says_what_and_where():
         touchdown.simulate(RIG, speed_rpm=5000, set={"speed_rpmm": 1}, duration=0.01)
     with pytest.raises(OSError, match=r"cannot read rig file"):
         touchdown.simulate(ROOT / "no-rig.toml", speed_rpm=5000)
+    with pytest.raises(ValueError, match=r"displacement_atol_m must be > 0 m"):
+        touchdown.simulate(RIG, speed_rpm=5000, duration=0.01, displacement_atol_m=0.0)
     with pytest.raises(TypeError, match=r"DataFrame"):
         touchdown.analyze(42, clearance=1.0)

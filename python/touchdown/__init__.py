@@ -263,6 +263,7 @@ def simulate(
     seed: int = 0,
     delevitation_jitter_s: float = 0.0,
     rtol: Optional[float] = None,
+    displacement_atol_m: Optional[float] = None,
 ) -> Tuple[Dict[str, np.ndarray], Dict[str, Any]]:
     """Simulates a drop on the rig file ``rig``: ``(log, summary)``.
 
@@ -300,5 +301,6 @@ def simulate(
         seed=int(seed),
         delevitation_jitter_s=float(delevitation_jitter_s),
         rtol=None if rtol is None else float(rtol),
+        displacement_atol_m=None if displacement_atol_m is None else float(displacement_atol_m),
     )
     return dict(pairs), json.loads(text)

@@ -85,6 +85,7 @@ def simulate(
     seed: int,
     delevitation_jitter_s: float,
     rtol: Optional[float],
+    displacement_atol_m: Optional[float],
 ) -> Tuple[str, List[Tuple[str, npt.NDArray[np.float64]]]]:
     """Simulates one drop on the rig file ``rig`` with ``KEY=VALUE``
     overrides; returns the ``simulate --json`` summary as JSON text and the
