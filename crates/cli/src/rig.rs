@@ -640,17 +640,9 @@ fn modes(args: &ModesArgs) -> Result<(), Failure> {
                     cl.loops.len()
                 )?;
                 if top_rpm > 0.0 {
-                    let list: Vec<String> = critical_rpm
-                        .iter()
-                        .map(|rpm| format!("{rpm:.0} rpm ({:.2} Hz)", rpm / 60.0))
-                        .collect();
                     outln!(
                         "forward critical speeds up to {top_rpm} rpm: {}",
-                        if list.is_empty() {
-                            "none".to_string()
-                        } else {
-                            list.join(", ")
-                        }
+                        critical_speed_list(&critical_rpm).unwrap_or_else(|| "none".into())
                     )?;
                 }
             }
@@ -800,19 +792,20 @@ struct ModesJson {
     modes: Vec<Vec<ModeJson>>,
 }
 
-/// The forward critical speeds on the backup bearings, one line.
-fn print_backup_criticals(critical_rpm: &[f64], max_freq_hz: f64) -> Result<(), Failure> {
+/// Critical speeds as `4933 rpm (82.22 Hz), ...`; `None` when there are none.
+fn critical_speed_list(critical_rpm: &[f64]) -> Option<String> {
     let list: Vec<String> = critical_rpm
         .iter()
         .map(|rpm| format!("{rpm:.0} rpm ({:.2} Hz)", rpm / 60.0))
         .collect();
+    (!list.is_empty()).then(|| list.join(", "))
+}
+
+/// The forward critical speeds on the backup bearings, one line.
+fn print_backup_criticals(critical_rpm: &[f64], max_freq_hz: f64) -> Result<(), Failure> {
     outln!(
         "forward critical speeds: {}",
-        if list.is_empty() {
-            format!("none up to {max_freq_hz} Hz")
-        } else {
-            list.join(", ")
-        }
+        critical_speed_list(critical_rpm).unwrap_or_else(|| format!("none up to {max_freq_hz} Hz"))
     )?;
     Ok(())
 }

@@ -30,8 +30,9 @@ use touchdown_severity::{clip, list, quote};
 /// A key path that cannot be applied, or a `KEY=VALUE` that is not one.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum OverrideError {
-    /// A `--set` argument without `=` (the argument).
-    #[error("--set {}: expected KEY=VALUE", touchdown_severity::quote(.0))]
+    /// An override without `=` (the text given): the caller names where it
+    /// came from.
+    #[error("expected KEY=VALUE")]
     NotKeyValue(String),
     /// A key path that does not lead to a value of the rig, or a value
     /// that does not fit there.
@@ -242,7 +243,7 @@ pub fn rig_with_overrides(text: &str, overrides: &[(String, Value)]) -> Result<R
         {
             RigError::Shape {
                 reason: format!(
-                    "{reason} (the other law's keys are still there: to switch the law, replace the whole table, e.g. --set '{}={{law = \"linear\", stiffness_n_m = 1e8, damping_n_s_m = 500}}')",
+                    "{reason} (the other law's keys are still there: to switch the law, replace the whole table, e.g. {}={{law = \"linear\", stiffness_n_m = 1e8, damping_n_s_m = 500}})",
                     table_path_of(overrides, &key)
                 ),
                 key,
@@ -367,7 +368,7 @@ mod tests {
         let e = set("backup_bearings[*].contact.law", "\"hertz\"").unwrap_err();
         let e = e.to_string();
         assert!(
-            e.contains("unknown field") && e.contains("--set 'backup_bearings[*].contact={"),
+            e.contains("unknown field") && e.contains("e.g. backup_bearings[*].contact={law"),
             "{e}"
         );
     }

@@ -45,10 +45,10 @@
 
 #![warn(missing_docs)]
 
-pub mod host;
-pub mod server;
-pub mod source;
-pub mod token;
+mod host;
+mod server;
+mod source;
+mod token;
 
 use std::net::SocketAddr;
 use std::path::PathBuf;
@@ -92,7 +92,7 @@ pub enum ViewError {
         error: touchdown_feed::FeedError,
     },
     /// The view was given no monitor to show.
-    #[error("no monitor to show: give at least one --prefix or --config")]
+    #[error("no monitor to show: no service prefix and no monitor config given")]
     NoMonitor,
 }
 
